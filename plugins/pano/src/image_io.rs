@@ -1,0 +1,384 @@
+//! Decoding and encoding single image files into [`Plane`]s, with errors that name the file.
+//! Writes are atomic: a file is written beside its destination under a temporary name and renamed
+//! over it, so a failed or interrupted write never leaves a half-written signal behind.
+
+use std::fs;
+use std::io::{BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use exr::prelude::{self as exrs, ReadChannels, ReadLayers, WritableImage};
+use image::{ImageReader, Limits};
+
+use crate::error::PanoError;
+use crate::plane::Plane;
+
+/// The largest panorama read, 32768×16384 (536 M pixels, 1.6 GB as 8-bit RGB). Real 360° cameras
+/// top out near 16384×8192 (11K–16K models), which decodes in about 0.4 GB.
+pub const MAX_WIDTH: u32 = 32768;
+pub const MAX_HEIGHT: u32 = 16384;
+
+/// The container format of a file, from its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Format {
+    Png,
+    Jpeg,
+    Exr,
+}
+
+impl Format {
+    pub(crate) fn of(path: &Path) -> Option<Format> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "png" => Some(Format::Png),
+            "jpg" | "jpeg" => Some(Format::Jpeg),
+            "exr" => Some(Format::Exr),
+            _ => None,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Format::Png => "PNG",
+            Format::Jpeg => "JPEG",
+            Format::Exr => "OpenEXR",
+        }
+    }
+}
+
+fn format_of(path: &Path) -> Result<Format, PanoError> {
+    Format::of(path).ok_or_else(|| PanoError::Invalid {
+        path: path.to_owned(),
+        reason: "unknown image type; expected .png, .jpg/.jpeg or .exr".into(),
+    })
+}
+
+fn decode_error(path: &Path, format: Format, reason: impl ToString) -> PanoError {
+    PanoError::Decode {
+        path: path.to_owned(),
+        format: format.name(),
+        reason: reason.to_string(),
+    }
+}
+
+fn check_limits(path: &Path, width: u32, height: u32) -> Result<(), PanoError> {
+    if width > MAX_WIDTH || height > MAX_HEIGHT {
+        return Err(PanoError::TooLarge {
+            path: path.to_owned(),
+            width,
+            height,
+            max_width: MAX_WIDTH,
+            max_height: MAX_HEIGHT,
+        });
+    }
+    Ok(())
+}
+
+/// A reader for a PNG or JPEG file; `decoding` sets the memory limits a full decode needs (a
+/// header-only read needs none, and must not be refused for the size it is about to report).
+fn open_reader(path: &Path, decoding: bool) -> Result<ImageReader<BufReader<fs::File>>, PanoError> {
+    let format = format_of(path)?;
+    let file = fs::File::open(path).map_err(|e| PanoError::io(path, e))?;
+    let mut reader = ImageReader::new(BufReader::new(file));
+    reader.set_format(match format {
+        Format::Png => image::ImageFormat::Png,
+        Format::Jpeg => image::ImageFormat::Jpeg,
+        Format::Exr => {
+            return Err(PanoError::Invalid {
+                path: path.to_owned(),
+                reason: "expected an 8-bit PNG or JPEG image, found an OpenEXR file".into(),
+            });
+        }
+    });
+    if !decoding {
+        reader.no_limits();
+        return Ok(reader);
+    }
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_WIDTH);
+    limits.max_image_height = Some(MAX_HEIGHT);
+    // RGBA16 at the largest size, plus headroom for the decoder.
+    limits.max_alloc = Some(u64::from(MAX_WIDTH) * u64::from(MAX_HEIGHT) * 8 + (64 << 20));
+    reader.limits(limits);
+    Ok(reader)
+}
+
+/// Width and height of a PNG, JPEG or EXR file, read from its header only.
+pub(crate) fn dimensions(path: &Path) -> Result<(u32, u32), PanoError> {
+    let format = format_of(path)?;
+    let (width, height) = if format == Format::Exr {
+        let meta =
+            exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_error(path, e))?;
+        let header = meta
+            .headers
+            .first()
+            .ok_or_else(|| decode_error(path, format, "no image layer"))?;
+        let size = header.layer_size;
+        (
+            u32::try_from(size.width()).unwrap_or(u32::MAX),
+            u32::try_from(size.height()).unwrap_or(u32::MAX),
+        )
+    } else {
+        open_reader(path, false)?
+            .into_dimensions()
+            .map_err(|e| image_error(path, format, e))?
+    };
+    check_limits(path, width, height)?;
+    Ok((width, height))
+}
+
+fn image_error(path: &Path, format: Format, e: image::ImageError) -> PanoError {
+    match e {
+        image::ImageError::IoError(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => {
+            PanoError::io(path, io)
+        }
+        other => decode_error(path, format, other),
+    }
+}
+
+fn exr_error(path: &Path, e: exr::error::Error) -> PanoError {
+    match e {
+        exr::error::Error::Io(io) if io.kind() == std::io::ErrorKind::NotFound => {
+            PanoError::io(path, io)
+        }
+        other => decode_error(path, Format::Exr, other),
+    }
+}
+
+fn decode(path: &Path) -> Result<image::DynamicImage, PanoError> {
+    let format = format_of(path)?;
+    dimensions(path)?;
+    open_reader(path, true)?
+        .decode()
+        .map_err(|e| image_error(path, format, e))
+}
+
+/// An 8-bit colour image (PNG or JPEG) as sRGB-encoded RGB; grey is expanded and alpha dropped.
+/// 16-bit images are reduced to 8 bits.
+pub(crate) fn read_rgb8(path: &Path) -> Result<Plane<[u8; 3]>, PanoError> {
+    let rgb = decode(path)?.into_rgb8();
+    let (w, h) = rgb.dimensions();
+    let data = rgb
+        .into_raw()
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    Plane::from_vec(w, h, data).ok_or_else(|| decode_error(path, Format::Png, "short pixel buffer"))
+}
+
+/// An 8-bit single-channel image (labels, masks). Anything else is refused: converting colour to
+/// grey would silently turn a colour-coded label image into wrong ids.
+pub(crate) fn read_gray8(path: &Path, what: &str) -> Result<Plane<u8>, PanoError> {
+    let img = decode(path)?;
+    let color = img.color();
+    let image::DynamicImage::ImageLuma8(gray) = img else {
+        return Err(PanoError::Invalid {
+            path: path.to_owned(),
+            reason: format!(
+                "expected an 8-bit single-channel (grey) image of {what}, found {color:?}"
+            ),
+        });
+    };
+    let (w, h) = gray.dimensions();
+    Plane::from_vec(w, h, gray.into_raw())
+        .ok_or_else(|| decode_error(path, Format::Png, "short pixel buffer"))
+}
+
+/// The channels `names` of the first layer of an EXR file, converted to f32, in the order asked.
+/// `alternatives` lists other accepted channel sets: the first set fully present is returned.
+pub(crate) fn read_exr_channels(
+    path: &Path,
+    alternatives: &[&[&str]],
+) -> Result<Vec<Plane<f32>>, PanoError> {
+    let image = exrs::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| exr_error(path, e))?;
+    let layer = &image.layer_data;
+    let (w, h) = (layer.size.width(), layer.size.height());
+    let (w32, h32) = (
+        u32::try_from(w).unwrap_or(u32::MAX),
+        u32::try_from(h).unwrap_or(u32::MAX),
+    );
+    check_limits(path, w32, h32)?;
+    let channels = &layer.channel_data.list;
+    let find = |name: &str| channels.iter().find(|c| c.name.to_string() == name);
+    for names in alternatives {
+        if names.iter().all(|n| find(n).is_some()) {
+            return names
+                .iter()
+                .map(|n| {
+                    let samples: Vec<f32> = find(n)
+                        .map(|c| c.sample_data.values_as_f32().collect())
+                        .unwrap_or_default();
+                    Plane::from_vec(w32, h32, samples)
+                        .ok_or_else(|| decode_error(path, Format::Exr, "short channel"))
+                })
+                .collect();
+        }
+    }
+    Err(PanoError::MissingChannels {
+        path: path.to_owned(),
+        expected: alternatives
+            .iter()
+            .map(|names| names.join(","))
+            .collect::<Vec<_>>()
+            .join(" or "),
+        found: channels
+            .iter()
+            .map(|c| c.name.to_string())
+            .collect::<Vec<_>>()
+            .join(","),
+    })
+}
+
+/// Writes through a temporary file in the destination's folder, then renames it into place.
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), PanoError> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = write(&tmp).and_then(|()| fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    if let Err(reason) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(PanoError::Encode {
+            path: path.to_owned(),
+            reason,
+        });
+    }
+    Ok(())
+}
+
+fn write_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    bytes: &[u8],
+    color: image::ExtendedColorType,
+) -> Result<(), PanoError> {
+    write_atomically(path, |tmp| {
+        let file = fs::File::create(tmp).map_err(|e| e.to_string())?;
+        let mut out = BufWriter::new(file);
+        let encoder = image::codecs::png::PngEncoder::new(&mut out);
+        image::ImageEncoder::write_image(encoder, bytes, width, height, color)
+            .map_err(|e| e.to_string())?;
+        out.flush().map_err(|e| e.to_string())
+    })
+}
+
+pub(crate) fn write_rgb8_png(path: &Path, plane: &Plane<[u8; 3]>) -> Result<(), PanoError> {
+    let bytes: Vec<u8> = plane.data().iter().flatten().copied().collect();
+    write_png(
+        path,
+        plane.width(),
+        plane.height(),
+        &bytes,
+        image::ExtendedColorType::Rgb8,
+    )
+}
+
+pub(crate) fn write_gray8_png(path: &Path, plane: &Plane<u8>) -> Result<(), PanoError> {
+    write_png(
+        path,
+        plane.width(),
+        plane.height(),
+        plane.data(),
+        image::ExtendedColorType::L8,
+    )
+}
+
+/// Writes float32 channels, each with its name, losslessly compressed (ZIP, 16 scan lines).
+pub(crate) fn write_exr(path: &Path, channels: &[(&str, &Plane<f32>)]) -> Result<(), PanoError> {
+    let Some((_, first)) = channels.first() else {
+        return Err(PanoError::Encode {
+            path: path.to_owned(),
+            reason: "no channels to write".into(),
+        });
+    };
+    let size = (first.width() as usize, first.height() as usize);
+    let list: exrs::SmallVec<[exrs::AnyChannel<exrs::FlatSamples>; 4]> = channels
+        .iter()
+        .map(|(name, plane)| {
+            exrs::AnyChannel::new(*name, exrs::FlatSamples::F32(plane.data().to_vec()))
+        })
+        .collect();
+    let layer = exrs::Layer::new(
+        size,
+        exrs::LayerAttributes::default(),
+        exrs::Encoding::SMALL_LOSSLESS,
+        exrs::AnyChannels::sort(list),
+    );
+    let image = exrs::Image::from_layer(layer);
+    write_atomically(path, |tmp| {
+        image.write().to_file(tmp).map_err(|e| e.to_string())
+    })
+}
+
+/// A 16-bit single-channel PNG (Structured3D's depth in millimetres).
+pub(crate) fn read_gray16(path: &Path, what: &str) -> Result<Plane<u16>, PanoError> {
+    let img = decode(path)?;
+    let color = img.color();
+    let image::DynamicImage::ImageLuma16(gray) = img else {
+        return Err(PanoError::Invalid {
+            path: path.to_owned(),
+            reason: format!(
+                "expected a 16-bit single-channel (grey) image of {what}, found {color:?}"
+            ),
+        });
+    };
+    let (w, h) = gray.dimensions();
+    Plane::from_vec(w, h, gray.into_raw())
+        .ok_or_else(|| decode_error(path, Format::Png, "short pixel buffer"))
+}
+
+/// An 8-bit PNG as stored indices: the palette indices of an indexed PNG, or the values of a grey
+/// one. Colour PNGs are returned as `Err(rgb)` so the caller can map colours back to ids.
+pub(crate) fn read_indices(path: &Path) -> Result<Result<Plane<u8>, Plane<[u8; 3]>>, PanoError> {
+    let file = fs::File::open(path).map_err(|e| PanoError::io(path, e))?;
+    let mut decoder = png::Decoder::new(BufReader::new(file));
+    decoder.set_transformations(png::Transformations::IDENTITY);
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| decode_error(path, Format::Png, e))?;
+    let (color, depth) = reader.output_color_type();
+    let (w, h) = (reader.info().width, reader.info().height);
+    check_limits(path, w, h)?;
+    if depth == png::BitDepth::Eight
+        && matches!(color, png::ColorType::Indexed | png::ColorType::Grayscale)
+    {
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| decode_error(path, Format::Png, "image too large"))?;
+        let mut buf = vec![0; size];
+        let info = reader
+            .next_frame(&mut buf)
+            .map_err(|e| decode_error(path, Format::Png, e))?;
+        let mut data = Vec::with_capacity(w as usize * h as usize);
+        for row in buf.chunks_exact(info.line_size).take(h as usize) {
+            data.extend_from_slice(&row[..w as usize]);
+        }
+        return Plane::from_vec(w, h, data)
+            .map(Ok)
+            .ok_or_else(|| decode_error(path, Format::Png, "short pixel buffer"));
+    }
+    if matches!(color, png::ColorType::Rgb | png::ColorType::Rgba) {
+        return read_rgb8(path).map(Err);
+    }
+    Err(PanoError::Invalid {
+        path: path.to_owned(),
+        reason: format!(
+            "expected an 8-bit indexed, grey or RGB PNG of label ids, found {color:?} at {depth:?}"
+        ),
+    })
+}

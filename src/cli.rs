@@ -1,0 +1,63 @@
+//! The command line: one clap subcommand per capability that works today.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::commands;
+
+#[derive(Debug, Parser)]
+#[command(name = "vispi", version, about = "Virtual staging of indoor 360° panoramas", long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Inspect a signal bundle
+    #[command(subcommand)]
+    Bundle(BundleCommand),
+    /// Convert a Structured3D room's panorama/ folder into a signal bundle in VISPI's frame
+    #[command(name = "import-s3d")]
+    ImportS3d(commands::import_s3d::Args),
+    /// Check the machine: ONNX Runtime library, where it was found, its version
+    Doctor,
+}
+
+#[derive(Debug, Subcommand)]
+enum BundleCommand {
+    /// Print what a bundle holds: size, files, unknown pixels, depth range, label histogram
+    Check {
+        /// The bundle folder
+        dir: PathBuf,
+        /// Print the report as JSON instead of a table
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+impl Cli {
+    pub fn run(&self) -> anyhow::Result<()> {
+        match &self.command {
+            Command::Bundle(BundleCommand::Check { dir, json }) => {
+                commands::bundle::check(dir, *json)
+            }
+            Command::ImportS3d(args) => commands::import_s3d::run(args),
+            Command::Doctor => commands::doctor::run(),
+        }
+    }
+}
+
+/// 2 when the error is the input's fault (missing, malformed or inconsistent files), else 1.
+pub fn exit_code(err: &anyhow::Error) -> u8 {
+    let bad_input = err.chain().any(|cause| {
+        cause
+            .downcast_ref::<pano::PanoError>()
+            .is_some_and(pano::PanoError::is_bad_input)
+            || cause
+                .downcast_ref::<inference::InferenceError>()
+                .is_some_and(inference::InferenceError::is_bad_input)
+    });
+    if bad_input { 2 } else { 1 }
+}

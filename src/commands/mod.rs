@@ -1,0 +1,6 @@
+//! One module per subcommand: each turns parsed arguments into calls on the capability crates
+//! and prints what the user asked for.
+
+pub mod bundle;
+pub mod doctor;
+pub mod import_s3d;

@@ -1,0 +1,24 @@
+//! `vispi`: virtual staging of indoor 360° panoramas. The binary parses the command line, runs
+//! one subcommand, prints the error chain when it fails and exits with 2 for bad input (a file
+//! that is missing, malformed or inconsistent) and 1 for anything else.
+
+mod cli;
+mod commands;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    match cli.run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::from(cli::exit_code(&err))
+        }
+    }
+}

@@ -63,7 +63,7 @@ pub struct NormalStats {
 
 #[derive(Clone, Debug, Serialize)]
 pub struct ColourStats {
-    pub file: &'static str,
+    pub file: String,
     /// Mean of the 8-bit sRGB values, per channel.
     pub mean_srgb: [f64; 3],
     /// Pixels with any channel at 255.
@@ -109,13 +109,13 @@ impl BundleReport {
         let size = bundle.size();
         let equirect = size.and_then(|(w, h)| Equirect::new(w, h));
         let mut colour = Vec::new();
-        for (file, plane) in [
-            (Signal::Rgb.file_name(), &bundle.rgb),
-            (Signal::Empty.file_name(), &bundle.empty),
-            (Signal::Albedo.file_name(), &bundle.albedo),
+        for (signal, plane) in [
+            (Signal::Rgb, &bundle.rgb),
+            (Signal::Empty, &bundle.empty),
+            (Signal::Albedo, &bundle.albedo),
         ] {
-            if let Some(plane) = plane {
-                colour.push(colour_stats(file, plane));
+            if let (Some(plane), Some(path)) = (plane, dir.find(signal)) {
+                colour.push(colour_stats(file_name(&path), plane));
             }
         }
         let (labels, clutter) = match equirect {
@@ -144,6 +144,12 @@ impl BundleReport {
             clutter_sphere_fraction: clutter,
         })
     }
+}
+
+fn file_name(path: &std::path::Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 pub fn depth_stats(depth_m: &Plane<f32>) -> DepthStats {
@@ -185,7 +191,7 @@ pub fn normal_stats(normal: &Plane<glam::Vec3>) -> NormalStats {
     stats
 }
 
-fn colour_stats(file: &'static str, plane: &Plane<[u8; 3]>) -> ColourStats {
+fn colour_stats(file: String, plane: &Plane<[u8; 3]>) -> ColourStats {
     let mut sum = [0u64; 3];
     let (mut saturated, mut black) = (0, 0);
     for p in plane.data() {

@@ -42,7 +42,7 @@ struct TempDir(PathBuf);
 
 impl TempDir {
     fn new(name: &str) -> TempDir {
-        let dir = std::env::TempDir::new().join(format!("vispi-cli-{name}-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("vispi-cli-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         TempDir(dir)
@@ -96,7 +96,7 @@ fn help_lists_exactly_the_working_subcommands() {
         .take_while(|l| !l.trim().is_empty())
         .filter_map(|l| l.split_whitespace().next())
         .collect();
-    assert_eq!(listed, ["bundle", "import-s3d", "synth", "doctor", "help"]);
+    assert_eq!(listed, ["synth", "import-s3d", "bundle", "fit-lights", "doctor", "help"]);
 }
 
 #[test]
@@ -149,7 +149,7 @@ fn truncated_and_corrupt_images_are_refused() {
         depth_m: Some(Plane::filled(64, 32, 2.0)),
         ..Bundle::default()
     };
-    bundle.save(&BundleDir::open(&dir).unwrap()).unwrap();
+    bundle.save(&BundleDir::open(&*dir).unwrap()).unwrap();
     let exr = std::fs::read(dir.join("depth.exr")).unwrap();
     std::fs::write(dir.join("depth.exr"), &exr[..exr.len() - 40]).unwrap();
     let run = vispi(&["bundle", "check", s(&dir)]);
@@ -167,7 +167,7 @@ fn an_exr_without_the_expected_channels_is_refused() {
         normal: Some(Plane::filled(64, 32, pano::glam::Vec3::Y)),
         ..Bundle::default()
     };
-    bundle.save(&BundleDir::open(&dir).unwrap()).unwrap();
+    bundle.save(&BundleDir::open(&*dir).unwrap()).unwrap();
     std::fs::rename(dir.join("normal.exr"), dir.join("depth.exr")).unwrap();
     let run = vispi(&["bundle", "check", s(&dir)]);
     assert_bad_input(&run, &["depth.exr", "channels [B,G,R]", "expected Y"]);
@@ -197,7 +197,7 @@ fn unknown_depth_is_counted_not_fatal() {
         depth_m: Some(depth),
         ..Bundle::default()
     }
-    .save(&BundleDir::open(&dir).unwrap())
+    .save(&BundleDir::open(&*dir).unwrap())
     .unwrap();
     let run = vispi(&["bundle", "check", s(&dir)]);
     assert_eq!(run.code, 0, "{}", run.stderr);

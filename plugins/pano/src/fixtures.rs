@@ -6,6 +6,7 @@
 use glam::{DVec3, Vec3};
 
 use crate::bundle::Bundle;
+use crate::colour::srgb8_from_linear_rgb as srgb8;
 use crate::equirect::Equirect;
 use crate::nyu40;
 use crate::plane::Plane;
@@ -209,20 +210,6 @@ impl BoxRoom {
             mask: Some(full.map(|hit| if hit.is_clutter { 255 } else { 0 })),
         }
     }
-}
-
-/// Linear [0, 1] → 8-bit sRGB (IEC 61966-2-1 transfer function), clamped.
-pub fn srgb8(linear: DVec3) -> [u8; 3] {
-    let encode = |c: f64| {
-        let c = c.clamp(0.0, 1.0);
-        let s = if c <= 0.003_130_8 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        };
-        (s * 255.0).round() as u8
-    };
-    [encode(linear.x), encode(linear.y), encode(linear.z)]
 }
 
 /// Writes `room` as a Structured3D `panorama/` folder (`full/`, `empty/`) at `width × width/2`:

@@ -21,11 +21,13 @@
 //! | [`sample`] | stratified, seedable, equal-solid-angle sampling of the sphere |
 //! | [`plane`] | [`Plane`], the row-major image container every signal uses |
 //! | [`bundle`] | reading, checking and atomically writing signal bundles |
+//! | [`colour`] | the sRGB transfer function |
 //! | [`report`] | what a bundle holds: sizes, unknown pixels, depth range, label histogram |
 //! | [`nyu40`] | the NYU40 semantic label set |
 //! | [`s3d`] | Structured3D panorama import |
 
 pub mod bundle;
+pub mod colour;
 pub mod equirect;
 mod error;
 #[cfg(any(test, feature = "fixtures"))]

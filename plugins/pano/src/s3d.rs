@@ -34,6 +34,7 @@ use std::path::{Path, PathBuf};
 use glam::{DVec3, Vec3};
 
 use crate::bundle::{Bundle, check_sizes};
+use crate::colour::linear_rgb_from_srgb8;
 use crate::equirect::Equirect;
 use crate::error::PanoError;
 use crate::image_io;
@@ -463,26 +464,12 @@ fn settle_frame(
     })
 }
 
-/// sRGB 8-bit → linear (IEC 61966-2-1).
-fn linear_from_srgb8(c: u8) -> f64 {
-    let c = f64::from(c) / 255.0;
-    if c <= 0.040_45 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 /// Below this linear albedo luminance the ratio image / albedo is mostly noise: unknown.
 const MIN_ALBEDO_LUMINANCE: f64 = 0.02;
 
 /// Grey linear shading: luminance of the rendering over luminance of its albedo (Rec. 709 weights).
 fn intrinsic_shading(rgb: &Plane<[u8; 3]>, albedo: &Plane<[u8; 3]>) -> Plane<Vec3> {
-    let luminance = |p: [u8; 3]| {
-        0.2126 * linear_from_srgb8(p[0])
-            + 0.7152 * linear_from_srgb8(p[1])
-            + 0.0722 * linear_from_srgb8(p[2])
-    };
+    let luminance = |p: [u8; 3]| linear_rgb_from_srgb8(p).dot(DVec3::new(0.2126, 0.7152, 0.0722));
     Plane::from_fn(rgb.width(), rgb.height(), |x, y| {
         let a = luminance(albedo.get(x, y));
         let s = if a >= MIN_ALBEDO_LUMINANCE {

@@ -1,0 +1,51 @@
+use std::path::PathBuf;
+
+use pano::PanoError;
+
+/// What can go wrong generating a synthetic data set. Each variant says what to change.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    #[error(
+        "bad size {text:?}: {reason}; expected HEIGHTxWIDTH with WIDTH = 2 × HEIGHT, e.g. 256x512"
+    )]
+    BadSize { text: String, reason: String },
+    #[error("{what} must be {expected}, got {found}")]
+    BadArgument {
+        what: &'static str,
+        expected: &'static str,
+        found: String,
+    },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot encode {what}: {reason}")]
+    Encode { what: &'static str, reason: String },
+    #[error("{path}: not a valid truth.ron: {reason}")]
+    BadTruth { path: PathBuf, reason: String },
+    #[error(transparent)]
+    Pano(#[from] PanoError),
+}
+
+impl SynthError {
+    /// Whether the error is the user's input (a size, a count, an output path that is a file)
+    /// rather than the machine's; command-line tools exit with 2 for these.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            SynthError::BadSize { .. }
+            | SynthError::BadArgument { .. }
+            | SynthError::BadTruth { .. } => true,
+            SynthError::Pano(e) => e.is_bad_input(),
+            SynthError::Io { .. } | SynthError::Encode { .. } => false,
+        }
+    }
+
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        SynthError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -2,80 +2,17 @@
 //! codes and the messages users read. Bad input must give exit code 2 and a message that names the
 //! file and says what was expected and what was found — never a panic.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+
+use std::path::Path;
+
+use common::{Scratch, assert_bad_input, vispi, vispi_env};
 
 use pano::fixtures::{BoxRoom, write_s3d};
 use pano::{Bundle, BundleDir, Plane};
 
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn vispi(args: &[&str]) -> Run {
-    vispi_env(args, &[])
-}
-
-fn vispi_env(args: &[&str], env: &[(&str, &str)]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_vispi"))
-        .args(args)
-        .envs(env.iter().copied())
-        .output()
-        .expect("the vispi binary runs");
-    let run = Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    };
-    assert!(
-        !run.stderr.contains("panicked"),
-        "vispi panicked: {}",
-        run.stderr
-    );
-    run
-}
-
-/// A scratch folder removed when the test ends, passed or failed.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = std::env::temp_dir().join(format!("vispi-cli-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-impl std::ops::Deref for TempDir {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-/// Asserts a bad-input failure: exit code 2 and every fragment in the message.
-fn assert_bad_input(run: &Run, fragments: &[&str]) {
-    assert_eq!(
-        run.code, 2,
-        "stdout: {}\nstderr: {}",
-        run.stdout, run.stderr
-    );
-    for f in fragments {
-        assert!(run.stderr.contains(f), "missing {f:?} in: {}", run.stderr);
-    }
 }
 
 fn save_rgb(dir: &Path, name: &str, w: u32, h: u32) {
@@ -101,7 +38,7 @@ fn help_lists_exactly_the_working_subcommands() {
 
 #[test]
 fn a_panorama_that_is_not_two_to_one_is_refused_with_its_size() {
-    let dir = TempDir::new("ratio");
+    let dir = Scratch::new("ratio");
     save_rgb(&dir, "rgb.png", 100, 60);
     let run = vispi(&["bundle", "check", s(&dir)]);
     assert_bad_input(&run, &["rgb.png", "100×60", "expected a 2:1", "120×60"]);
@@ -109,7 +46,7 @@ fn a_panorama_that_is_not_two_to_one_is_refused_with_its_size() {
 
 #[test]
 fn files_of_different_sizes_are_refused() {
-    let dir = TempDir::new("sizes");
+    let dir = Scratch::new("sizes");
     save_rgb(&dir, "rgb.png", 64, 32);
     image::GrayImage::new(32, 16)
         .save(dir.join("mask.png"))
@@ -123,7 +60,7 @@ fn files_of_different_sizes_are_refused() {
 
 #[test]
 fn truncated_and_corrupt_images_are_refused() {
-    let dir = TempDir::new("corrupt");
+    let dir = Scratch::new("corrupt");
     save_rgb(&dir, "rgb.png", 64, 32);
     let png = std::fs::read(dir.join("rgb.png")).unwrap();
     std::fs::write(dir.join("rgb.png"), &png[..png.len() / 2]).unwrap();
@@ -161,7 +98,7 @@ fn truncated_and_corrupt_images_are_refused() {
 
 #[test]
 fn an_exr_without_the_expected_channels_is_refused() {
-    let dir = TempDir::new("channels");
+    let dir = Scratch::new("channels");
     // normal.exr holds R,G,B; as depth.exr it lacks the Y channel.
     let bundle = Bundle {
         normal: Some(Plane::filled(64, 32, pano::glam::Vec3::Y)),
@@ -175,7 +112,7 @@ fn an_exr_without_the_expected_channels_is_refused() {
 
 #[test]
 fn unknown_depth_is_counted_not_fatal() {
-    let dir = TempDir::new("unknown");
+    let dir = Scratch::new("unknown");
     let mut depth = Plane::filled(64, 32, 2.5f32);
     for (i, v) in [
         f32::NAN,
@@ -221,7 +158,7 @@ fn unknown_depth_is_counted_not_fatal() {
 
 #[test]
 fn a_missing_bundle_or_a_file_instead_of_a_folder_is_refused() {
-    let dir = TempDir::new("notdir");
+    let dir = Scratch::new("notdir");
     let run = vispi(&["bundle", "check", s(&dir.join("nope"))]);
     assert_bad_input(&run, &["nope", "No such file"]);
     save_rgb(&dir, "rgb.png", 8, 4);
@@ -232,7 +169,7 @@ fn a_missing_bundle_or_a_file_instead_of_a_folder_is_refused() {
 /// A 16384×8192 panorama, the largest real 360° cameras make, is read at full size.
 #[test]
 fn a_16k_panorama_is_read() {
-    let dir = TempDir::new("16k");
+    let dir = Scratch::new("16k");
     let (w, h) = (16384u32, 8192u32);
     // Written row by row so the test itself stays small in memory.
     let file = std::fs::File::create(dir.join("rgb.png")).unwrap();
@@ -261,7 +198,7 @@ fn a_16k_panorama_is_read() {
 
 #[test]
 fn a_larger_than_32k_panorama_is_refused_from_its_header() {
-    let dir = TempDir::new("huge");
+    let dir = Scratch::new("huge");
     // Only the header matters: the size check happens before any pixel is decoded.
     let file = std::fs::File::create(dir.join("rgb.png")).unwrap();
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), 65536, 32768);
@@ -295,7 +232,7 @@ fn a_missing_onnx_runtime_is_explained() {
             ".ci/setup",
         ],
     );
-    let dir = TempDir::new("ort");
+    let dir = Scratch::new("ort");
     std::fs::write(dir.join("libonnxruntime.so"), b"not a library").unwrap();
     let fake = dir.join("libonnxruntime.so");
     let run = vispi_env(&["doctor"], &[("ORT_DYLIB_PATH", s(&fake))]);
@@ -304,7 +241,7 @@ fn a_missing_onnx_runtime_is_explained() {
 
 #[test]
 fn structured3d_import_end_to_end() {
-    let dir = TempDir::new("s3d");
+    let dir = Scratch::new("s3d");
     let panorama = dir.join("scene_00000/2D_rendering/1/panorama");
     let room = BoxRoom::default();
     write_s3d(&room, &panorama, 128, pano::s3d::NormalFrame::DOCUMENTED).unwrap();

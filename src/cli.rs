@@ -15,12 +15,17 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Inspect a signal bundle
-    #[command(subcommand)]
-    Bundle(BundleCommand),
+    /// Generate synthetic rooms with exact ground truth: N bundles and a train/val/test split
+    Synth(commands::synth::Args),
     /// Convert a Structured3D room's panorama/ folder into a signal bundle in VISPI's frame
     #[command(name = "import-s3d")]
     ImportS3d(commands::import_s3d::Args),
+    /// Inspect a signal bundle
+    #[command(subcommand)]
+    Bundle(BundleCommand),
+    /// Fit spherical-Gaussian lights to a bundle: lights.ron, approx.png/.exr, fit-report.json
+    #[command(name = "fit-lights")]
+    FitLights(commands::fit_lights::Args),
     /// Check the machine: ONNX Runtime library, where it was found, its version
     Doctor,
 }
@@ -45,6 +50,8 @@ impl Cli {
             }
             Command::ImportS3d(args) => commands::import_s3d::run(args),
             Command::Doctor => commands::doctor::run(),
+            Command::Synth(args) => commands::synth::run(args),
+            Command::FitLights(args) => commands::fit_lights::run(args),
         }
     }
 }
@@ -58,6 +65,12 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<inference::InferenceError>()
                 .is_some_and(inference::InferenceError::is_bad_input)
+            || cause
+                .downcast_ref::<synth::SynthError>()
+                .is_some_and(synth::SynthError::is_bad_input)
+            || cause
+                .downcast_ref::<lighting::LightingError>()
+                .is_some_and(lighting::LightingError::is_bad_input)
     });
     if bad_input { 2 } else { 1 }
 }

@@ -2,6 +2,8 @@
 //! codes and the messages users read. Bad input must give exit code 2 and a message that names the
 //! file and says what was expected and what was found — never a panic.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+
 mod common;
 
 use std::path::Path;
@@ -33,7 +35,17 @@ fn help_lists_exactly_the_working_subcommands() {
         .take_while(|l| !l.trim().is_empty())
         .filter_map(|l| l.split_whitespace().next())
         .collect();
-    assert_eq!(listed, ["synth", "import-s3d", "bundle", "fit-lights", "doctor", "help"]);
+    assert_eq!(
+        listed,
+        [
+            "synth",
+            "import-s3d",
+            "bundle",
+            "fit-lights",
+            "doctor",
+            "help"
+        ]
+    );
 }
 
 #[test]

@@ -1,12 +1,14 @@
 //! The project's own rules, checked like any other test: formatting, clippy with warnings as
 //! errors, and the layering rule that engine-free crates never pull in Bevy.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Capability crates that must build without the engine. Every crate under `plugins/` must be
 /// listed here or in `ENGINE_CRATES`, so a new crate is classified when it is added.
-const ENGINE_FREE: &[&str] = &["inference", "pano", "synth"];
+const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "synth"];
 const ENGINE_CRATES: &[&str] = &[];
 
 fn workspace() -> &'static Path {

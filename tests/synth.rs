@@ -133,7 +133,9 @@ fn bad_arguments_exit_2_with_a_message() {
 fn shipped_assets_are_what_the_documented_command_writes() {
     let scratch = Scratch::new("assets");
     let out = scratch.path("synth-128");
-    let run = vispi(&["synth", "-o", &out, "--count", "2", "--seed", "2", "--size", "128x256"]);
+    let run = vispi(&[
+        "synth", "-o", &out, "--count", "2", "--seed", "2", "--size", "128x256",
+    ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bundles/synth-128");
     assert!(

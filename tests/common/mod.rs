@@ -1,5 +1,6 @@
 //! What the end-to-end tests share: running the `vispi` binary and scratch folders.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
 #![allow(dead_code)] // each test binary uses its own subset
 
 use std::path::{Path, PathBuf};
@@ -29,13 +30,21 @@ pub fn vispi_env(args: &[&str], env: &[(&str, &str)]) -> Run {
         stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
         stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
     };
-    assert!(!run.stderr.contains("panicked"), "vispi panicked: {}", run.stderr);
+    assert!(
+        !run.stderr.contains("panicked"),
+        "vispi panicked: {}",
+        run.stderr
+    );
     run
 }
 
 /// Asserts a bad-input failure: exit code 2 and every fragment in the message.
 pub fn assert_bad_input(run: &Run, fragments: &[&str]) {
-    assert_eq!(run.code, 2, "stdout: {}\nstderr: {}", run.stdout, run.stderr);
+    assert_eq!(
+        run.code, 2,
+        "stdout: {}\nstderr: {}",
+        run.stdout, run.stderr
+    );
     for f in fragments {
         assert!(run.stderr.contains(f), "missing {f:?} in: {}", run.stderr);
     }

@@ -75,7 +75,9 @@ mod tests {
         assert!((srgb_from_linear(0.214_041) - 0.5).abs() < 1e-5);
         // The two branches meet: continuous at the knee.
         let knee = 0.003_130_8;
-        assert!((srgb_from_linear(knee) - (1.055 * f64::powf(knee, 1.0 / 2.4) - 0.055)).abs() < 1e-6);
+        assert!(
+            (srgb_from_linear(knee) - (1.055 * f64::powf(knee, 1.0 / 2.4) - 0.055)).abs() < 1e-6
+        );
         assert!((linear_from_srgb(srgb_from_linear(0.37)) - 0.37).abs() < 1e-12);
     }
 }

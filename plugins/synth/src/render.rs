@@ -1030,7 +1030,7 @@ mod tests {
 
     #[test]
     fn cosine_directions_are_unit_and_in_the_hemisphere() {
-        let n = Vec3A::new(0.3, -0.8, 0.52).normalize();
+        let n = Vec3A::new(0.3, -0.8, 0.52).normalize_or_zero();
         let mut mean_cos = 0.0;
         let count = 4096;
         for i in 0..count {

@@ -316,7 +316,7 @@ fn window_form_factor_matches_numerical_integration() {
     let numeric = |p: Vec3A, n: Vec3A, c: &[Vec3A; 4]| {
         let steps = 400;
         let (e1, e2) = (c[1] - c[0], c[3] - c[0]);
-        let normal = e1.cross(e2).normalize();
+        let normal = e1.cross(e2).normalize_or_zero();
         let area = e1.cross(e2).length();
         let mut sum = 0.0f64;
         for i in 0..steps {
@@ -347,7 +347,7 @@ fn window_form_factor_matches_numerical_integration() {
         (Vec3A::new(0.0, 0.6, -1.0), Vec3A::Y),
         (
             Vec3A::new(1.5, 0.2, -1.5),
-            Vec3A::new(-1.0, 0.0, -1.0).normalize(),
+            Vec3A::new(-1.0, 0.0, -1.0).normalize_or_zero(),
         ),
     ];
     for (p, n) in cases {
@@ -365,7 +365,7 @@ fn window_form_factor_matches_numerical_integration() {
 #[test]
 fn sunlight_enters_only_through_the_glass() {
     let mut room = box_room();
-    let to_sun = Vec3::new(0.0, 0.6, -0.8).normalize();
+    let to_sun = Vec3::new(0.0, 0.6, -0.8).normalize_or_zero();
     room.sun = Some(Sun {
         dir_to_sun: to_sun,
         irradiance: Vec3::splat(10.0),

@@ -163,6 +163,6 @@ proptest! {
         prop_assume!(d.length() > 1e-3);
         let (u, v) = uv_from_dir(d * scale);
         prop_assert!((0.0..1.0).contains(&u) && (0.0..=1.0).contains(&v));
-        prop_assert!(close(dir_from_uv(u, v), d.normalize(), 1e-9));
+        prop_assert!(close(dir_from_uv(u, v), d.normalize_or_zero(), 1e-9));
     }
 }

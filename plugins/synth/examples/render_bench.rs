@@ -3,7 +3,7 @@
 //! the noise left in the image next to the time it took.
 //!
 //! ```text
-//! cargo run --release -p synth --example bench
+//! cargo run --release -p synth --example render_bench
 //! ```
 //!
 //! Noise is the RMSE of the full room's tone-mapped colour (sRGB, 0–1) against a 64-sample

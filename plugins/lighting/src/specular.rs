@@ -1,0 +1,105 @@
+//! Specular reflection of an SG light off a GGX surface, with the NDF approximated by a warped SG.
+//!
+//! Following BakingLab's `SpecularTermSGWarp` (Pettineo; the facts are in DESIGN.md): the GGX
+//! normal distribution of roughness `m` (α = m) is approximated by an SG around the normal with
+//! sharpness `2/m²` and amplitude `1/(πm²)`; it is warped into the space of reflected directions
+//! (axis `reflect(−v, n)`, sharpness divided by `4·max(n·v, 0.1)`, the Jacobian of the half-vector
+//! transform bounded away from grazing views); its product integral with the light's lobe gives
+//! the NDF-weighted light, which is multiplied by the Smith visibility terms
+//! `V₁(x) = 1/(x + sqrt(m² + (1 − m²)x²))` at `n·l` and `n·v`, Schlick's Fresnel
+//! `F₀ + (1 − F₀)(1 − l·h)⁵` and the cosine `n·l`, all evaluated at the warped lobe's axis `l`.
+//!
+//! The bundle carries no roughness or specular colour, so the light fit uses the diffuse term only;
+//! this term is here for the renderer (and the later shader) to share one definition.
+//!
+//! Valid range: any light lobe, `m` clamped to [`ROUGHNESS_MIN`, 1], `F₀` to [0, 1]; zero-length
+//! normal or view give 0; the result is finite and ≥ 0.
+
+use glam::DVec3;
+
+use crate::sg::{Sg, product_integral};
+
+/// Roughness below which the SG NDF is too sharp for f64 products to mean anything.
+pub const ROUGHNESS_MIN: f64 = 1e-3;
+/// Lower bound of `n·v` in the warp (BakingLab `WarpDistributionSG`).
+const WARP_NDOTV_MIN: f64 = 0.1;
+
+fn smith_v1(m2: f64, n_dot_x: f64) -> f64 {
+    1.0 / (n_dot_x + (m2 + (1.0 - m2) * n_dot_x * n_dot_x).sqrt())
+}
+
+/// Specular radiance towards `view` (unit, from the surface to the eye) from the incident light
+/// lobe `light` on a surface of normal `normal`, roughness `m` and normal-incidence reflectance
+/// `f0`.
+pub fn specular(light: &Sg, normal: DVec3, view: DVec3, roughness: f64, f0: f64) -> f64 {
+    let (Some(n), Some(v)) = (normal.try_normalize(), view.try_normalize()) else {
+        return 0.0;
+    };
+    let m = if roughness.is_nan() {
+        1.0
+    } else {
+        roughness.clamp(ROUGHNESS_MIN, 1.0)
+    };
+    let f0 = if f0.is_nan() { 0.0 } else { f0.clamp(0.0, 1.0) };
+    let m2 = m * m;
+    let n_dot_v = n.dot(v);
+    let warp_axis = (2.0 * n_dot_v * n - v).normalize_or(n);
+    let warped = Sg {
+        amplitude: 1.0 / (std::f64::consts::PI * m2),
+        axis: warp_axis,
+        sharpness: 2.0 / m2 / (4.0 * n_dot_v.max(WARP_NDOTV_MIN)),
+    };
+    let mut out = product_integral(&warped, light);
+    let n_dot_l = n.dot(warp_axis).clamp(0.0, 1.0);
+    let n_dot_v = n_dot_v.clamp(0.0, 1.0);
+    out *= smith_v1(m2, n_dot_l) * smith_v1(m2, n_dot_v);
+    let h = (warp_axis + v).normalize_or(n);
+    let fresnel = f0 + (1.0 - f0) * (1.0 - warp_axis.dot(h).clamp(0.0, 1.0)).powi(5);
+    (out * fresnel * n_dot_l).max(0.0)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    #[test]
+    fn light_in_the_mirror_direction_beats_one_off_it() {
+        let n = DVec3::Y;
+        let v = DVec3::new(0.6, 0.8, 0.0);
+        let mirror = DVec3::new(-0.6, 0.8, 0.0);
+        let on = specular(&Sg::new(1.0, mirror, 50.0), n, v, 0.3, 0.04);
+        let off = specular(
+            &Sg::new(1.0, DVec3::new(0.6, 0.8, 0.0), 50.0),
+            n,
+            v,
+            0.3,
+            0.04,
+        );
+        assert!(on > 10.0 * off && on > 0.0, "{on} {off}");
+    }
+
+    #[test]
+    fn degenerate_inputs_give_zero_or_finite() {
+        let light = Sg::new(1.0, DVec3::Y, 10.0);
+        assert_eq!(specular(&light, DVec3::ZERO, DVec3::Y, 0.5, 0.04), 0.0);
+        assert_eq!(specular(&light, DVec3::Y, DVec3::ZERO, 0.5, 0.04), 0.0);
+        assert!(specular(&light, DVec3::Y, DVec3::Y, 0.0, 0.04).is_finite());
+        assert!(specular(&light, DVec3::Y, -DVec3::Y, f64::NAN, f64::NAN).is_finite());
+    }
+
+    proptest! {
+        #[test]
+        fn finite_and_non_negative(
+            lx in -1.0f64..1.0, ly in -1.0f64..1.0, lz in -1.0f64..1.0,
+            vx in -1.0f64..1.0, vy in -1.0f64..1.0, vz in -1.0f64..1.0,
+            log_s in -8.0f64..8.0, m in 0.0f64..1.5, f0 in 0.0f64..1.0,
+        ) {
+            let light = Sg::new(1.0, DVec3::new(lx, ly, lz), 10f64.powf(log_s));
+            let s = specular(&light, DVec3::Y, DVec3::new(vx, vy, vz), m, f0);
+            prop_assert!(s.is_finite() && s >= 0.0);
+        }
+    }
+}

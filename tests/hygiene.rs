@@ -9,7 +9,7 @@ use std::process::Command;
 /// Capability crates that must build without the engine. Every crate under `plugins/` must be
 /// listed here or in `ENGINE_CRATES`, so a new crate is classified when it is added.
 const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "synth"];
-const ENGINE_CRATES: &[&str] = &[];
+const ENGINE_CRATES: &[&str] = &["lighting_bevy"];
 
 fn workspace() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -29,13 +29,13 @@
 use std::time::Instant;
 
 use glam::DVec3;
+use pano::colour::{linear_from_srgb, linear_from_srgb8};
 use pano::{Bundle, Equirect, nyu40};
 use rayon::prelude::*;
 
 use crate::LightingError;
 use crate::model::{
-    Ambient, LightTerm, Lighting, SgLight, light_term, light_value, sh2_basis, srgb_decode,
-    srgb_encode, srgb8_decode,
+    Ambient, LightTerm, Lighting, SgLight, light_term, light_value, sh2_basis, srgb_encode,
 };
 use crate::solver::{self, LeastSquares, Settings};
 
@@ -170,7 +170,11 @@ fn is_emitter(label: u8) -> bool {
 }
 
 fn decode_rgb(c: [u8; 3]) -> DVec3 {
-    DVec3::new(srgb8_decode(c[0]), srgb8_decode(c[1]), srgb8_decode(c[2]))
+    DVec3::new(
+        linear_from_srgb8(c[0]),
+        linear_from_srgb8(c[1]),
+        linear_from_srgb8(c[2]),
+    )
 }
 
 impl FitData {
@@ -682,9 +686,9 @@ pub fn fit(data: &FitData, options: &FitOptions) -> FitResult {
         .iter()
         .map(|s| {
             let lin = DVec3::new(
-                srgb_decode(s.target.x),
-                srgb_decode(s.target.y),
-                srgb_decode(s.target.z),
+                linear_from_srgb(s.target.x),
+                linear_from_srgb(s.target.y),
+                linear_from_srgb(s.target.z),
             );
             lin / s.albedo.max(DVec3::splat(0.02))
         })

@@ -195,38 +195,5 @@ pub fn srgb_encode(linear: f64) -> (f64, f64) {
     }
 }
 
-/// Linear values of the 256 8-bit sRGB codes.
-fn decode_table() -> &'static [f64; 256] {
-    static TABLE: std::sync::OnceLock<[f64; 256]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_decode(i as f64 / 255.0)))
-}
-
-/// An 8-bit sRGB code → linear, by table (the same numbers as [`srgb_decode`]`(c/255)`).
-pub fn srgb8_decode(code: u8) -> f64 {
-    decode_table()[usize::from(code)]
-}
-
-/// Linear → the nearest 8-bit sRGB code, clamped, NaN → 0; the same code as rounding
-/// `255·srgb_encode(x)`, found by bisection over the linear values halfway between codes.
-pub fn srgb8_encode(linear: f64) -> u8 {
-    static EDGES: std::sync::OnceLock<[f64; 255]> = std::sync::OnceLock::new();
-    let edges =
-        EDGES.get_or_init(|| std::array::from_fn(|i| srgb_decode((i as f64 + 0.5) / 255.0)));
-    if linear.is_nan() {
-        return 0;
-    }
-    // Codes whose lower edge is at or below the value.
-    edges.partition_point(|&e| e <= linear) as u8
-}
-
-/// sRGB-encoded [0, 1] → linear.
-pub fn srgb_decode(encoded: f64) -> f64 {
-    if encoded <= 0.040_45 {
-        encoded / 12.92
-    } else {
-        ((encoded + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 #[cfg(test)]
 mod tests;

@@ -7,15 +7,17 @@
 //! images, over the whole panorama; pixels without geometry render black. Both are measured on
 //! the pixel grid with stride `⌈W / METRIC_WIDTH⌉`, so their cost does not grow with the image.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::DVec3;
-use pano::{Bundle, Equirect, nyu40};
+use pano::image_io::{self, Compression};
+use pano::{Bundle, Equirect, Plane, nyu40};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::LightingError;
-use crate::model::{Ambient, Lighting, SgLight, srgb_encode, srgb8_decode, srgb8_encode};
+use crate::model::{Ambient, Lighting, SgLight, srgb_encode};
+use pano::colour::{linear_from_srgb8, srgb8_from_linear};
 
 /// The widest grid the metrics are measured on.
 pub const METRIC_WIDTH: u32 = 256;
@@ -38,7 +40,11 @@ fn surface(bundle: &Bundle, eq: &Equirect, x: u32, y: u32) -> Option<(DVec3, DVe
         return None;
     }
     let a = bundle.albedo.as_ref()?.get(x, y);
-    let albedo = DVec3::new(srgb8_decode(a[0]), srgb8_decode(a[1]), srgb8_decode(a[2]));
+    let albedo = DVec3::new(
+        linear_from_srgb8(a[0]),
+        linear_from_srgb8(a[1]),
+        linear_from_srgb8(a[2]),
+    );
     Some((
         eq.dir_from_pixel_f64(x, y) * f64::from(depth),
         normal.as_dvec3().normalize_or_zero(),
@@ -66,7 +72,7 @@ pub fn render_linear(bundle: &Bundle, lighting: &Lighting) -> (u32, u32, Vec<[f3
 
 /// Linear → 8-bit sRGB, clamped; NaN becomes 0.
 pub fn srgb8(linear: f64) -> u8 {
-    srgb8_encode(linear)
+    srgb8_from_linear(linear)
 }
 
 /// SSIM of two equally sized luma images with 7×7 box windows (windows fully inside).
@@ -265,87 +271,39 @@ impl LightsFile {
     }
 }
 
-fn write_err(path: &Path, reason: impl ToString) -> LightingError {
+pub fn write_text(path: &Path, text: &str) -> Result<(), LightingError> {
+    Ok(image_io::write_text(path, text)?)
+}
+
+/// 8-bit sRGB PNG of linear RGB pixels, fast compression (a preview rewritten on every fit).
+pub fn write_png(path: &Path, w: u32, h: u32, linear: &[[f32; 3]]) -> Result<(), LightingError> {
+    let encoded: Vec<[u8; 3]> = linear
+        .par_iter()
+        .map(|p| p.map(|c| srgb8(f64::from(c))))
+        .collect();
+    let plane = Plane::from_vec(w, h, encoded).ok_or_else(|| size_mismatch(path))?;
+    Ok(image_io::write_rgb8_png(path, &plane, Compression::Fast)?)
+}
+
+/// Linear float32 `R,G,B` OpenEXR, fast compression.
+pub fn write_exr(path: &Path, w: u32, h: u32, linear: &[[f32; 3]]) -> Result<(), LightingError> {
+    let channel = |i: usize| {
+        Plane::from_vec(w, h, linear.iter().map(|p| p[i]).collect())
+            .ok_or_else(|| size_mismatch(path))
+    };
+    let (r, g, b) = (channel(0)?, channel(1)?, channel(2)?);
+    Ok(image_io::write_exr(
+        path,
+        &[("R", &r), ("G", &g), ("B", &b)],
+        Compression::Fast,
+    )?)
+}
+
+fn size_mismatch(path: &Path) -> LightingError {
     LightingError::Write {
         path: path.to_owned(),
-        reason: reason.to_string(),
+        reason: "image size and pixel count differ".into(),
     }
-}
-
-/// Writes through a temporary file beside `path`, then renames it into place.
-fn atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), LightingError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
-    if let Err(reason) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(write_err(path, reason));
-    }
-    Ok(())
-}
-
-pub fn write_text(path: &Path, text: &str) -> Result<(), LightingError> {
-    atomically(path, |tmp| {
-        std::fs::write(tmp, text).map_err(|e| e.to_string())
-    })
-}
-
-/// 8-bit sRGB PNG of linear RGB pixels.
-pub fn write_png(path: &Path, w: u32, h: u32, linear: &[[f32; 3]]) -> Result<(), LightingError> {
-    let bytes: Vec<u8> = linear
-        .par_iter()
-        .flat_map_iter(|p| p.map(|c| srgb8(f64::from(c))))
-        .collect();
-    atomically(path, |tmp| {
-        use image::ImageEncoder;
-        let file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
-        let mut out = std::io::BufWriter::new(file);
-        // A preview image: fast compression, not the smallest file.
-        let encoder = image::codecs::png::PngEncoder::new_with_quality(
-            &mut out,
-            image::codecs::png::CompressionType::Fast,
-            image::codecs::png::FilterType::Sub,
-        );
-        encoder
-            .write_image(&bytes, w, h, image::ExtendedColorType::Rgb8)
-            .map_err(|e| e.to_string())?;
-        std::io::Write::flush(&mut out).map_err(|e| e.to_string())
-    })
-}
-
-/// Linear float32 `R,G,B` OpenEXR.
-pub fn write_exr(path: &Path, w: u32, h: u32, linear: &[[f32; 3]]) -> Result<(), LightingError> {
-    if linear.len() != w as usize * h as usize {
-        return Err(write_err(path, "image size and pixel count differ"));
-    }
-    use exr::prelude as exrs;
-    use exr::prelude::WritableImage;
-    let channel = |i: usize, name: &str| {
-        exrs::AnyChannel::new(
-            name,
-            exrs::FlatSamples::F32(linear.iter().map(|p| p[i]).collect()),
-        )
-    };
-    let list: exrs::SmallVec<[exrs::AnyChannel<exrs::FlatSamples>; 4]> =
-        [channel(0, "R"), channel(1, "G"), channel(2, "B")]
-            .into_iter()
-            .collect();
-    let layer = exrs::Layer::new(
-        (w as usize, h as usize),
-        exrs::LayerAttributes::default(),
-        exrs::Encoding::FAST_LOSSLESS,
-        exrs::AnyChannels::sort(list),
-    );
-    let image = exrs::Image::from_layer(layer);
-    atomically(path, |tmp| {
-        image.write().to_file(tmp).map_err(|e| e.to_string())
-    })
 }
 
 #[cfg(test)]

@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 
 use crate::error::PanoError;
-use crate::image_io;
+use crate::image_io::{self, Compression};
 use crate::plane::Plane;
 
 /// One file of the bundle.
@@ -272,19 +272,19 @@ impl Bundle {
     pub fn save(&self, dir: &BundleDir) -> Result<(), PanoError> {
         self.check_consistent(dir)?;
         if let Some(p) = &self.rgb {
-            image_io::write_rgb8_png(&dir.path(Signal::Rgb), p)?;
+            image_io::write_rgb8_png(&dir.path(Signal::Rgb), p, Compression::Small)?;
         }
         if let Some(p) = &self.empty {
-            image_io::write_rgb8_png(&dir.path(Signal::Empty), p)?;
+            image_io::write_rgb8_png(&dir.path(Signal::Empty), p, Compression::Small)?;
         }
         if let Some(p) = &self.depth_m {
-            image_io::write_exr(&dir.path(Signal::Depth), &[("Y", p)])?;
+            image_io::write_exr(&dir.path(Signal::Depth), &[("Y", p)], Compression::Small)?;
         }
         if let Some(p) = &self.normal {
             write_vec3_exr(&dir.path(Signal::Normal), p, false)?;
         }
         if let Some(p) = &self.albedo {
-            image_io::write_rgb8_png(&dir.path(Signal::Albedo), p)?;
+            image_io::write_rgb8_png(&dir.path(Signal::Albedo), p, Compression::Small)?;
         }
         if let Some(p) = &self.shading {
             write_vec3_exr(&dir.path(Signal::Shading), p, true)?;
@@ -371,10 +371,10 @@ fn read_vec3_exr(path: &Path, alternatives: &[&[&str]]) -> Result<Plane<Vec3>, P
 fn write_vec3_exr(path: &Path, plane: &Plane<Vec3>, grey_if_equal: bool) -> Result<(), PanoError> {
     let r = plane.map(|v| v.x);
     if grey_if_equal && plane.data().iter().all(|v| v.x == v.y && v.y == v.z) {
-        image_io::write_exr(path, &[("Y", &r)])
+        image_io::write_exr(path, &[("Y", &r)], Compression::Small)
     } else {
         let (g, b) = (plane.map(|v| v.y), plane.map(|v| v.z));
-        image_io::write_exr(path, &[("R", &r), ("G", &g), ("B", &b)])
+        image_io::write_exr(path, &[("R", &r), ("G", &g), ("B", &b)], Compression::Small)
     }
 }
 

@@ -1,6 +1,8 @@
 //! The sRGB transfer function (IEC 61966-2-1), the one every crate uses to move between 8-bit
 //! images on disk and the linear values all lighting maths works in.
 
+use std::sync::OnceLock;
+
 use glam::DVec3;
 
 /// Linear → sRGB-encoded, both in [0, 1]; values outside are clamped first.
@@ -23,15 +25,24 @@ pub fn linear_from_srgb(encoded: f64) -> f64 {
     }
 }
 
-/// Linear → 8-bit sRGB, rounded to nearest; NaN gives 0.
+/// Linear → the nearest 8-bit sRGB code (the code of rounding `255·srgb_from_linear(x)`), clamped,
+/// NaN → 0. Found by bisection over the linear values halfway between codes: no `powf`.
 pub fn srgb8_from_linear(linear: f64) -> u8 {
-    let linear = if linear.is_nan() { 0.0 } else { linear };
-    (srgb_from_linear(linear) * 255.0).round() as u8
+    static EDGES: OnceLock<[f64; 255]> = OnceLock::new();
+    let edges =
+        EDGES.get_or_init(|| std::array::from_fn(|i| linear_from_srgb((i as f64 + 0.5) / 255.0)));
+    if linear.is_nan() {
+        return 0;
+    }
+    // The number of codes whose lower edge is at or below the value.
+    edges.partition_point(|&e| e <= linear) as u8
 }
 
-/// 8-bit sRGB → linear.
+/// 8-bit sRGB → linear, by table (exactly `linear_from_srgb(code / 255)`).
 pub fn linear_from_srgb8(code: u8) -> f64 {
-    linear_from_srgb(f64::from(code) / 255.0)
+    static TABLE: OnceLock<[f64; 256]> = OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|i| linear_from_srgb(i as f64 / 255.0)))
+        [usize::from(code)]
 }
 
 /// A linear RGB colour → 8-bit sRGB.
@@ -60,6 +71,20 @@ mod tests {
     fn every_code_round_trips() {
         for code in 0..=255u8 {
             assert_eq!(srgb8_from_linear(linear_from_srgb8(code)), code);
+            assert_eq!(
+                linear_from_srgb8(code),
+                linear_from_srgb(f64::from(code) / 255.0)
+            );
+        }
+    }
+
+    /// The bisection gives the code that rounding the formula gives, on a fine sweep.
+    #[test]
+    fn bisection_equals_rounding() {
+        for i in 0..=200_000 {
+            let x = f64::from(i) / 200_000.0;
+            let rounded = (srgb_from_linear(x) * 255.0).round() as u8;
+            assert_eq!(srgb8_from_linear(x), rounded, "at {x}");
         }
     }
 

@@ -1,6 +1,7 @@
 //! Decoding and encoding single image files into [`Plane`]s, with errors that name the file.
 //! Writes are atomic: a file is written beside its destination under a temporary name and renamed
-//! over it, so a failed or interrupted write never leaves a half-written signal behind.
+//! over it, so a failed or interrupted write never leaves a half-written signal behind. The
+//! writers are public so that every crate saves its outputs the same way.
 
 use std::fs;
 use std::io::{BufReader, BufWriter, Write};
@@ -235,8 +236,18 @@ pub(crate) fn read_exr_channels(
     })
 }
 
+/// How hard the writers compress. Bundles use `Small` (their bytes are part of what `synth`
+/// promises); previews written on every run use `Fast`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compression {
+    /// PNG default deflate; EXR ZIP over 16 scan lines.
+    Small,
+    /// PNG fast deflate with the Sub filter; EXR run-length tiles.
+    Fast,
+}
+
 /// Writes through a temporary file in the destination's folder, then renames it into place.
-pub(crate) fn write_atomically(
+pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), PanoError> {
@@ -260,52 +271,84 @@ pub(crate) fn write_atomically(
     Ok(())
 }
 
+/// Writes `text` atomically.
+pub fn write_text(path: &Path, text: &str) -> Result<(), PanoError> {
+    write_atomically(path, |tmp| fs::write(tmp, text).map_err(|e| e.to_string()))
+}
+
 fn write_png(
     path: &Path,
     width: u32,
     height: u32,
     bytes: &[u8],
     color: image::ExtendedColorType,
+    compression: Compression,
 ) -> Result<(), PanoError> {
     write_atomically(path, |tmp| {
         let file = fs::File::create(tmp).map_err(|e| e.to_string())?;
         let mut out = BufWriter::new(file);
-        let encoder = image::codecs::png::PngEncoder::new(&mut out);
+        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+        let encoder = match compression {
+            Compression::Small => PngEncoder::new(&mut out),
+            Compression::Fast => {
+                PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Sub)
+            }
+        };
         image::ImageEncoder::write_image(encoder, bytes, width, height, color)
             .map_err(|e| e.to_string())?;
         out.flush().map_err(|e| e.to_string())
     })
 }
 
-pub(crate) fn write_rgb8_png(path: &Path, plane: &Plane<[u8; 3]>) -> Result<(), PanoError> {
+/// An 8-bit sRGB colour PNG.
+pub fn write_rgb8_png(
+    path: &Path,
+    plane: &Plane<[u8; 3]>,
+    compression: Compression,
+) -> Result<(), PanoError> {
     let bytes: Vec<u8> = plane.data().iter().flatten().copied().collect();
+    let (w, h) = plane.size();
     write_png(
         path,
-        plane.width(),
-        plane.height(),
+        w,
+        h,
         &bytes,
         image::ExtendedColorType::Rgb8,
+        compression,
     )
 }
 
-pub(crate) fn write_gray8_png(path: &Path, plane: &Plane<u8>) -> Result<(), PanoError> {
+/// An 8-bit grey PNG (labels, masks).
+pub fn write_gray8_png(path: &Path, plane: &Plane<u8>) -> Result<(), PanoError> {
+    let (w, h) = plane.size();
     write_png(
         path,
-        plane.width(),
-        plane.height(),
+        w,
+        h,
         plane.data(),
         image::ExtendedColorType::L8,
+        Compression::Small,
     )
 }
 
-/// Writes float32 channels, each with its name, losslessly compressed (ZIP, 16 scan lines).
-pub(crate) fn write_exr(path: &Path, channels: &[(&str, &Plane<f32>)]) -> Result<(), PanoError> {
+/// Writes float32 channels of one size, each with its name, losslessly compressed.
+pub fn write_exr(
+    path: &Path,
+    channels: &[(&str, &Plane<f32>)],
+    compression: Compression,
+) -> Result<(), PanoError> {
     let Some((_, first)) = channels.first() else {
         return Err(PanoError::Encode {
             path: path.to_owned(),
             reason: "no channels to write".into(),
         });
     };
+    if let Some((name, _)) = channels.iter().find(|(_, p)| p.size() != first.size()) {
+        return Err(PanoError::Encode {
+            path: path.to_owned(),
+            reason: format!("channel {name} differs in size from the first"),
+        });
+    }
     let size = (first.width() as usize, first.height() as usize);
     let list: exrs::SmallVec<[exrs::AnyChannel<exrs::FlatSamples>; 4]> = channels
         .iter()
@@ -316,7 +359,10 @@ pub(crate) fn write_exr(path: &Path, channels: &[(&str, &Plane<f32>)]) -> Result
     let layer = exrs::Layer::new(
         size,
         exrs::LayerAttributes::default(),
-        exrs::Encoding::SMALL_LOSSLESS,
+        match compression {
+            Compression::Small => exrs::Encoding::SMALL_LOSSLESS,
+            Compression::Fast => exrs::Encoding::FAST_LOSSLESS,
+        },
         exrs::AnyChannels::sort(list),
     );
     let image = exrs::Image::from_layer(layer);

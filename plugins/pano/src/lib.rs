@@ -19,6 +19,7 @@
 //! |---|---|
 //! | [`equirect`] | pixel ↔ direction ↔ world point, bilinear sampling, solid angle |
 //! | [`sample`] | stratified, seedable, equal-solid-angle sampling of the sphere |
+//! | [`image_io`] | single image files: decoding with checks, atomic PNG/EXR/text writers |
 //! | [`plane`] | [`Plane`], the row-major image container every signal uses |
 //! | [`bundle`] | reading, checking and atomically writing signal bundles |
 //! | [`colour`] | the sRGB transfer function |
@@ -32,7 +33,7 @@ pub mod equirect;
 mod error;
 #[cfg(any(test, feature = "fixtures"))]
 pub mod fixtures;
-mod image_io;
+pub mod image_io;
 pub mod nyu40;
 pub mod plane;
 pub mod report;

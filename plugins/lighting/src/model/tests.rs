@@ -3,6 +3,7 @@
 use proptest::prelude::*;
 
 use super::*;
+use pano::colour::{linear_from_srgb, linear_from_srgb8, srgb8_from_linear};
 
 fn fd_check(position: DVec3, emission: DVec3, decay: f64, point: DVec3, normal: DVec3) {
     let t = light_term(position, emission, decay, point, normal);
@@ -94,7 +95,7 @@ fn spot_light_emits_along_its_axis() {
 fn srgb_round_trip_and_derivative() {
     for v in [0.0, 0.001, 0.003_130_8, 0.01, 0.2, 0.5, 1.0] {
         let (e, de) = srgb_encode(v);
-        assert!((srgb_decode(e) - v).abs() < 1e-9, "{v}");
+        assert!((linear_from_srgb(e) - v).abs() < 1e-9, "{v}");
         let h = 1e-8;
         let fd = (srgb_encode(v + h).0 - srgb_encode(v - h).0) / (2.0 * h);
         if v != 0.003_130_8 {
@@ -107,19 +108,22 @@ fn srgb_round_trip_and_derivative() {
 #[test]
 fn srgb8_tables_agree_with_the_functions() {
     for code in 0..=255u8 {
-        assert_eq!(srgb8_decode(code), srgb_decode(f64::from(code) / 255.0));
-        let lin = srgb8_decode(code);
-        assert_eq!(srgb8_encode(lin), code);
+        assert_eq!(
+            linear_from_srgb8(code),
+            linear_from_srgb(f64::from(code) / 255.0)
+        );
+        let lin = linear_from_srgb8(code);
+        assert_eq!(srgb8_from_linear(lin), code);
     }
     for i in 0..10_000 {
         let v = i as f64 / 9_999.0;
         let direct = (srgb_encode(v).0 * 255.0).round() as u8;
-        let fast = srgb8_encode(v);
+        let fast = srgb8_from_linear(v);
         assert!(direct.abs_diff(fast) <= 1, "{v}: {direct} vs {fast}");
     }
-    assert_eq!(srgb8_encode(-1.0), 0);
-    assert_eq!(srgb8_encode(5.0), 255);
-    assert_eq!(srgb8_encode(f64::NAN), 0);
+    assert_eq!(srgb8_from_linear(-1.0), 0);
+    assert_eq!(srgb8_from_linear(5.0), 255);
+    assert_eq!(srgb8_from_linear(f64::NAN), 0);
 }
 
 #[test]

@@ -81,54 +81,47 @@ impl FloorPlan {
         true
     }
 
-    /// The walls: maximal runs of cell boundary with the inside on one side only.
+    /// The walls: maximal runs of cell boundary with the inside on one side only. Walls of
+    /// constant x (normal ±X) lie on column boundaries, walls of constant z on row boundaries.
     pub fn walls(&self) -> Vec<Wall> {
         let mut walls = Vec::new();
-        // Walls of constant x (normal along ±X): boundary between columns i-1 and i.
-        for i in 0..=self.cols() {
-            for inward in [1.0f32, -1.0] {
-                let mut run: Option<(f32, f32)> = None;
-                for j in 0..=self.rows() {
-                    let is_wall = j < self.rows() && {
-                        let (a, b) = (
-                            self.cell_inside(i as isize - 1, j as isize),
-                            self.cell_inside(i as isize, j as isize),
-                        );
-                        // inward +X: inside is the cell at larger x.
-                        if inward > 0.0 { b && !a } else { a && !b }
-                    };
-                    run = match (run, is_wall) {
-                        (None, true) => Some((self.zs[j], self.zs[j + 1])),
-                        (Some((lo, _)), true) => Some((lo, self.zs[j + 1])),
-                        (Some((lo, hi)), false) => {
-                            walls.push(Wall::new(Axis::X, self.xs[i], lo, hi, inward));
-                            None
-                        }
-                        (None, false) => None,
-                    };
+        for axis in [Axis::X, Axis::Z] {
+            let (lines, along) = match axis {
+                Axis::X => (&self.xs, &self.zs),
+                Axis::Z => (&self.zs, &self.xs),
+            };
+            // Whether the cell at position `k` along boundary `line`, on its larger-coordinate
+            // side (`after`) or its smaller one, is inside.
+            let cell = |line: usize, k: usize, after: bool| {
+                let l = line as isize - isize::from(!after);
+                match axis {
+                    Axis::X => self.cell_inside(l, k as isize),
+                    Axis::Z => self.cell_inside(k as isize, l),
                 }
-            }
-        }
-        for j in 0..=self.rows() {
-            for inward in [1.0f32, -1.0] {
-                let mut run: Option<(f32, f32)> = None;
-                for i in 0..=self.cols() {
-                    let is_wall = i < self.cols() && {
-                        let (a, b) = (
-                            self.cell_inside(i as isize, j as isize - 1),
-                            self.cell_inside(i as isize, j as isize),
-                        );
-                        if inward > 0.0 { b && !a } else { a && !b }
-                    };
-                    run = match (run, is_wall) {
-                        (None, true) => Some((self.xs[i], self.xs[i + 1])),
-                        (Some((lo, _)), true) => Some((lo, self.xs[i + 1])),
-                        (Some((lo, hi)), false) => {
-                            walls.push(Wall::new(Axis::Z, self.zs[j], lo, hi, inward));
-                            None
-                        }
-                        (None, false) => None,
-                    };
+            };
+            for (line, &at) in lines.iter().enumerate() {
+                for inward in [1.0f32, -1.0] {
+                    let mut run: Option<(f32, f32)> = None;
+                    for k in 0..along.len() {
+                        // Inward +1: the inside is the cell on the larger-coordinate side.
+                        let is_wall = k + 1 < along.len() && {
+                            let (before, after) = (cell(line, k, false), cell(line, k, true));
+                            if inward > 0.0 {
+                                after && !before
+                            } else {
+                                before && !after
+                            }
+                        };
+                        run = match (run, is_wall) {
+                            (None, true) => Some((along[k], along[k + 1])),
+                            (Some((lo, _)), true) => Some((lo, along[k + 1])),
+                            (Some((lo, hi)), false) => {
+                                walls.push(Wall::new(axis, at, lo, hi, inward));
+                                None
+                            }
+                            (None, false) => None,
+                        };
+                    }
                 }
             }
         }

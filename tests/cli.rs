@@ -173,6 +173,12 @@ fn a_missing_bundle_or_a_file_instead_of_a_folder_is_refused() {
     let dir = Scratch::new("notdir");
     let run = vispi(&["bundle", "check", s(&dir.join("nope"))]);
     assert_bad_input(&run, &["nope", "No such file"]);
+    assert_eq!(
+        run.stderr.matches("No such file").count(),
+        1,
+        "said once: {}",
+        run.stderr
+    );
     save_rgb(&dir, "rgb.png", 8, 4);
     let run = vispi(&["bundle", "check", s(&dir.join("rgb.png"))]);
     assert_bad_input(&run, &["rgb.png is not a directory"]);

@@ -5,11 +5,11 @@ use std::path::PathBuf;
 /// user what to fix.
 #[derive(Debug, thiserror::Error)]
 pub enum PanoError {
-    #[error("{path}: {source}")]
+    /// The I/O error is part of the message, not a separate cause, so it is printed once.
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path} is not a directory; expected a signal bundle folder")]
     NotADirectory { path: PathBuf },
@@ -76,15 +76,15 @@ impl PanoError {
     /// with code 2 for the former.
     pub fn is_bad_input(&self) -> bool {
         !matches!(self, PanoError::Encode { .. })
-            && !matches!(self, PanoError::Io { source, .. }
-                if source.kind() != std::io::ErrorKind::NotFound
-                    && source.kind() != std::io::ErrorKind::InvalidData)
+            && !matches!(self, PanoError::Io { error, .. }
+                if error.kind() != std::io::ErrorKind::NotFound
+                    && error.kind() != std::io::ErrorKind::InvalidData)
     }
 
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         PanoError::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
 }

@@ -53,20 +53,36 @@ fn every_plugin_crate_is_classified() {
     assert_eq!(found, listed, "classify new crates in tests/hygiene.rs");
 }
 
+/// The crates a package depends on at run time, one name per line.
+fn normal_dependencies(krate: &str) -> String {
+    let (ok, tree) = run(cargo().args(["tree", "-e", "normal", "--prefix", "none", "-p", krate]));
+    assert!(ok, "cargo tree -p {krate} failed: {tree}");
+    assert!(tree.lines().any(|l| l.starts_with(krate)), "{tree}");
+    tree
+}
+
+fn engine_lines(tree: &str) -> Vec<&str> {
+    tree.lines()
+        .filter(|l| l.starts_with("bevy") || l.starts_with("wgpu"))
+        .collect()
+}
+
 #[test]
 fn engine_free_crates_do_not_depend_on_bevy() {
     for krate in ENGINE_FREE {
-        let (ok, tree) =
-            run(cargo().args(["tree", "-e", "normal", "--prefix", "none", "-p", krate]));
-        assert!(ok, "cargo tree -p {krate} failed: {tree}");
-        assert!(tree.lines().any(|l| l.starts_with(krate)), "{tree}");
-        let engine: Vec<&str> = tree
-            .lines()
-            .filter(|l| l.starts_with("bevy") || l.starts_with("wgpu"))
-            .collect();
+        let tree = normal_dependencies(krate);
+        let engine = engine_lines(&tree);
         assert!(
             engine.is_empty(),
             "{krate} depends on the engine: {engine:?}"
+        );
+    }
+    // The same check sees the engine where it is: it would not pass by seeing nothing.
+    for krate in ENGINE_CRATES {
+        let tree = normal_dependencies(krate);
+        assert!(
+            !engine_lines(&tree).is_empty(),
+            "{krate} should list bevy:\n{tree}"
         );
     }
 }

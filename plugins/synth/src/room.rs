@@ -626,46 +626,16 @@ impl Room {
             .is_some_and(|t| !self.objects_block(ray, t, clutter))
     }
 
-    /// The mean diffuse reflectance of the material at a hit (see [`Material::mean_albedo`]);
-    /// `None` for window glass, which reflects nothing.
-    pub fn mean_reflectance(&self, hit: &Hit) -> Option<Vec3A> {
-        let material = match hit.surface {
-            Surface::Floor => &self.floor_material,
-            Surface::Ceiling => &self.ceiling_material,
-            Surface::Wall { opening: None, .. } => &self.wall_material,
-            Surface::Wall {
-                wall,
-                opening: Some(k),
-            } => {
-                let o = &self.openings[k as usize];
-                let s = self.walls[wall as usize].along(hit.point);
-                if o.kind == OpeningKind::Window && o.is_glass(s, hit.point.y) {
-                    return None;
-                }
-                &o.material
-            }
-            Surface::Part { object, part } => {
-                &self.objects[object as usize].parts[part as usize].material
-            }
-        };
-        Some(Vec3A::from(material.mean_albedo()))
-    }
-
-    /// The optics at a hit.
-    pub fn optics(&self, hit: &Hit) -> SurfaceOptics {
-        let plain = |m: &Material| {
-            let a = m.albedo(hit.point, hit.normal);
-            SurfaceOptics {
-                reflectance: a,
-                albedo: a,
-                emission: Vec3A::ZERO,
-                is_glass: false,
-            }
+    /// What a hit shows: window glass, or a material with its own emission (lamp parts glow).
+    fn seen(&self, hit: &Hit) -> Seen<'_> {
+        let matte = |material| Seen::Matte {
+            material,
+            emission: Vec3A::ZERO,
         };
         match hit.surface {
-            Surface::Floor => plain(&self.floor_material),
-            Surface::Ceiling => plain(&self.ceiling_material),
-            Surface::Wall { opening: None, .. } => plain(&self.wall_material),
+            Surface::Floor => matte(&self.floor_material),
+            Surface::Ceiling => matte(&self.ceiling_material),
+            Surface::Wall { opening: None, .. } => matte(&self.wall_material),
             Surface::Wall {
                 wall,
                 opening: Some(k),
@@ -673,24 +643,59 @@ impl Room {
                 let o = &self.openings[k as usize];
                 let s = self.walls[wall as usize].along(hit.point);
                 if o.kind == OpeningKind::Window && o.is_glass(s, hit.point.y) {
-                    SurfaceOptics {
-                        reflectance: Vec3A::ZERO,
-                        albedo: GLASS_ALBEDO,
-                        emission: Vec3A::from(o.radiance),
-                        is_glass: true,
-                    }
+                    Seen::Glass(o)
                 } else {
-                    plain(&o.material)
+                    matte(&o.material)
                 }
             }
             Surface::Part { object, part } => {
                 let p = &self.objects[object as usize].parts[part as usize];
-                let mut optics = plain(&p.material);
-                optics.emission = Vec3A::from(p.emission);
-                optics
+                Seen::Matte {
+                    material: &p.material,
+                    emission: Vec3A::from(p.emission),
+                }
             }
         }
     }
+
+    /// The mean diffuse reflectance of the material at a hit (see [`Material::mean_albedo`]);
+    /// `None` for window glass, which reflects nothing.
+    pub fn mean_reflectance(&self, hit: &Hit) -> Option<Vec3A> {
+        match self.seen(hit) {
+            Seen::Glass(_) => None,
+            Seen::Matte { material, .. } => Some(Vec3A::from(material.mean_albedo())),
+        }
+    }
+
+    /// The optics at a hit.
+    pub fn optics(&self, hit: &Hit) -> SurfaceOptics {
+        match self.seen(hit) {
+            Seen::Glass(o) => SurfaceOptics {
+                reflectance: Vec3A::ZERO,
+                albedo: GLASS_ALBEDO,
+                emission: Vec3A::from(o.radiance),
+                is_glass: true,
+            },
+            Seen::Matte { material, emission } => {
+                let a = material.albedo(hit.point, hit.normal);
+                SurfaceOptics {
+                    reflectance: a,
+                    albedo: a,
+                    emission,
+                    is_glass: false,
+                }
+            }
+        }
+    }
+}
+
+/// See [`Room::seen`].
+enum Seen<'a> {
+    Glass(&'a Opening),
+    Matte {
+        material: &'a Material,
+        emission: Vec3A,
+    },
 }
 
 #[cfg(test)]

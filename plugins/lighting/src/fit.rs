@@ -29,7 +29,7 @@
 use std::time::Instant;
 
 use glam::DVec3;
-use pano::colour::{linear_from_srgb, linear_from_srgb8};
+use pano::colour::{linear_from_srgb, linear_rgb_from_srgb8};
 use pano::{Bundle, Equirect, nyu40};
 use rayon::prelude::*;
 
@@ -169,14 +169,6 @@ fn is_emitter(label: u8) -> bool {
     label == nyu40::WINDOW || label == nyu40::LAMP
 }
 
-fn decode_rgb(c: [u8; 3]) -> DVec3 {
-    DVec3::new(
-        linear_from_srgb8(c[0]),
-        linear_from_srgb8(c[1]),
-        linear_from_srgb8(c[2]),
-    )
-}
-
 impl FitData {
     /// Samples and candidates of a bundle that holds `empty`, `depth_m`, `normal` and `albedo`
     /// (`semantic` is used when present).
@@ -222,7 +214,7 @@ impl FitData {
             kept.push(Sample {
                 point,
                 normal,
-                albedo: decode_rgb(albedo.get(x, y)),
+                albedo: linear_rgb_from_srgb8(albedo.get(x, y)),
                 target: DVec3::new(
                     f64::from(target[0]),
                     f64::from(target[1]),

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::LightingError;
 use crate::model::{Ambient, Lighting, SgLight, srgb_encode};
-use pano::colour::{linear_from_srgb8, srgb8_from_linear};
+use pano::colour::{linear_rgb_from_srgb8, srgb8_from_linear};
 
 /// The widest grid the metrics are measured on.
 pub const METRIC_WIDTH: u32 = 256;
@@ -39,12 +39,7 @@ fn surface(bundle: &Bundle, eq: &Equirect, x: u32, y: u32) -> Option<(DVec3, DVe
     if !pano::bundle::depth_is_known(depth) || !pano::bundle::normal_is_known(normal) {
         return None;
     }
-    let a = bundle.albedo.as_ref()?.get(x, y);
-    let albedo = DVec3::new(
-        linear_from_srgb8(a[0]),
-        linear_from_srgb8(a[1]),
-        linear_from_srgb8(a[2]),
-    );
+    let albedo = linear_rgb_from_srgb8(bundle.albedo.as_ref()?.get(x, y));
     Some((
         eq.dir_from_pixel_f64(x, y) * f64::from(depth),
         normal.as_dvec3().normalize_or_zero(),

@@ -26,6 +26,9 @@ enum Command {
     /// Fit spherical-Gaussian lights to a bundle: lights.ron, approx.png/.exr, fit-report.json
     #[command(name = "fit-lights")]
     FitLights(commands::fit_lights::Args),
+    /// Rebuild the emptied room: room.glb (textured mesh), layout.ron (floor, ceiling, walls,
+    /// openings), room-report.json
+    Room(commands::room::Args),
     /// Check the machine: ONNX Runtime library, where it was found, its version
     Doctor,
 }
@@ -52,6 +55,7 @@ impl Cli {
             Command::Doctor => commands::doctor::run(),
             Command::Synth(args) => commands::synth::run(args),
             Command::FitLights(args) => commands::fit_lights::run(args),
+            Command::Room(args) => commands::room::run(args),
         }
     }
 }
@@ -71,6 +75,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<lighting::LightingError>()
                 .is_some_and(lighting::LightingError::is_bad_input)
+            || cause
+                .downcast_ref::<room::RoomError>()
+                .is_some_and(room::RoomError::is_bad_input)
     });
     if bad_input { 2 } else { 1 }
 }

@@ -8,8 +8,8 @@ use std::process::Command;
 
 /// Capability crates that must build without the engine. Every crate under `plugins/` must be
 /// listed here or in `ENGINE_CRATES`, so a new crate is classified when it is added.
-const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "synth"];
-const ENGINE_CRATES: &[&str] = &["lighting_bevy"];
+const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "room", "synth"];
+const ENGINE_CRATES: &[&str] = &["lighting_bevy", "pano_bevy", "room_bevy"];
 
 fn workspace() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

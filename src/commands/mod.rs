@@ -5,4 +5,5 @@ pub mod bundle;
 pub mod doctor;
 pub mod fit_lights;
 pub mod import_s3d;
+pub mod room;
 pub mod synth;

@@ -1,0 +1,220 @@
+//! # pano_bevy: signal bundles inside a Bevy app
+//!
+//! [`BundlePlugin`] loads a signal bundle from disk off the frame. Something asks by writing an
+//! [`OpenBundle`] message with the folder and the signals it wants; the plugin reads them on
+//! Bevy's `AsyncComputeTaskPool`, polls once per frame without waiting, and writes
+//! [`SignalsReady`] with the bundle, or [`BundleFailed`] with the error (a missing file, a
+//! corrupt image: nothing else changes).
+//!
+//! [`SignalsReady`] is the message every consumer of signals listens to, whoever produced them:
+//! this plugin for a bundle on disk, the inference plugin for a photograph it has just run the
+//! network on. The room, the light fit and the editor react to it and do not care which.
+//!
+//! | | |
+//! |---|---|
+//! | schedule | `Update` |
+//! | sets | [`BundleSystems::Start`] then [`BundleSystems::Collect`] |
+//! | reads | `OpenBundle` messages |
+//! | writes | `SignalsReady`, `BundleFailed` messages |
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
+use pano::{Bundle, BundleDir, PanoError, Signal};
+
+/// Adds the bundle messages and the loading systems.
+#[derive(Debug, Default)]
+pub struct BundlePlugin;
+
+/// The plugin's systems, for others to order against.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum BundleSystems {
+    /// Starts a load for each `OpenBundle` message.
+    Start,
+    /// Turns finished loads into `SignalsReady` / `BundleFailed` messages.
+    Collect,
+}
+
+/// A request to load the bundle in `dir`: the `needed` signals must be there (else
+/// [`BundleFailed`]), the `wanted` ones are loaded when present.
+#[derive(Message, Debug, Clone)]
+pub struct OpenBundle {
+    pub dir: PathBuf,
+    pub needed: Vec<Signal>,
+    pub wanted: Vec<Signal>,
+}
+
+impl OpenBundle {
+    /// Everything the folder holds.
+    pub fn all(dir: impl Into<PathBuf>) -> Self {
+        OpenBundle {
+            dir: dir.into(),
+            needed: Vec::new(),
+            wanted: Signal::ALL.to_vec(),
+        }
+    }
+}
+
+/// Signals of one panorama are ready: loaded from `dir`, or inferred for a photograph stored
+/// there.
+#[derive(Message, Debug, Clone)]
+pub struct SignalsReady {
+    pub dir: PathBuf,
+    pub bundle: Arc<Bundle>,
+}
+
+/// A bundle could not be loaded.
+#[derive(Message, Debug, Clone)]
+pub struct BundleFailed {
+    pub dir: PathBuf,
+    pub error: Arc<PanoError>,
+}
+
+/// A load in flight.
+#[derive(Component)]
+struct LoadTask {
+    dir: PathBuf,
+    task: Task<Result<Bundle, PanoError>>,
+}
+
+impl Plugin for BundlePlugin {
+    fn build(&self, app: &mut App) {
+        app.add_message::<OpenBundle>()
+            .add_message::<SignalsReady>()
+            .add_message::<BundleFailed>()
+            .configure_sets(
+                Update,
+                (BundleSystems::Start, BundleSystems::Collect).chain(),
+            )
+            .add_systems(Update, start_loads.in_set(BundleSystems::Start))
+            .add_systems(Update, collect_loads.in_set(BundleSystems::Collect));
+    }
+}
+
+fn start_loads(mut commands: Commands, mut requests: MessageReader<OpenBundle>) {
+    let pool = AsyncComputeTaskPool::get();
+    for request in requests.read() {
+        let request = request.clone();
+        let dir = request.dir.clone();
+        let task = pool.spawn(async move {
+            let bundle_dir = BundleDir::open(&request.dir)?;
+            Bundle::load(&bundle_dir, "open", &request.needed, &request.wanted)
+        });
+        commands.spawn(LoadTask { dir, task });
+    }
+}
+
+fn collect_loads(
+    mut commands: Commands,
+    mut tasks: Query<(Entity, &mut LoadTask)>,
+    mut ready: MessageWriter<SignalsReady>,
+    mut failed: MessageWriter<BundleFailed>,
+) {
+    for (entity, mut load) in &mut tasks {
+        let Some(outcome) = check_ready(&mut load.task) else {
+            continue;
+        };
+        commands.entity(entity).despawn();
+        let dir = load.dir.clone();
+        match outcome {
+            Ok(bundle) => {
+                ready.write(SignalsReady {
+                    dir,
+                    bundle: Arc::new(bundle),
+                });
+            }
+            Err(error) => {
+                failed.write(BundleFailed {
+                    dir,
+                    error: Arc::new(error),
+                });
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::{Duration, Instant};
+
+    use pano::fixtures::BoxRoom;
+
+    use super::*;
+
+    fn app() -> App {
+        let mut app = App::new();
+        app.add_plugins((MinimalPlugins, BundlePlugin));
+        app
+    }
+
+    /// Runs frames until `M` arrives, at most 30 s.
+    fn wait_for<M: Message + Clone>(app: &mut App) -> M {
+        let start = Instant::now();
+        loop {
+            app.update();
+            if let Some(m) = app
+                .world()
+                .resource::<Messages<M>>()
+                .iter_current_update_messages()
+                .next()
+            {
+                return m.clone();
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(30),
+                "no message within 30 s"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("pano_bevy-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
+    }
+
+    #[test]
+    fn plugin_loads_without_errors() {
+        let mut app = app();
+        app.update();
+        assert!(app.world().contains_resource::<Messages<SignalsReady>>());
+    }
+
+    #[test]
+    fn an_opened_bundle_arrives_as_signals_ready() {
+        let dir = scratch("ok");
+        let bundle = BoxRoom::default().render(32);
+        bundle.save(&BundleDir::create(&dir).unwrap()).unwrap();
+        let mut app = app();
+        app.world_mut().write_message(OpenBundle::all(&dir));
+        let ready: SignalsReady = wait_for(&mut app);
+        assert_eq!(ready.dir, dir);
+        assert_eq!(ready.bundle.size(), Some((32, 16)));
+        assert!(ready.bundle.depth_m.is_some() && ready.bundle.semantic.is_some());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_missing_needed_signal_is_reported_not_panicked() {
+        let dir = scratch("missing");
+        let mut bundle = BoxRoom::default().render(32);
+        bundle.semantic = None;
+        bundle.save(&BundleDir::create(&dir).unwrap()).unwrap();
+        let mut app = app();
+        app.world_mut().write_message(OpenBundle {
+            dir: dir.clone(),
+            needed: vec![Signal::Depth, Signal::Semantic],
+            wanted: vec![],
+        });
+        let failed: BundleFailed = wait_for(&mut app);
+        assert!(
+            failed.error.to_string().contains("semantic.png"),
+            "{}",
+            failed.error
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

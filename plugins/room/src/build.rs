@@ -1,0 +1,194 @@
+//! A whole room from a bundle: the layout and the mesh, fitted side by side, and the files
+//! `vispi room` writes (`room.glb`, `layout.ron`, `room-report.json`).
+//!
+//! The mesh and the layout read the same depth and do not depend on each other, so they run in
+//! parallel; a camera height given by the user rescales both afterwards (a uniform scale maps
+//! the mesh of the depth to the mesh of the scaled depth exactly).
+
+use std::path::Path;
+use std::time::Instant;
+
+use pano::{Bundle, Plane, Signal, image_io};
+use serde::Serialize;
+
+use crate::error::RoomError;
+use crate::glb::write_glb;
+use crate::layout::{Layout, LayoutFit, LayoutOptions, fit_layout};
+use crate::mesh::{MeshOptions, MeshStats, RoomMesh, build_mesh};
+
+/// The signals a room needs: depth for both parts, labels for the layout, the emptied panorama
+/// for the mesh's texture.
+pub const NEEDED: [Signal; 3] = [Signal::Depth, Signal::Semantic, Signal::Empty];
+/// Used when present: normals give wall directions and the mesh's shading normals.
+pub const WANTED: [Signal; 1] = [Signal::Normal];
+
+/// File names inside the output folder.
+pub const GLB_FILE: &str = "room.glb";
+pub const LAYOUT_FILE: &str = "layout.ron";
+pub const REPORT_FILE: &str = "room-report.json";
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RoomOptions {
+    pub layout: LayoutOptions,
+    pub mesh: MeshOptions,
+}
+
+/// The emptied room: its mesh and its layout, in one metric world frame.
+#[derive(Clone, Debug)]
+pub struct Room {
+    pub mesh: RoomMesh,
+    pub mesh_stats: MeshStats,
+    pub fit: LayoutFit,
+    /// Wall-clock seconds of the build (mesh and layout together).
+    pub seconds: f64,
+}
+
+/// Builds the room of `bundle`, which must hold depth and semantics (and uses normals if
+/// present).
+pub fn build_room(bundle: &Bundle, options: &RoomOptions) -> Result<Room, RoomError> {
+    let started = Instant::now();
+    let depth = bundle.depth_m.as_ref().ok_or(RoomError::MissingSignal {
+        signal: Signal::Depth,
+    })?;
+    let semantic = bundle.semantic.as_ref().ok_or(RoomError::MissingSignal {
+        signal: Signal::Semantic,
+    })?;
+    let normal = bundle.normal.as_ref();
+    let (mesh, fit) = rayon::join(
+        || build_mesh(depth, normal, &options.mesh),
+        || fit_layout(depth, semantic, normal, &options.layout),
+    );
+    let (mut mesh, mut mesh_stats) = mesh?;
+    let fit = fit?;
+    if fit.scale != 1.0 {
+        mesh.scale(fit.scale as f32);
+        mesh_stats.scale(fit.scale);
+    }
+    Ok(Room {
+        mesh,
+        mesh_stats,
+        fit,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// What `room-report.json` holds and `vispi room` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct RoomReport {
+    pub floor_y: f32,
+    pub ceiling_y: f32,
+    /// The wall polygon's corners `[x, z]` in order (metres, world frame).
+    pub walls: Vec<[f32; 2]>,
+    pub triangles: usize,
+    /// RMS depth error of the mesh against the input depth, metres.
+    pub depth_error_m: f64,
+    /// Seconds to build mesh and layout (loading and writing apart).
+    pub seconds: f64,
+    pub openings: usize,
+    pub manhattan: bool,
+    pub hidden_walls: usize,
+    pub guessed_walls: usize,
+    pub scale: f64,
+    pub mesh: MeshStats,
+    pub warnings: Vec<String>,
+}
+
+impl RoomReport {
+    pub fn new(room: &Room) -> Self {
+        let layout = &room.fit.layout;
+        RoomReport {
+            floor_y: layout.floor_y,
+            ceiling_y: layout.ceiling_y,
+            walls: layout.walls.iter().map(|c| [c.x, c.y]).collect(),
+            triangles: room.mesh.triangle_count(),
+            depth_error_m: room.mesh_stats.depth_error_rms_m,
+            seconds: room.seconds,
+            openings: layout.openings.len(),
+            manhattan: layout.manhattan,
+            hidden_walls: room.fit.hidden_walls,
+            guessed_walls: layout.guessed_walls.len(),
+            scale: room.fit.scale,
+            mesh: room.mesh_stats.clone(),
+            warnings: room.fit.warnings.clone(),
+        }
+    }
+}
+
+impl std::fmt::Display for RoomReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "floor y {:.3} m, ceiling y {:.3} m (height {:.3} m), {} walls ({}), {} openings",
+            self.floor_y,
+            self.ceiling_y,
+            self.ceiling_y - self.floor_y,
+            self.walls.len(),
+            if self.manhattan {
+                "Manhattan"
+            } else {
+                "general polygon"
+            },
+            self.openings
+        )?;
+        let corners: Vec<String> = self
+            .walls
+            .iter()
+            .map(|[x, z]| format!("({x:.3}, {z:.3})"))
+            .collect();
+        writeln!(f, "corners (x, z) m: {}", corners.join(" "))?;
+        writeln!(
+            f,
+            "mesh: {} triangles, {} vertices, depth error RMS {:.4} m, max {:.4} m",
+            self.triangles, self.mesh.vertices, self.depth_error_m, self.mesh.depth_error_max_m
+        )?;
+        writeln!(f, "built in {:.3} s", self.seconds)?;
+        for w in &self.warnings {
+            writeln!(f, "warning: {w}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `room.glb` (textured with `texture`), `layout.ron` and `room-report.json` into `dir`
+/// (created when missing), each atomically.
+pub fn write_room(
+    dir: &Path,
+    room: &Room,
+    texture: &Plane<[u8; 3]>,
+    report: &RoomReport,
+) -> Result<(), RoomError> {
+    std::fs::create_dir_all(dir).map_err(|error| pano::PanoError::Io {
+        path: dir.to_path_buf(),
+        error,
+    })?;
+    write_glb(&dir.join(GLB_FILE), &room.mesh, texture)?;
+    image_io::write_text(&dir.join(LAYOUT_FILE), &layout_ron(&room.fit.layout)?)?;
+    let json = serde_json::to_string_pretty(report).map_err(|e| RoomError::Encode {
+        what: REPORT_FILE,
+        reason: e.to_string(),
+    })?;
+    image_io::write_text(&dir.join(REPORT_FILE), &json)?;
+    Ok(())
+}
+
+/// The layout as the RON text of `layout.ron`.
+pub fn layout_ron(layout: &Layout) -> Result<String, RoomError> {
+    ron::ser::to_string_pretty(layout, ron::ser::PrettyConfig::default()).map_err(|e| {
+        RoomError::Encode {
+            what: LAYOUT_FILE,
+            reason: e.to_string(),
+        }
+    })
+}
+
+/// Reads a `layout.ron`.
+pub fn read_layout(path: &Path) -> Result<Layout, RoomError> {
+    let text = std::fs::read_to_string(path).map_err(|error| pano::PanoError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    ron::from_str(&text).map_err(|e| RoomError::BadLayoutFile {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}

@@ -1,0 +1,253 @@
+//! The metric layout of the room: floor and ceiling heights, the walls as a closed polygon in the
+//! horizontal plane, and the doors and windows in them.
+//!
+//! Polygon convention: `walls` holds the corners `(x, z)` in metres in the world frame, in order,
+//! with positive signed area `½ Σ (x_i z_{i+1} − x_{i+1} z_i)`. Wall `i` runs from corner `i` to
+//! corner `i + 1` (wrapping); its inward normal (pointing into the room) is `(−Δz, Δx)` normalised.
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Door or window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OpeningKind {
+    Door,
+    Window,
+}
+
+/// An opening in wall `wall`: from `along_m[0]` to `along_m[1]` metres along the wall (measured
+/// from its first corner), from `bottom_y` to `top_y` in height (world frame).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Opening {
+    pub kind: OpeningKind,
+    pub wall: usize,
+    pub along_m: [f32; 2],
+    pub bottom_y: f32,
+    pub top_y: f32,
+}
+
+/// The room's layout in metres, world frame (+Y up, the panorama's centre at the origin).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Layout {
+    pub floor_y: f32,
+    pub ceiling_y: f32,
+    /// Corners `(x, z)` in order, positive signed area (see the module docs).
+    pub walls: Vec<Vec2>,
+    pub openings: Vec<Opening>,
+    /// Whether every wall is parallel to one of two perpendicular directions.
+    pub manhattan: bool,
+    /// Walls the camera cannot see whose position is a guess (the smallest room that explains
+    /// the view), by index.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub guessed_walls: Vec<usize>,
+}
+
+impl Layout {
+    /// Wall `i` as its two corners.
+    pub fn wall(&self, i: usize) -> (Vec2, Vec2) {
+        let n = self.walls.len();
+        (self.walls[i % n], self.walls[(i + 1) % n])
+    }
+
+    /// The unit normal of wall `i` pointing into the room (zero for a degenerate wall).
+    pub fn wall_inward_normal(&self, i: usize) -> Vec2 {
+        let (a, b) = self.wall(i);
+        let d = b - a;
+        Vec2::new(-d.y, d.x).normalize_or_zero()
+    }
+
+    /// Signed area `½ Σ (x_i z_{i+1} − x_{i+1} z_i)` of a corner list, m².
+    pub fn signed_area(corners: &[Vec2]) -> f32 {
+        let n = corners.len();
+        (0..n)
+            .map(|i| corners[i].perp_dot(corners[(i + 1) % n]))
+            .sum::<f32>()
+            * 0.5
+    }
+}
+
+/// How to fit the layout.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LayoutOptions {
+    /// The camera's height above the floor in metres, when depth's scale is doubtful: the fitted
+    /// layout (and the caller's mesh, by [`LayoutFit::scale`]) is rescaled so the floor lies this
+    /// far below the centre. `None` keeps depth's own scale.
+    pub camera_height_m: Option<f64>,
+}
+
+/// A fitted layout and what the fit found on the way.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LayoutFit {
+    pub layout: Layout,
+    /// The factor depth was multiplied by (1 unless a camera height was given).
+    pub scale: f64,
+    /// Angle between the fitted floor plane's normal and +Y, degrees (0 for an upright panorama).
+    pub floor_tilt_deg: f64,
+    pub ceiling_tilt_deg: f64,
+    /// Walls the camera cannot see (behind a corner), completed by the Manhattan assumption.
+    pub hidden_walls: usize,
+    /// Share of the seen wall length within [`MANHATTAN_TOLERANCE_DEG`] of the two dominant
+    /// directions.
+    pub manhattan_share: f64,
+    /// What the user should know: a tilted floor, a non-Manhattan fallback, guessed walls.
+    pub warnings: Vec<String>,
+}
+
+mod fit;
+#[cfg(test)]
+mod tests;
+
+pub use fit::{MANHATTAN_TOLERANCE_DEG, fit_layout};
+
+/// The outline of a room given as a grid of cells (`xs` and `zs` the grid lines, `inside` the
+/// cells row-major over `(i, j)`: `inside[j·(xs.len()−1) + i]`), as corners with positive signed
+/// area and no collinear corners: the form `vispi synth` writes its floor plans in, so layouts can
+/// be checked against the truth. `None` when the cells do not form one simple outline.
+pub fn polygon_from_grid(xs: &[f32], zs: &[f32], inside: &[bool]) -> Option<Vec<Vec2>> {
+    use std::collections::HashMap;
+    let (cols, rows) = (xs.len().checked_sub(1)?, zs.len().checked_sub(1)?);
+    if inside.len() != cols * rows {
+        return None;
+    }
+    let cell = |i: isize, j: isize| {
+        i >= 0
+            && j >= 0
+            && (i as usize) < cols
+            && (j as usize) < rows
+            && inside[j as usize * cols + i as usize]
+    };
+    // Boundary edges between grid vertices, each cell's counter-clockwise in (x, z).
+    let mut next: HashMap<(isize, isize), (isize, isize)> = HashMap::new();
+    for j in 0..rows as isize {
+        for i in 0..cols as isize {
+            if !cell(i, j) {
+                continue;
+            }
+            let sides = [
+                ((i, j), (i + 1, j), (i, j - 1)),
+                ((i + 1, j), (i + 1, j + 1), (i + 1, j)),
+                ((i + 1, j + 1), (i, j + 1), (i, j + 1)),
+                ((i, j + 1), (i, j), (i - 1, j)),
+            ];
+            for (from, to, neighbour) in sides {
+                if !cell(neighbour.0, neighbour.1) && next.insert(from, to).is_some() {
+                    return None;
+                }
+            }
+        }
+    }
+    let start = *next.keys().min()?;
+    let mut vertices = vec![start];
+    let mut at = start;
+    loop {
+        at = *next.get(&at)?;
+        if at == start {
+            break;
+        }
+        vertices.push(at);
+        if vertices.len() > next.len() {
+            return None;
+        }
+    }
+    if vertices.len() != next.len() {
+        return None;
+    }
+    let n = vertices.len();
+    let corners: Vec<Vec2> = (0..n)
+        .filter(|&k| {
+            let (p, c, q) = (
+                vertices[(k + n - 1) % n],
+                vertices[k],
+                vertices[(k + 1) % n],
+            );
+            (c.0 - p.0) * (q.1 - c.1) != (c.1 - p.1) * (q.0 - c.0)
+        })
+        .map(|k| Vec2::new(xs[vertices[k].0 as usize], zs[vertices[k].1 as usize]))
+        .collect();
+    Some(corners)
+}
+
+/// How far a fitted wall polygon is from a true one, over the walls the camera (at the origin)
+/// can see.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WallComparison {
+    pub fitted_walls: usize,
+    pub true_walls: usize,
+    /// For each true wall the camera sees (at least [`SEEN_WALL_M`] of it), the distance between
+    /// its line and the nearest line of a fitted wall parallel to it (within 5°) that overlaps
+    /// it, metres (infinity when none does); `None` for a true wall the camera cannot see.
+    pub wall_offsets_m: Vec<Option<f32>>,
+}
+
+/// A true wall counts as seen when this much of its length is in view of the camera, metres.
+pub const SEEN_WALL_M: f32 = 0.1;
+
+impl WallComparison {
+    pub fn new(fitted: &Layout, truth: &[Vec2]) -> Self {
+        let walls = |c: &[Vec2]| -> Vec<(Vec2, Vec2)> {
+            (0..c.len()).map(|i| (c[i], c[(i + 1) % c.len()])).collect()
+        };
+        let fitted_walls = walls(&fitted.walls);
+        let true_walls = walls(truth);
+        let wall_offsets_m = true_walls
+            .iter()
+            .enumerate()
+            .map(|(k, &(a, b))| {
+                let dir = (b - a).try_normalize()?;
+                let len = a.distance(b);
+                const SAMPLES: usize = 200;
+                let visible = (0..SAMPLES)
+                    .filter(|&s| {
+                        let p = a.lerp(b, (s as f32 + 0.5) / SAMPLES as f32);
+                        true_walls.iter().enumerate().all(|(j, &(c, d))| {
+                            j == k || !segments_cross_strictly(Vec2::ZERO, p, c, d)
+                        })
+                    })
+                    .count();
+                if (visible as f32 / SAMPLES as f32) * len < SEEN_WALL_M {
+                    return None;
+                }
+                let mut best = f32::INFINITY;
+                for &(c, d) in &fitted_walls {
+                    let Some(other) = (d - c).try_normalize() else {
+                        continue;
+                    };
+                    let (t0, t1) = (dir.dot(c - a), dir.dot(d - a));
+                    let overlap = t0.max(t1).min(len) - t0.min(t1).max(0.0);
+                    if dir.dot(other).abs() < 5f32.to_radians().cos() || overlap <= 0.0 {
+                        continue;
+                    }
+                    best = best.min(dir.perp_dot(c - a).abs().max(dir.perp_dot(d - a).abs()));
+                }
+                Some(best)
+            })
+            .collect();
+        WallComparison {
+            fitted_walls: fitted.walls.len(),
+            true_walls: truth.len(),
+            wall_offsets_m,
+        }
+    }
+
+    /// The largest offset of a seen wall, metres.
+    pub fn worst_m(&self) -> f32 {
+        self.wall_offsets_m
+            .iter()
+            .flatten()
+            .copied()
+            .fold(0.0, f32::max)
+    }
+
+    /// True walls the camera cannot see.
+    pub fn unseen(&self) -> usize {
+        self.wall_offsets_m.iter().filter(|o| o.is_none()).count()
+    }
+}
+
+/// Whether segments `ab` and `cd` cross at a point inside both (touching does not count).
+fn segments_cross_strictly(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp_dot(r - p);
+    let (d1, d2) = (side(c, d, a), side(c, d, b));
+    let (d3, d4) = (side(a, b, c), side(a, b, d));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}

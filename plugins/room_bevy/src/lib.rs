@@ -1,0 +1,255 @@
+//! # room_bevy: the emptied room inside a Bevy app
+//!
+//! [`RoomPlugin`] turns signals into the room furniture stands in. When a [`SignalsReady`]
+//! message arrives (a bundle opened from disk, or signals just inferred), the plugin builds the
+//! room's mesh and layout with the `room` crate on Bevy's `AsyncComputeTaskPool`, polling once
+//! per frame and never waiting. When the build finishes it replaces the previous room with one
+//! entity carrying the mesh ([`Mesh3d`]), the layout ([`RoomLayout`]) and the emptied panorama
+//! as an image ([`RoomSurface`], which the material plugin draws unlit so that from the centre
+//! the room looks exactly like the photo), puts the collision geometry in the [`RoomCollision`]
+//! resource, and writes [`RoomBuilt`] (or [`RoomFailed`] with the reason: missing depth or
+//! labels, no floor, walls that do not close).
+//!
+//! The editor's drag asks [`RoomCollision`] every frame: resolve a piece against the floor,
+//! ceiling, walls and other pieces, snap it to the floor or back-to-wall. Those queries take
+//! microseconds (`room::collide`).
+//!
+//! | | |
+//! |---|---|
+//! | schedule | `Update` |
+//! | sets | [`RoomSystems::Start`] then [`RoomSystems::Collect`], after `BundleSystems::Collect` |
+//! | reads | `SignalsReady` messages, the [`RoomConfig`] resource |
+//! | writes | the room entity (`Mesh3d`, `RoomLayout`, `RoomSurface`, `Transform`), `RoomCollision`, `RoomBuilt` / `RoomFailed` messages, `Mesh` and `Image` assets |
+
+use std::sync::Arc;
+
+use bevy::asset::RenderAssetUsages;
+use bevy::image::Image;
+use bevy::mesh::{Indices, Mesh, Mesh3d, PrimitiveTopology};
+use bevy::prelude::*;
+use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
+use pano::Plane;
+use pano_bevy::{BundleSystems, SignalsReady};
+use room::collide::{CollideError, Collider, Resolution, RoomCollider, WallSnap};
+use room::{Layout, Room, RoomError, RoomMesh, RoomOptions, RoomReport, build_room};
+use wgpu_types::{Extent3d, TextureDimension, TextureFormat};
+
+/// Adds the room's messages, resources and systems.
+#[derive(Debug, Default)]
+pub struct RoomPlugin;
+
+/// The plugin's systems, for others to order against.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum RoomSystems {
+    /// Starts a build for each `SignalsReady` message.
+    Start,
+    /// Replaces the room entity with each finished build.
+    Collect,
+}
+
+/// How rooms are built (camera height, triangle budget, depth tolerance).
+#[derive(Resource, Debug, Clone, Default)]
+pub struct RoomConfig {
+    pub options: RoomOptions,
+}
+
+/// The room's metric layout: floor, ceiling, walls, openings.
+#[derive(Component, Debug, Clone, PartialEq)]
+pub struct RoomLayout(pub Layout);
+
+/// The emptied panorama the room mesh is textured with (its UVs are equirectangular).
+#[derive(Component, Debug, Clone)]
+pub struct RoomSurface {
+    pub texture: Handle<Image>,
+}
+
+/// A room was built and spawned as `entity`.
+#[derive(Message, Debug, Clone)]
+pub struct RoomBuilt {
+    pub entity: Entity,
+    pub report: Arc<RoomReport>,
+    /// Why the layout gives no collision geometry, when it does not ([`RoomCollision`] is then
+    /// empty).
+    pub collision_error: Option<Arc<CollideError>>,
+}
+
+/// A room could not be built from the signals; the previous room stays.
+#[derive(Message, Debug, Clone)]
+pub struct RoomFailed {
+    pub error: Arc<RoomError>,
+}
+
+/// The current room's collision geometry; `None` until a room is built.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct RoomCollision(pub Option<RoomCollider>);
+
+impl RoomCollision {
+    /// The translation that takes `piece` out of the room's walls, floor and ceiling and out of
+    /// `others`; `None` while there is no room.
+    pub fn resolve(
+        &self,
+        piece: &Collider,
+        others: &[Collider],
+    ) -> Option<Result<Resolution, CollideError>> {
+        self.0.as_ref().map(|room| room.resolve(piece, others))
+    }
+
+    /// The vertical translation that puts `piece` on the floor.
+    pub fn snap_to_floor(&self, piece: &Collider) -> Option<Result<Vec3, CollideError>> {
+        self.0.as_ref().map(|room| room.snap_to_floor(piece))
+    }
+
+    /// Back-to-wall magnetism within `max_distance_m` of the nearest wall.
+    pub fn snap_to_wall(
+        &self,
+        piece: &Collider,
+        max_distance_m: f32,
+    ) -> Option<Result<Option<WallSnap>, CollideError>> {
+        self.0
+            .as_ref()
+            .map(|room| room.snap_to_wall(piece, max_distance_m))
+    }
+}
+
+/// Marks the room entity, which the next build replaces.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct RoomEntity;
+
+/// What a finished build hands to the main thread.
+struct Built {
+    room: Room,
+    collider: Result<RoomCollider, CollideError>,
+    texture: Option<Arc<pano::Bundle>>,
+}
+
+/// A build in flight.
+#[derive(Component)]
+struct BuildTask(Task<Result<Built, RoomError>>);
+
+impl Plugin for RoomPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_message::<SignalsReady>()
+            .add_message::<RoomBuilt>()
+            .add_message::<RoomFailed>()
+            .init_resource::<RoomConfig>()
+            .init_resource::<RoomCollision>()
+            .configure_sets(
+                Update,
+                (RoomSystems::Start, RoomSystems::Collect)
+                    .chain()
+                    .after(BundleSystems::Collect),
+            )
+            .add_systems(Update, start_builds.in_set(RoomSystems::Start))
+            .add_systems(Update, collect_builds.in_set(RoomSystems::Collect));
+    }
+}
+
+fn start_builds(
+    mut commands: Commands,
+    mut signals: MessageReader<SignalsReady>,
+    config: Res<RoomConfig>,
+) {
+    let pool = AsyncComputeTaskPool::get();
+    for ready in signals.read() {
+        let bundle = ready.bundle.clone();
+        let options = config.options.clone();
+        let task = pool.spawn(async move {
+            let room = build_room(&bundle, &options)?;
+            let collider = RoomCollider::new(&room.fit.layout);
+            Ok(Built {
+                room,
+                collider,
+                texture: bundle.empty.is_some().then_some(bundle),
+            })
+        });
+        commands.spawn(BuildTask(task));
+    }
+}
+
+fn collect_builds(
+    mut commands: Commands,
+    mut tasks: Query<(Entity, &mut BuildTask)>,
+    rooms: Query<Entity, With<RoomEntity>>,
+    (mut meshes, mut images): (ResMut<Assets<Mesh>>, ResMut<Assets<Image>>),
+    mut collision: ResMut<RoomCollision>,
+    mut built: MessageWriter<RoomBuilt>,
+    mut failed: MessageWriter<RoomFailed>,
+) {
+    for (task_entity, mut task) in &mut tasks {
+        let Some(outcome) = check_ready(&mut task.0) else {
+            continue;
+        };
+        commands.entity(task_entity).despawn();
+        let done = match outcome {
+            Ok(done) => done,
+            Err(error) => {
+                failed.write(RoomFailed {
+                    error: Arc::new(error),
+                });
+                continue;
+            }
+        };
+        for old in &rooms {
+            commands.entity(old).despawn();
+        }
+        let report = Arc::new(RoomReport::new(&done.room));
+        let (collider, collision_error) = match done.collider {
+            Ok(collider) => (Some(collider), None),
+            Err(error) => (None, Some(Arc::new(error))),
+        };
+        collision.0 = collider;
+        let mut entity = commands.spawn((
+            RoomEntity,
+            Mesh3d(meshes.add(bevy_mesh(&done.room.mesh))),
+            RoomLayout(done.room.fit.layout.clone()),
+            Transform::default(),
+            Name::new("room"),
+        ));
+        if let Some(empty) = done.texture.as_ref().and_then(|b| b.empty.as_ref()) {
+            entity.insert(RoomSurface {
+                texture: images.add(bevy_image(empty)),
+            });
+        }
+        built.write(RoomBuilt {
+            entity: entity.id(),
+            report,
+            collision_error,
+        });
+    }
+}
+
+/// The room mesh as a Bevy mesh: a triangle list with positions, normals and UVs.
+pub fn bevy_mesh(mesh: &RoomMesh) -> Mesh {
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, mesh.positions.clone())
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, mesh.normals.clone())
+    .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, mesh.uvs.clone())
+    .with_inserted_indices(Indices::U32(mesh.indices.clone()))
+}
+
+/// An sRGB panorama as a Bevy image (RGBA8, sRGB).
+pub fn bevy_image(rgb: &Plane<[u8; 3]>) -> Image {
+    let (width, height) = rgb.size();
+    let data = rgb
+        .data()
+        .iter()
+        .flat_map(|&[r, g, b]| [r, g, b, 255])
+        .collect();
+    Image::new(
+        Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        data,
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::default(),
+    )
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,138 @@
+use std::time::{Duration, Instant};
+
+use bevy::asset::AssetPlugin;
+use bevy::ecs::message::MessageCursor;
+use pano::fixtures::BoxRoom;
+use room::collide::Obb;
+
+use super::*;
+
+fn app() -> App {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, AssetPlugin::default(), RoomPlugin))
+        .init_asset::<Mesh>()
+        .init_asset::<Image>();
+    app
+}
+
+/// Runs frames until an `M` arrives, at most 60 s. One `Reader` per test and message type sees
+/// each message once (message buffers swap only after a fixed-timestep tick, so one message can
+/// stay "current" over several frames).
+struct Reader<M: Message>(MessageCursor<M>);
+
+impl<M: Message + Clone> Reader<M> {
+    fn new() -> Self {
+        Reader(MessageCursor::default())
+    }
+
+    fn wait(&mut self, app: &mut App) -> M {
+        wait_for(app, &mut self.0)
+    }
+}
+
+fn wait_for<M: Message + Clone>(app: &mut App, cursor: &mut MessageCursor<M>) -> M {
+    let start = Instant::now();
+    loop {
+        app.update();
+        let messages = app.world().resource::<Messages<M>>();
+        if let Some(m) = cursor.read(messages).next() {
+            return m.clone();
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no message within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn signals(bundle: pano::Bundle) -> SignalsReady {
+    SignalsReady {
+        dir: "box-room".into(),
+        bundle: Arc::new(bundle),
+    }
+}
+
+#[test]
+fn plugin_loads_without_errors() {
+    let mut app = app();
+    app.update();
+    assert!(app.world().resource::<RoomCollision>().0.is_none());
+}
+
+#[test]
+fn signals_become_a_room_entity_with_mesh_layout_texture_and_collision() {
+    let mut app = app();
+    let room = BoxRoom::default();
+    app.world_mut().write_message(signals(room.render(128)));
+    let built: RoomBuilt = Reader::new().wait(&mut app);
+    let world = app.world();
+    let entity = world.entity(built.entity);
+    let layout = &entity.get::<RoomLayout>().unwrap().0;
+    assert_eq!(layout.walls.len(), 4, "{:?}", layout.walls);
+    assert!(
+        (layout.floor_y - room.min.y as f32).abs() < 0.01,
+        "{}",
+        layout.floor_y
+    );
+    let mesh = world
+        .resource::<Assets<Mesh>>()
+        .get(&entity.get::<Mesh3d>().unwrap().0)
+        .unwrap();
+    assert_eq!(mesh.indices().unwrap().len(), 3 * built.report.triangles);
+    let image = world
+        .resource::<Assets<Image>>()
+        .get(&entity.get::<RoomSurface>().unwrap().texture)
+        .unwrap();
+    assert_eq!((image.width(), image.height()), (128, 64));
+
+    // A box poking through the +X wall (x = 3) is pushed back in by the collision resource.
+    let piece = Collider::Box(
+        Obb::new(Vec3::new(2.9, 0.0, 0.0), Quat::IDENTITY, Vec3::splat(0.3)).unwrap(),
+    );
+    let resolution = world
+        .resource::<RoomCollision>()
+        .resolve(&piece, &[])
+        .unwrap()
+        .unwrap();
+    assert!(resolution.resolved);
+    assert!(
+        (resolution.translation.x + 0.2).abs() < 0.02,
+        "{resolution:?}"
+    );
+}
+
+#[test]
+fn a_new_room_replaces_the_old_and_a_failed_build_keeps_it() {
+    let mut app = app();
+    app.world_mut()
+        .write_message(signals(BoxRoom::default().render(64)));
+    let mut built = Reader::<RoomBuilt>::new();
+    let first = built.wait(&mut app);
+    app.world_mut()
+        .write_message(signals(BoxRoom::default().render(64)));
+    let second = built.wait(&mut app);
+    app.update();
+    assert_ne!(first.entity, second.entity);
+    let rooms = app
+        .world_mut()
+        .query_filtered::<Entity, With<RoomEntity>>()
+        .iter(app.world())
+        .collect::<Vec<_>>();
+    assert_eq!(rooms, vec![second.entity], "the old room is gone");
+    let mut no_labels = BoxRoom::default().render(64);
+    no_labels.semantic = None;
+    app.world_mut().write_message(signals(no_labels));
+    let failed: RoomFailed = Reader::new().wait(&mut app);
+    assert!(
+        failed.error.to_string().contains("semantic"),
+        "{}",
+        failed.error
+    );
+    app.update();
+    assert!(
+        app.world().get_entity(second.entity).is_ok(),
+        "the room stays"
+    );
+    assert!(app.world().resource::<RoomCollision>().0.is_some());
+}

@@ -1,0 +1,136 @@
+//! End-to-end runs of `vispi room`: the files it writes (a glTF binary read back with the `gltf`
+//! crate, the layout, the report's schema) and the exit code and message for bad input.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+
+mod common;
+
+use std::path::Path;
+
+use common::{Scratch, assert_bad_input, vispi};
+use pano::fixtures::BoxRoom;
+use pano::{BundleDir, Signal};
+
+fn box_bundle(dir: &Path, width: u32) -> BoxRoom {
+    let room = BoxRoom::default();
+    room.render(width)
+        .save(&BundleDir::open(dir).unwrap())
+        .unwrap();
+    room
+}
+
+#[test]
+fn builds_a_box_room_and_writes_every_file() {
+    let dir = Scratch::new("room-box");
+    let room = box_bundle(&dir, 256);
+    let out = dir.join("out");
+    let run = vispi(&["room", &dir.path(""), "-o", out.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    assert!(run.stdout.contains("4 walls (Manhattan)"), "{}", run.stdout);
+
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("room-report.json")).unwrap())
+            .unwrap();
+    let floor_y = report["floor_y"].as_f64().unwrap();
+    let ceiling_y = report["ceiling_y"].as_f64().unwrap();
+    assert!((floor_y - room.min.y).abs() < 0.01 && (ceiling_y - room.max.y).abs() < 0.01);
+    let walls = report["walls"].as_array().unwrap();
+    assert_eq!(walls.len(), 4, "{report}");
+    for corner in walls {
+        let [x, z] = [corner[0].as_f64().unwrap(), corner[1].as_f64().unwrap()];
+        let on_x = (x - room.min.x).abs() < 0.02 || (x - room.max.x).abs() < 0.02;
+        let on_z = (z - room.min.z).abs() < 0.02 || (z - room.max.z).abs() < 0.02;
+        assert!(on_x && on_z, "corner ({x}, {z}) is not a corner of the box");
+    }
+    let triangles = report["triangles"].as_u64().unwrap() as usize;
+    assert!(
+        triangles > 0 && triangles < 2 * 256 * 128 / 4,
+        "{triangles} triangles"
+    );
+    for key in ["depth_error_m", "seconds"] {
+        let v = report[key].as_f64().unwrap();
+        assert!(v.is_finite() && v >= 0.0, "{key} = {v}");
+    }
+
+    // The glTF binary reads back: one mesh with the reported triangles, an embedded texture of
+    // the panorama's size, an unlit material.
+    let (document, buffers, images) = gltf::import(out.join("room.glb")).unwrap();
+    let primitive = document
+        .meshes()
+        .next()
+        .unwrap()
+        .primitives()
+        .next()
+        .unwrap();
+    let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+    assert_eq!(
+        reader.read_indices().unwrap().into_u32().count(),
+        3 * triangles
+    );
+    assert!(reader.read_tex_coords(0).is_some() && reader.read_normals().is_some());
+    assert_eq!((images[0].width, images[0].height), (256, 128));
+    assert!(primitive.material().unlit());
+
+    let layout = std::fs::read_to_string(out.join("layout.ron")).unwrap();
+    assert!(
+        layout.contains("floor_y") && layout.contains("walls"),
+        "{layout}"
+    );
+}
+
+#[test]
+fn camera_height_rescales_the_room() {
+    let dir = Scratch::new("room-height");
+    let room = box_bundle(&dir, 128);
+    let run = vispi(&["room", &dir.path(""), "--camera-height", "1.6", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let report: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let scale = 1.6 / -room.min.y;
+    assert!(
+        (report["floor_y"].as_f64().unwrap() + 1.6).abs() < 0.01,
+        "{report}"
+    );
+    assert!((report["ceiling_y"].as_f64().unwrap() - room.max.y * scale).abs() < 0.02);
+    assert!(
+        Path::new(&dir.path("room.glb")).is_file(),
+        "OUT defaults to the bundle"
+    );
+}
+
+#[test]
+fn triangle_budget_is_respected_or_refused() {
+    let dir = Scratch::new("room-budget");
+    box_bundle(&dir, 128);
+    let run = vispi(&["room", &dir.path(""), "--max-triangles", "3000", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let report: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert!(report["triangles"].as_u64().unwrap() <= 3000, "{report}");
+    let run = vispi(&["room", &dir.path(""), "--max-triangles", "10"]);
+    assert_bad_input(&run, &["triangles"]);
+    let run = vispi(&["room", &dir.path(""), "--max-triangles", "0"]);
+    assert_bad_input(&run, &["--max-triangles 0"]);
+}
+
+#[test]
+fn bad_inputs_are_clear_errors() {
+    let dir = Scratch::new("room-bad");
+    box_bundle(&dir, 64);
+    for signal in [Signal::Semantic, Signal::Depth, Signal::Empty] {
+        let moved = dir.join("moved");
+        let path = BundleDir::open(&*dir).unwrap().path(signal);
+        std::fs::rename(&path, &moved).unwrap();
+        let run = vispi(&["room", &dir.path("")]);
+        assert_bad_input(&run, &[signal.file_name(), "room"]);
+        std::fs::rename(&moved, &path).unwrap();
+    }
+    for height in ["0", "-1", "nan", "20"] {
+        let run = vispi(&["room", &dir.path(""), "--camera-height", height]);
+        assert_bad_input(&run, &["--camera-height"]);
+    }
+    assert!(
+        !Path::new(&dir.path("room.glb")).exists(),
+        "nothing written by failed runs"
+    );
+    let run = vispi(&["room", &dir.path("nothing-here")]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+}

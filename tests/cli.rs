@@ -42,6 +42,7 @@ fn help_lists_exactly_the_working_subcommands() {
             "import-s3d",
             "bundle",
             "fit-lights",
+            "room",
             "doctor",
             "help"
         ]

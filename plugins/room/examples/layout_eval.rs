@@ -28,6 +28,7 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let (mut within, mut shape_ok) = (0, 0);
     let mut worst_floor = 0.0f32;
+    let mut opening_errors: Vec<f32> = Vec::new();
     for index in 0..rooms {
         let sample = synthesize(room_seed(1, index), &options);
         let bundle = sample.bundle();
@@ -55,6 +56,32 @@ fn main() {
                 let ceiling = (fit.layout.ceiling_y - sample.truth.ceiling_y).abs();
                 worst_floor = worst_floor.max(floor).max(ceiling);
                 within += usize::from(cmp.worst_m() <= 0.02);
+                // Openings: each true one against the nearest fitted one of its kind, by the
+                // larger distance between their lowest and highest corners.
+                for truth in &sample.truth.openings {
+                    let kind = match truth.kind {
+                        synth::room::OpeningKind::Door => room::OpeningKind::Door,
+                        synth::room::OpeningKind::Window => room::OpeningKind::Window,
+                    };
+                    let best = fit
+                        .layout
+                        .openings
+                        .iter()
+                        .filter(|o| o.kind == kind)
+                        .map(|o| {
+                            let (a, b) = fit.layout.wall(o.wall);
+                            let dir = (b - a).normalize_or_zero();
+                            let p = a + dir * o.along_m[0];
+                            let q = a + dir * o.along_m[1];
+                            let lo = glam::Vec3::new(p.x, o.bottom_y, p.y);
+                            let hi = glam::Vec3::new(q.x, o.top_y, q.y);
+                            // Both as boxes: componentwise corners, as truth.ron writes them.
+                            let (min, max) = (lo.min(hi), lo.max(hi));
+                            min.distance(truth.min).max(max.distance(truth.max))
+                        })
+                        .fold(f32::INFINITY, f32::min);
+                    opening_errors.push(best);
+                }
                 shape_ok += usize::from(cmp.fitted_walls == cmp.true_walls);
                 if std::env::var_os("LAYOUT_EVAL_VERBOSE").is_some() && cmp.worst_m() > 0.02 {
                     eprintln!(
@@ -81,8 +108,17 @@ fn main() {
             ),
         }
     }
+    opening_errors.sort_by(f32::total_cmp);
+    let matched = |tol: f32| opening_errors.iter().filter(|e| **e <= tol).count();
     println!(
-        "\n{within}/{rooms} rooms with every seen wall within 2 cm, {shape_ok}/{rooms} with the true \
+        "\nopenings: {} true; corners within 5 cm: {}, within 10 cm: {}, median error {:.3} m",
+        opening_errors.len(),
+        matched(0.05),
+        matched(0.10),
+        opening_errors.get(opening_errors.len() / 2).copied().unwrap_or(f32::NAN)
+    );
+    println!(
+        "{within}/{rooms} rooms with every seen wall within 2 cm, {shape_ok}/{rooms} with the true \
          wall count; worst floor/ceiling error {worst_floor:.4} m"
     );
 }

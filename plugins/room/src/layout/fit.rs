@@ -91,8 +91,11 @@ pub fn fit_layout(
     let rays = Rays::new(eq);
     let mut warnings = Vec::new();
 
-    let floor = fit_level(&rays, depth_m, semantic, nyu40::FLOOR, "floor")?;
-    let ceiling = fit_level(&rays, depth_m, semantic, nyu40::CEILING, "ceiling")?;
+    let (floor, ceiling) = rayon::join(
+        || fit_level(&rays, depth_m, semantic, nyu40::FLOOR, "floor"),
+        || fit_level(&rays, depth_m, semantic, nyu40::CEILING, "ceiling"),
+    );
+    let (floor, ceiling) = (floor?, ceiling?);
     if floor.height >= 0.0 || ceiling.height <= 0.0 {
         return Err(RoomError::NoWalls {
             reason: format!(
@@ -248,16 +251,16 @@ fn fit_level(
     label: u8,
     what: &'static str,
 ) -> Result<Level, RoomError> {
-    let mut points = Vec::new();
-    for y in 0..eq.height {
-        for x in 0..eq.width {
-            if semantic.get(x, y) == label
-                && let Some(p) = point(eq, depth_m, x, y)
-            {
-                points.push(p);
-            }
-        }
-    }
+    let points: Vec<DVec3> = (0..eq.height)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            (0..eq.width).filter_map(move |x| {
+                (semantic.get(x, y) == label)
+                    .then(|| point(eq, depth_m, x, y))
+                    .flatten()
+            })
+        })
+        .collect();
     if points.len() < MIN_PLANE_PIXELS {
         return Err(RoomError::TooFewPixels {
             what,
@@ -365,39 +368,49 @@ fn wall_columns(
     semantic: &Plane<u8>,
     normal: Option<&Plane<Vec3>>,
 ) -> Vec<Option<Column>> {
-    let mut columns: Vec<Option<(DVec2, Option<DVec2>)>> = (0..eq.width)
+    // Blocks of columns read row by row: a column alone strides through memory.
+    const BLOCK: u32 = 32;
+    let mut columns: Vec<Option<(DVec2, Option<DVec2>)>> = (0..eq.width.div_ceil(BLOCK))
         .into_par_iter()
-        .map(|x| {
-            let mut ranges = Vec::new();
-            let mut normal_sum = DVec2::ZERO;
-            let mut normal_count = 0usize;
+        .flat_map_iter(|block| {
+            let x0 = block * BLOCK;
+            let x1 = (x0 + BLOCK).min(eq.width);
+            let mut ranges: Vec<Vec<f64>> = vec![Vec::new(); (x1 - x0) as usize];
+            let mut normals = vec![(DVec2::ZERO, 0usize); (x1 - x0) as usize];
             for y in 0..eq.height {
-                if !is_wall_like(semantic.get(x, y)) {
-                    continue;
-                }
-                let Some(p) = point(eq, depth_m, x, y) else {
-                    continue;
-                };
-                ranges.push(DVec2::new(p.x, p.z).length());
-                if let Some(n) = normal.map(|n| n.get(x, y)).filter(|n| normal_is_known(*n))
-                    && let Some(h) = DVec2::new(f64::from(n.x), f64::from(n.z)).try_normalize()
-                {
-                    normal_sum += h;
-                    normal_count += 1;
+                let cos_lat = eq.lat[y as usize].1;
+                for x in x0..x1 {
+                    let d = depth_m.get(x, y);
+                    if !is_wall_like(semantic.get(x, y)) || !depth_is_known(d) {
+                        continue;
+                    }
+                    let i = (x - x0) as usize;
+                    ranges[i].push(f64::from(d) * cos_lat);
+                    if let Some(n) = normal.map(|n| n.get(x, y)).filter(|n| normal_is_known(*n))
+                        && let Some(h) = DVec2::new(f64::from(n.x), f64::from(n.z)).try_normalize()
+                    {
+                        normals[i].0 += h;
+                        normals[i].1 += 1;
+                    }
                 }
             }
-            if ranges.len() < MIN_COLUMN_PIXELS {
-                return None;
-            }
-            let range = median(&mut ranges);
-            let dir = eq.dir(x, 0);
-            let horizontal = DVec2::new(dir.x, dir.z).normalize_or_zero();
-            // A column that straddles a corner has normals that disagree: its mean is short.
-            let normal = (normal_count > 0)
-                .then(|| normal_sum / normal_count as f64)
-                .filter(|m| m.length() > 0.9)
-                .and_then(DVec2::try_normalize);
-            Some((horizontal * range, normal))
+            (x0..x1).map(move |x| {
+                let i = (x - x0) as usize;
+                if ranges[i].len() < MIN_COLUMN_PIXELS {
+                    return None;
+                }
+                let range = median(&mut ranges[i]);
+                let (sin_lon, cos_lon) = eq.lon[x as usize];
+                let horizontal = DVec2::new(sin_lon, -cos_lon);
+                // A column that straddles a corner has normals that disagree: their mean is
+                // short.
+                let (sum, count) = normals[i];
+                let normal = (count > 0)
+                    .then(|| sum / count as f64)
+                    .filter(|m| m.length() > 0.9)
+                    .and_then(DVec2::try_normalize);
+                Some((horizontal * range, normal))
+            })
         })
         .collect();
     // Columns without normals take the trace's own direction.

@@ -1,13 +1,15 @@
-//! Benchmark of depth to mesh: three synthetic rooms at 512 × 1024 (one sample per pixel), each
+//! Benchmark of a room build: three synthetic rooms at 512 × 1024 (one sample per pixel), each
 //! meshed without a budget and at budgets of 100 000, 20 000, 5 000 and 2 000 triangles. Prints
-//! per room and budget the triangles, the tolerance used, the depth error against the input and
-//! the median wall time of five runs of `build_mesh`.
+//! per room and budget the triangles, the tolerance used, the depth error against the input, the
+//! median wall time of five runs of `build_mesh` alone and of five runs of `build_room` (mesh and
+//! layout side by side: what `vispi room` spends between loading and writing).
 //!
-//! `cargo run --release -p room --example mesh_bench [HEIGHT] [ROOMS]`
+//! `cargo run --release -p room --example room_bench [HEIGHT] [ROOMS]`
 
 use std::time::Instant;
 
 use room::mesh::{MeshOptions, build_mesh};
+use room::{RoomOptions, build_room};
 use synth::dataset::{Options, Size, room_seed, synthesize};
 
 const RUNS: usize = 5;
@@ -28,9 +30,9 @@ fn main() {
         rayon::current_num_threads()
     );
     println!(
-        "{:>4} {:>8} {:>9} {:>10} {:>9} {:>9} {:>9} {:>8}",
-        "room", "budget", "triangles", "tolerance", "rms m", "p99 m", "max m", "ms"
+        "| room | budget | triangles | tolerance | rms m | p99 m | max m | mesh ms | mesh + layout ms |"
     );
+    println!("|---|---|---|---|---|---|---|---|---|");
     for index in 0..rooms {
         let sample = synthesize(
             room_seed(1, index),
@@ -58,18 +60,31 @@ fn main() {
                 last = Some(result);
             }
             times.sort_by(f64::total_cmp);
+            let room_options = RoomOptions {
+                mesh: options.clone(),
+                ..RoomOptions::default()
+            };
+            let mut room_times: Vec<f64> = (0..RUNS)
+                .map(|_| {
+                    let started = Instant::now();
+                    let _ = build_room(&bundle, &room_options);
+                    started.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            room_times.sort_by(f64::total_cmp);
             let budget_text = budget.map_or("none".to_owned(), |b| b.to_string());
             match last {
                 Some(Ok((_, stats))) => println!(
-                    "{index:>4} {budget_text:>8} {:>9} {:>9.2}× {:>9.4} {:>9.4} {:>9.4} {:>8.1}",
+                    "| {index} | {budget_text} | {} | {:.2}× | {:.4} | {:.4} | {:.4} | {:.1} | {:.1} |",
                     stats.triangles,
                     stats.tolerance_scale,
                     stats.depth_error_rms_m,
                     stats.depth_error_p99_m,
                     stats.depth_error_max_m,
-                    times[RUNS / 2]
+                    times[RUNS / 2],
+                    room_times[RUNS / 2]
                 ),
-                Some(Err(e)) => println!("{index:>4} {budget_text:>8} {e}"),
+                Some(Err(e)) => println!("| {index} | {budget_text} | error: {e} | | | | | | |"),
                 None => {}
             }
         }

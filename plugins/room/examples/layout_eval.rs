@@ -115,7 +115,10 @@ fn main() {
         opening_errors.len(),
         matched(0.05),
         matched(0.10),
-        opening_errors.get(opening_errors.len() / 2).copied().unwrap_or(f32::NAN)
+        opening_errors
+            .get(opening_errors.len() / 2)
+            .copied()
+            .unwrap_or(f32::NAN)
     );
     println!(
         "{within}/{rooms} rooms with every seen wall within 2 cm, {shape_ok}/{rooms} with the true \

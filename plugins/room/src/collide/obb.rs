@@ -249,20 +249,6 @@ mod tests {
         a.radius_along(axis) + b.radius_along(axis) - axis.dot(b.centre - a.centre).abs()
     }
 
-    fn arb_obb() -> impl Strategy<Value = Obb> {
-        (
-            prop::array::uniform3(-1.0f32..1.0),
-            prop::array::uniform4(-1.0f32..1.0),
-            prop::array::uniform3(0.05f32..1.0),
-        )
-            .prop_filter_map("rotation needs a length", |(c, q, h)| {
-                let q = Quat::from_array(q);
-                (q.length() > 0.1).then(|| {
-                    Obb::new(Vec3::from_array(c), q.normalize(), Vec3::from_array(h)).unwrap()
-                })
-            })
-    }
-
     #[test]
     fn overlapping_aligned_boxes_move_apart_along_the_shallow_axis() {
         let a = unit_box(Vec3::ZERO);
@@ -476,4 +462,21 @@ mod tests {
             }
         }
     }
+}
+
+/// Random boxes near the origin, for the property tests of this module and of `sat`.
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+pub(crate) fn arb_obb() -> impl proptest::strategy::Strategy<Value = Obb> {
+    use proptest::prelude::*;
+    (
+        prop::array::uniform3(-1.0f32..1.0),
+        prop::array::uniform4(-1.0f32..1.0),
+        prop::array::uniform3(0.05f32..1.0),
+    )
+        .prop_filter_map("rotation needs a length", |(c, q, h)| {
+            let q = Quat::from_array(q);
+            (q.length() > 0.1)
+                .then(|| Obb::new(Vec3::from_array(c), q.normalize(), Vec3::from_array(h)).unwrap())
+        })
 }

@@ -424,23 +424,8 @@ pub(crate) fn penetration_along(a: &PolyView, b: &PolyView, dir: Vec3) -> Option
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collide::obb::{obb_penetration, obb_penetration_along};
-    use glam::Quat;
+    use crate::collide::obb::{arb_obb, obb_penetration, obb_penetration_along};
     use proptest::prelude::*;
-
-    fn arb_obb() -> impl Strategy<Value = Obb> {
-        (
-            prop::array::uniform3(-1.0f32..1.0),
-            prop::array::uniform4(-1.0f32..1.0),
-            prop::array::uniform3(0.05f32..1.0),
-        )
-            .prop_filter_map("rotation needs a length", |(c, q, h)| {
-                let q = Quat::from_array(q);
-                (q.length() > 0.1).then(|| {
-                    Obb::new(Vec3::from_array(c), q.normalize(), Vec3::from_array(h)).unwrap()
-                })
-            })
-    }
 
     #[test]
     fn arcs_cross_only_on_the_same_hemisphere() {

@@ -534,6 +534,21 @@ impl Run {
         }
     }
 
+    /// Whether `next`, the run after this one, is the same wall.
+    fn continues_into(&self, next: &Run) -> bool {
+        self.class == next.class && (self.offset - next.offset).abs() <= self.same_wall_tolerance()
+    }
+
+    /// Joins `next`, the run after this one, into it.
+    fn absorb(&mut self, next: Run) {
+        let total = (self.columns + next.columns) as f64;
+        self.offset =
+            (self.offset * self.columns as f64 + next.offset * next.columns as f64) / total;
+        self.end = next.end;
+        self.last_column = next.last_column;
+        self.columns += next.columns;
+    }
+
     fn same_wall_tolerance(&self) -> f64 {
         SAME_WALL_M.max(SAME_WALL_RELATIVE * self.start.length().max(self.end.length()))
     }
@@ -733,34 +748,16 @@ fn drop_slivers(runs: Vec<Run>) -> Vec<Run> {
 fn merge_runs(runs: Vec<Run>) -> Vec<Run> {
     let mut merged: Vec<Run> = Vec::new();
     for run in runs {
-        if let Some(last) = merged.last_mut()
-            && last.class == run.class
-            && (last.offset - run.offset).abs() <= last.same_wall_tolerance()
-        {
-            let total = (last.columns + run.columns) as f64;
-            last.offset =
-                (last.offset * last.columns as f64 + run.offset * run.columns as f64) / total;
-            last.end = run.end;
-            last.last_column = run.last_column;
-            last.columns += run.columns;
-            continue;
+        match merged.last_mut() {
+            Some(last) if last.continues_into(&run) => last.absorb(run),
+            _ => merged.push(run),
         }
-        merged.push(run);
     }
-    if merged.len() > 1 {
-        let last = merged.len() - 1;
-        let (first, end) = (&merged[0], &merged[last]);
-        if first.class == end.class
-            && (first.offset - end.offset).abs() <= first.same_wall_tolerance()
-        {
-            let end = merged.remove(last);
-            let first = &mut merged[0];
-            let total = (first.columns + end.columns) as f64;
-            first.offset =
-                (first.offset * first.columns as f64 + end.offset * end.columns as f64) / total;
-            first.start = end.start;
-            first.first_column = end.first_column;
-            first.columns += end.columns;
+    // The list is circular: the last run may continue into the first.
+    if merged.len() > 1 && merged[merged.len() - 1].continues_into(&merged[0]) {
+        let first = merged.remove(0);
+        if let Some(last) = merged.last_mut() {
+            last.absorb(first);
         }
     }
     merged

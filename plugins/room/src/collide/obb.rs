@@ -235,6 +235,23 @@ pub(crate) fn obb_penetration_along(a: &Obb, b: &Obb, dir: Vec3) -> Option<f32> 
     best.is_finite().then_some(best)
 }
 
+/// Random boxes near the origin, for the property tests of this module and of `sat`.
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+pub(crate) fn arb_obb() -> impl proptest::strategy::Strategy<Value = Obb> {
+    use proptest::prelude::*;
+    (
+        prop::array::uniform3(-1.0f32..1.0),
+        prop::array::uniform4(-1.0f32..1.0),
+        prop::array::uniform3(0.05f32..1.0),
+    )
+        .prop_filter_map("rotation needs a length", |(c, q, h)| {
+            let q = Quat::from_array(q);
+            (q.length() > 0.1)
+                .then(|| Obb::new(Vec3::from_array(c), q.normalize(), Vec3::from_array(h)).unwrap())
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -462,21 +479,4 @@ mod tests {
             }
         }
     }
-}
-
-/// Random boxes near the origin, for the property tests of this module and of `sat`.
-#[cfg(test)]
-#[allow(clippy::unwrap_used)]
-pub(crate) fn arb_obb() -> impl proptest::strategy::Strategy<Value = Obb> {
-    use proptest::prelude::*;
-    (
-        prop::array::uniform3(-1.0f32..1.0),
-        prop::array::uniform4(-1.0f32..1.0),
-        prop::array::uniform3(0.05f32..1.0),
-    )
-        .prop_filter_map("rotation needs a length", |(c, q, h)| {
-            let q = Quat::from_array(q);
-            (q.length() > 0.1)
-                .then(|| Obb::new(Vec3::from_array(c), q.normalize(), Vec3::from_array(h)).unwrap())
-        })
 }

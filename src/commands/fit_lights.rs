@@ -37,8 +37,23 @@ pub struct Args {
     pub export_samples: Option<PathBuf>,
 }
 
+/// Seconds that the live threads of this process have run on a CPU so far: the sum of the first
+/// field of `/proc/self/task/*/schedstat` (Linux; a thread that has ended, like the PNG encoder of
+/// `output::render_and_measure`, is no longer counted). `None` where that is not available.
+/// Printed next to the wall times because on a shared machine those include time spent waiting
+/// for a CPU.
+fn cpu_seconds() -> Option<f64> {
+    let mut total_ns = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        total_ns += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(total_ns as f64 * 1e-9)
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let started = Instant::now();
+    let cpu_started = cpu_seconds();
     let dir = BundleDir::open(&args.bundle)?;
     let bundle = Bundle::load(
         &dir,
@@ -47,6 +62,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         &[Signal::Semantic],
     )?;
     let loaded = started.elapsed().as_secs_f64();
+    let cpu_loaded = cpu_seconds();
 
     let options = FitOptions {
         max_lights: args.max_lights,
@@ -70,16 +86,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let result = lighting::fit(&data, &options);
     let fitted = fit_started.elapsed().as_secs_f64();
+    let cpu_fitted = cpu_seconds();
 
     let render_started = Instant::now();
-    let metrics: Vec<output::Metrics> = result
-        .stages
-        .iter()
-        .map(|s| output::evaluate(&bundle, &s.lighting))
-        .collect();
+    let lightings: Vec<&lighting::Lighting> = result.stages.iter().map(|s| &s.lighting).collect();
+    let rendered = output::render_and_measure(&bundle, &lightings, Some(result.chosen));
+    let metrics = &rendered.metrics;
     let chosen = result.chosen_lighting();
-    let (w, h, approx) = output::render_linear(&bundle, chosen);
-    let rendered = render_started.elapsed().as_secs_f64();
+    let rendered_s = render_started.elapsed().as_secs_f64();
+    let cpu_rendered = cpu_seconds();
 
     let write_started = Instant::now();
     let out = args.out.clone().unwrap_or_else(|| args.bundle.clone());
@@ -87,7 +102,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let stages: Vec<serde_json::Value> = result
         .stages
         .iter()
-        .zip(&metrics)
+        .zip(metrics)
         .map(|(s, m)| {
             serde_json::json!({
                 "lights": s.lights,
@@ -105,13 +120,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             &out.join(pano::bundle::LIGHTS_FILE),
             &LightsFile::of(chosen).to_ron(),
         )?;
-        output::write_png(&out.join("approx.png"), w, h, &approx)?;
-        output::write_exr(&out.join("approx.exr"), w, h, &approx)?;
+        output::write_images(&out.join("approx.png"), &out.join("approx.exr"), &rendered)?;
         let text = serde_json::to_string_pretty(&report).unwrap_or_default();
         output::write_text(&out.join("fit-report.json"), &(text + "\n"))
     };
     write()?;
     let written = write_started.elapsed().as_secs_f64();
+    let cpu_written = cpu_seconds();
 
     println!(
         "{} samples ({} usable), lights started at {} pixels",
@@ -121,7 +136,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     println!("| lights | seconds | rmse (sRGB) | ssim | evaluations | sample rmse | |");
     println!("|---|---|---|---|---|---|---|");
-    for (i, (s, m)) in result.stages.iter().zip(&metrics).enumerate() {
+    for (i, (s, m)) in result.stages.iter().zip(metrics).enumerate() {
         let mark = if i == result.chosen {
             "chosen"
         } else if s.accepted {
@@ -136,9 +151,26 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     println!(
         "chosen: {chosen_lights} light(s); load {loaded:.3} s, fit {fitted:.3} s, render and \
-         measure {rendered:.3} s, write {written:.3} s, total {:.3} s",
+         measure {rendered_s:.3} s, write {written:.3} s, total {:.3} s",
         started.elapsed().as_secs_f64()
     );
+    if let (Some(a), Some(b), Some(c), Some(d), Some(e)) = (
+        cpu_started,
+        cpu_loaded,
+        cpu_fitted,
+        cpu_rendered,
+        cpu_written,
+    ) {
+        println!(
+            "cpu seconds, all threads: load {:.3}, fit {:.3}, render and measure {:.3}, write \
+             {:.3}, cpu total {:.3}",
+            b - a,
+            c - b,
+            d - c,
+            e - d,
+            e - a
+        );
+    }
     println!("wrote {}", out.display());
     Ok(())
 }

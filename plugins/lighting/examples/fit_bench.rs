@@ -1,12 +1,22 @@
 //! Benchmark: our fit against the SciPy reference of the paper's method, on the same bundles and
-//! the same samples, in one run. Prints (and writes to OUT/bench.md) the error-against-time table
-//! for samples × lights, the whole-`vispi fit-lights` speed-up at 3 lights and 1024 samples, the
-//! large-versus-small bundle timing, and plots RMSE and SSIM against seconds (OUT/bench.png).
+//! the same samples, in one run. Prints (and writes to OUT/bench.md):
+//!
+//! * the sweep: samples (256, 1024, 4096, 16384) × lights (1–4), error against time for ours and,
+//!   for the `--ref-samples` sizes, the reference with its refinement capped at
+//!   `SWEEP_MAX_NFEV` function evaluations (SciPy's default would take many minutes a cell);
+//! * the headline: 1024 samples, 1–3 lights, the reference with SciPy's defaults (the paper's
+//!   method), sample and panorama RMSE and SSIM of both;
+//! * `vispi fit-lights` as a process (median of `PROCESS_RUNS` runs, its stage times, wall and
+//!   CPU seconds) against the headline's solver seconds at 3 lights;
+//! * the large-versus-small bundle timing, loading apart;
+//!
+//! and plots RMSE and SSIM against seconds (OUT/bench.png). The load average is printed at the
+//! start and the end.
 //!
 //! ```text
 //! cargo build --release && cargo run --release -p lighting --example fit_bench -- \
 //!     --vispi target/release/vispi --out /tmp/bench [--ref-samples 256,1024,4096] \
-//!     [--large BIG_BUNDLE --small SMALL_BUNDLE] BUNDLE...
+//!     [--no-headline] [--large BIG_BUNDLE --small SMALL_BUNDLE] BUNDLE...
 //! ```
 //!
 //! The reference is `plugins/lighting/reference/fit_reference.py`; it needs python3 with numpy and
@@ -50,16 +60,36 @@ fn reference_script() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/fit_reference.py")
 }
 
-/// Runs the SciPy reference; per stage: cumulative solver seconds and parameters.
-fn run_reference(samples_json: &Path, result_json: &Path) -> Option<Vec<(f64, Vec<f64>)>> {
-    let status = Command::new("python3")
+/// One stage of a reference run: cumulative solver seconds, parameters, sample RMSE, function
+/// evaluations and SciPy's status.
+#[derive(Clone, Debug)]
+struct RefStage {
+    seconds: f64,
+    params: Vec<f64>,
+    sample_rmse: f64,
+    nfev: u64,
+    status: i64,
+}
+
+/// Runs the SciPy reference for `lights` lights, its refinement capped at `max_nfev` function
+/// evaluations (`None`: SciPy's defaults, the paper's method).
+fn run_reference(
+    samples_json: &Path,
+    result_json: &Path,
+    lights: usize,
+    max_nfev: Option<usize>,
+) -> Option<Vec<RefStage>> {
+    let mut command = Command::new("python3");
+    command
         .arg(reference_script())
         .arg(samples_json)
         .arg(result_json)
         .arg("--lights")
-        .arg(LIGHTS.to_string())
-        .status()
-        .ok()?;
+        .arg(lights.to_string());
+    if let Some(cap) = max_nfev {
+        command.arg("--max-nfev").arg(cap.to_string());
+    }
+    let status = command.status().ok()?;
     if !status.success() {
         eprintln!("reference failed: {status}");
         return None;
@@ -72,18 +102,43 @@ fn run_reference(samples_json: &Path, result_json: &Path) -> Option<Vec<(f64, Ve
         .iter()
         .map(|s| {
             total += s["seconds"].as_f64().unwrap_or(f64::NAN);
-            let params = s["params"]
-                .as_array()
-                .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-                .unwrap_or_default();
-            (total, params)
+            RefStage {
+                seconds: total,
+                params: s["params"]
+                    .as_array()
+                    .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+                    .unwrap_or_default(),
+                sample_rmse: s["sample_rmse"].as_f64().unwrap_or(f64::NAN),
+                nfev: s["nfev"].as_u64().unwrap_or(0),
+                status: s["status"].as_i64().unwrap_or(-99),
+            }
         })
         .collect();
     Some(out)
 }
 
-/// Wall seconds of one `vispi fit-lights` process, and the load and total times it printed.
-fn time_process(vispi: &Path, bundle: &Path, out: &Path, args: &[&str]) -> (f64, f64, f64) {
+/// The machine's load averages (1, 5, 15 minutes), from `/proc/loadavg`.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// One `vispi fit-lights` process: its wall seconds and the stage times it printed.
+#[derive(Clone, Copy, Debug)]
+struct Process {
+    wall: f64,
+    load: f64,
+    fit: f64,
+    render: f64,
+    write: f64,
+    /// CPU seconds, all threads: the whole process and its loading.
+    cpu: f64,
+    cpu_load: f64,
+}
+
+/// Runs `vispi fit-lights` once.
+fn time_process(vispi: &Path, bundle: &Path, out: &Path, args: &[&str]) -> Process {
     let started = Instant::now();
     let run = Command::new(vispi)
         .arg("fit-lights")
@@ -95,19 +150,33 @@ fn time_process(vispi: &Path, bundle: &Path, out: &Path, args: &[&str]) -> (f64,
         .unwrap_or_else(|e| panic!("{}: {e}", vispi.display()));
     let wall = started.elapsed().as_secs_f64();
     let text = String::from_utf8_lossy(&run.stdout);
-    let grab = |key: &str| {
-        text.split(key)
+    let (wall_line, cpu_line) = text.lines().fold(("", ""), |(w, c), l| match l {
+        l if l.starts_with("chosen:") => (l, c),
+        l if l.starts_with("cpu seconds") => (w, l),
+        _ => (w, c),
+    });
+    let grab = |line: &str, key: &str| {
+        line.split(key)
             .nth(1)
             .and_then(|rest| rest.split_whitespace().next())
-            .and_then(|n| n.parse::<f64>().ok())
+            .and_then(|n| n.trim_end_matches(',').parse::<f64>().ok())
             .unwrap_or(f64::NAN)
     };
-    (wall, grab("load "), grab("total "))
+    Process {
+        wall,
+        load: grab(wall_line, "load "),
+        fit: grab(wall_line, "fit "),
+        render: grab(wall_line, "measure "),
+        write: grab(wall_line, "write "),
+        cpu: grab(cpu_line, "cpu total "),
+        cpu_load: grab(cpu_line, "load "),
+    }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// The run with the median wall time.
+fn median_run(mut runs: Vec<Process>) -> Process {
+    runs.sort_by(|a, b| a.wall.total_cmp(&b.wall));
+    runs[runs.len() / 2]
 }
 
 fn plot(cells: &[Cell], path: &Path) {
@@ -154,6 +223,24 @@ fn plot(cells: &[Cell], path: &Path) {
     let _ = root.present();
 }
 
+/// One bundle of the headline comparison: the bundle, our sample RMSE and panorama measures per
+/// stage, the uncapped reference's stages and their measures.
+type Headline = (
+    String,
+    Vec<(f64, output::Metrics)>,
+    Vec<(RefStage, output::Metrics)>,
+);
+
+/// The cap on the reference's refinement in the sweep (function evaluations), where SciPy's
+/// default (100 × parameters) would run for many minutes a cell; the headline comparison runs
+/// without it.
+const SWEEP_MAX_NFEV: usize = 100;
+/// Lights of the headline comparison.
+const HEADLINE_LIGHTS: usize = 3;
+const HEADLINE_SAMPLES: usize = 1024;
+/// Runs of `vispi fit-lights` per timing (median taken).
+const PROCESS_RUNS: usize = 7;
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let mut bundles: Vec<PathBuf> = Vec::new();
@@ -161,6 +248,7 @@ fn main() {
     let mut vispi = PathBuf::from("target/release/vispi");
     let mut ref_samples: Vec<usize> = vec![256, 1024, 4096];
     let (mut large, mut small) = (None, None);
+    let mut headline = true;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--out" => out = args.next().map(PathBuf::from).unwrap_or(out),
@@ -175,6 +263,7 @@ fn main() {
             }
             "--large" => large = args.next().map(PathBuf::from),
             "--small" => small = args.next().map(PathBuf::from),
+            "--no-headline" => headline = false,
             _ => bundles.push(PathBuf::from(a)),
         }
     }
@@ -185,8 +274,10 @@ fn main() {
         report.push_str(&line);
         report.push('\n');
     };
+    say(format!("load average at the start: {}", load_average()));
 
     let mut cells = Vec::new();
+    let mut headlines: Vec<Headline> = Vec::new();
     let options = FitOptions {
         max_lights: LIGHTS,
         min_gain: 0.0,
@@ -203,25 +294,49 @@ fn main() {
             let data = FitData::from_bundle(&bundle, samples, 0).unwrap_or_else(|e| panic!("{e}"));
             let prep = started.elapsed().as_secs_f64();
             let result = fit(&data, &options);
-            let reference = if ref_samples.contains(&samples) {
-                let sj = out.join(format!("{name}-{samples}-samples.json"));
-                let rj = out.join(format!("{name}-{samples}-reference.json"));
+            let sj = out.join(format!("{name}-{samples}-samples.json"));
+            let export = |path: &Path| {
                 let json = serde_json::to_string(&data.to_json(&options)).unwrap_or_default();
-                std::fs::write(&sj, json).unwrap_or_else(|e| panic!("{}: {e}", sj.display()));
-                run_reference(&sj, &rj)
+                std::fs::write(path, json).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            };
+            let reference = if ref_samples.contains(&samples) {
+                export(&sj);
+                let rj = out.join(format!("{name}-{samples}-reference.json"));
+                run_reference(&sj, &rj, LIGHTS, Some(SWEEP_MAX_NFEV))
             } else {
                 None
             };
+            let measure = |params: &[f64], lights: usize| {
+                output::evaluate(
+                    &bundle,
+                    &lighting_from_params(params, lights, options.ambient),
+                )
+            };
+            if headline && samples == HEADLINE_SAMPLES {
+                // The paper's method: SciPy's least_squares with its defaults.
+                export(&sj);
+                let rj = out.join(format!("{name}-{samples}-reference-defaults.json"));
+                let stages = run_reference(&sj, &rj, HEADLINE_LIGHTS, None).unwrap_or_default();
+                let theirs = stages
+                    .iter()
+                    .enumerate()
+                    .map(|(i, st)| (st.clone(), measure(&st.params, i + 1)))
+                    .collect();
+                let ours = result
+                    .stages
+                    .iter()
+                    .take(HEADLINE_LIGHTS)
+                    .map(|st| (st.sample_rmse, output::evaluate(&bundle, &st.lighting)))
+                    .collect();
+                headlines.push((name.clone(), ours, theirs));
+            }
             let mut cumulative = prep;
             for stage in &result.stages {
                 cumulative += stage.seconds;
                 let r = reference
                     .as_ref()
                     .and_then(|r| r.get(stage.lights - 1))
-                    .map(|(s, p)| {
-                        let lighting = lighting_from_params(p, stage.lights, options.ambient);
-                        (*s, output::evaluate(&bundle, &lighting))
-                    });
+                    .map(|st| (st.seconds, measure(&st.params, stage.lights)));
                 cells.push(Cell {
                     bundle: name.clone(),
                     samples,
@@ -234,6 +349,12 @@ fn main() {
         }
     }
 
+    say(String::new());
+    say(format!(
+        "Sweep (SciPy refinement capped at {SWEEP_MAX_NFEV} function evaluations; seconds \
+         cumulative over stages 1..L, in process, ours including sample extraction):"
+    ));
+    say(String::new());
     say("| bundle | samples | lights | ours s | ours RMSE | ours SSIM | SciPy s | SciPy RMSE | SciPy SSIM | speed-up |".into());
     say("|---|---|---|---|---|---|---|---|---|---|".into());
     for c in &cells {
@@ -252,82 +373,112 @@ fn main() {
         ));
     }
 
-    // The whole process at 3 lights and 1024 samples against the reference's solver time.
-    if vispi.is_file() {
+    // The whole process at 3 lights and 1024 samples against the uncapped reference's solver
+    // time, and the errors of both at every stage.
+    if !headlines.is_empty() {
         say(String::new());
-        say("| bundle | `vispi fit-lights` wall s (median of 5) | SciPy solver s | ratio | ours RMSE | SciPy RMSE |".into());
-        say("|---|---|---|---|---|---|".into());
+        say(format!(
+            "Headline: SciPy least_squares with its defaults (trf, 2-point, ftol = xtol = gtol = \
+             1e-8, max_nfev = 100·n), {HEADLINE_SAMPLES} samples; SciPy s cumulative over stages \
+             1..L; status 2 = ftol reached:"
+        ));
+        say(String::new());
+        say("| bundle | lights | SciPy s | SciPy nfev | status | sample RMSE ours / SciPy | panorama RMSE ours / SciPy | SSIM ours / SciPy |".into());
+        say("|---|---|---|---|---|---|---|---|".into());
+        for (name, ours, theirs) in &headlines {
+            for (i, ((our_rmse, our_m), (st, their_m))) in ours.iter().zip(theirs).enumerate() {
+                say(format!(
+                    "| {name} | {} | {:.2} | {} | {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} |",
+                    i + 1,
+                    st.seconds,
+                    st.nfev,
+                    st.status,
+                    our_rmse,
+                    st.sample_rmse,
+                    our_m.rmse,
+                    their_m.rmse,
+                    our_m.ssim,
+                    their_m.ssim
+                ));
+            }
+        }
+    }
+    if vispi.is_file() {
+        let args = ["--max-lights", "3", "--samples", "1024", "--min-gain", "0"];
+        say(String::new());
+        say(format!(
+            "`vispi fit-lights --max-lights 3 --samples 1024 --min-gain 0`, median of \
+             {PROCESS_RUNS} runs by wall time (stage times as the command prints them; cpu: \
+             seconds on a CPU, all threads):"
+        ));
+        say(String::new());
+        say("| bundle | wall s | load | fit | render + measure | write | cpu s | SciPy s (defaults) | ratio wall | ratio cpu |".into());
+        say("|---|---|---|---|---|---|---|---|---|---|".into());
         for dir in &bundles {
             let name = dir
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
             let tmp = out.join(format!("{name}-process"));
-            let walls: Vec<f64> = (0..5)
-                .map(|_| {
-                    time_process(
-                        &vispi,
-                        dir,
-                        &tmp,
-                        &["--max-lights", "3", "--samples", "1024", "--min-gain", "0"],
-                    )
-                    .0
-                })
-                .collect();
-            let wall = median(walls);
-            let cell = cells
+            let run = median_run(
+                (0..PROCESS_RUNS)
+                    .map(|_| time_process(&vispi, dir, &tmp, &args))
+                    .collect(),
+            );
+            let scipy = headlines
                 .iter()
-                .find(|c| c.bundle == name && c.samples == 1024 && c.lights == 3);
-            if let Some(c) = cell {
-                match c.reference {
-                    Some((s, m)) => say(format!(
-                        "| {name} | {wall:.3} | {s:.2} | {:.0}× | {:.4} | {:.4} |",
-                        s / wall,
-                        c.ours.rmse,
-                        m.rmse
-                    )),
-                    None => say(format!(
-                        "| {name} | {wall:.3} | – | – | {:.4} | – |",
-                        c.ours.rmse
-                    )),
-                }
-            }
+                .find(|h| h.0 == name)
+                .and_then(|h| h.2.get(HEADLINE_LIGHTS - 1))
+                .map(|(st, _)| st.seconds);
+            let (s, rw, rc) = match scipy {
+                Some(s) => (
+                    format!("{s:.2}"),
+                    format!("{:.0}×", s / run.wall),
+                    format!("{:.0}×", s / run.cpu),
+                ),
+                None => ("–".into(), "–".into(), "–".into()),
+            };
+            say(format!(
+                "| {name} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {s} | {rw} | {rc} |",
+                run.wall, run.load, run.fit, run.render, run.write, run.cpu
+            ));
         }
         if let (Some(large), Some(small)) = (&large, &small) {
             say(String::new());
-            say("| bundle | size | wall s | load s | wall − load s |".into());
-            say("|---|---|---|---|---|".into());
+            say("| bundle | size | wall s | load s | wall − load s | cpu − load cpu s |".into());
+            say("|---|---|---|---|---|---|".into());
             let mut rest = Vec::new();
             for dir in [small, large] {
                 let size = load(dir).size().unwrap_or((0, 0));
                 let tmp = out.join("size-process");
-                let runs: Vec<(f64, f64, f64)> = (0..3)
-                    .map(|_| {
-                        time_process(
-                            &vispi,
-                            dir,
-                            &tmp,
-                            &["--max-lights", "3", "--samples", "1024", "--min-gain", "0"],
-                        )
-                    })
+                let runs: Vec<Process> = (0..PROCESS_RUNS)
+                    .map(|_| time_process(&vispi, dir, &tmp, &args))
                     .collect();
-                let wall = median(runs.iter().map(|r| r.0).collect());
-                let load_s = median(runs.iter().map(|r| r.1).collect());
-                rest.push(wall - load_s);
+                let mut apart: Vec<f64> = runs.iter().map(|r| r.wall - r.load).collect();
+                let mut apart_cpu: Vec<f64> = runs.iter().map(|r| r.cpu - r.cpu_load).collect();
+                apart.sort_by(f64::total_cmp);
+                apart_cpu.sort_by(f64::total_cmp);
+                let run = median_run(runs);
+                let (a, c) = (apart[apart.len() / 2], apart_cpu[apart_cpu.len() / 2]);
+                rest.push((a, c));
                 say(format!(
-                    "| {} | {}×{} | {wall:.3} | {load_s:.3} | {:.3} |",
+                    "| {} | {}×{} | {:.3} | {:.3} | {a:.3} | {c:.3} |",
                     dir.display(),
                     size.0,
                     size.1,
-                    wall - load_s
+                    run.wall,
+                    run.load,
                 ));
             }
             say(format!(
-                "large / small, load apart: {:.2}×",
-                rest[1] / rest[0]
+                "large / small, load apart (medians): {:.2}× wall, {:.2}× cpu",
+                rest[1].0 / rest[0].0,
+                rest[1].1 / rest[0].1
             ));
         }
     }
+    say(String::new());
+    say(format!("load average at the end: {}", load_average()));
     let md = out.join("bench.md");
     let png = out.join("bench.png");
     plot(&cells, &png);

@@ -8,14 +8,15 @@ the Rust side writes the samples, candidates and bounds with
 finite-difference Jacobian. Lights are added one at a time; each stage scores the candidates by
 the linearised gain of a light there, runs the best `starts` of them (at least
 `start_separation_m` apart) for `start_iterations` function evaluations on the new light, the
-colours and the ambient, then refines the best with every parameter free and SciPy's default
-tolerances, at most `refine_iterations` function evaluations (as the Rust side's iteration cap).
+colours and the ambient, then refines the best with every parameter free, with SciPy's defaults
+(ftol = xtol = gtol = 1e-8, max_nfev = 100 x parameters) as the paper ran it, or at most
+`--max-nfev` function evaluations where a benchmark needs a cap (it says so).
 
-    python3 fit_reference.py samples.json result.json [--lights N]
+    python3 fit_reference.py samples.json result.json [--lights N] [--max-nfev N]
 
 `result.json` gets, per stage, the lights, the solver's seconds, the sample RMSE (sRGB), the number
-of function and Jacobian evaluations and the parameter vector (the Rust layout), so the Rust
-benchmark can render it and measure it exactly like its own fit.
+of function and Jacobian evaluations, SciPy's status and the parameter vector (the Rust layout),
+so the Rust benchmark can render it and measure it exactly like its own fit.
 """
 
 import argparse
@@ -197,7 +198,7 @@ def choose_starts(model, data, x, lights, starts):
     return chosen
 
 
-def fit(data, max_lights):
+def fit(data, max_lights, max_nfev=None):
     model = Model(data)
     nb = model.nb
     n = len(model.target)
@@ -242,16 +243,16 @@ def fit(data, max_lights):
             cost = 0.5 * np.sum(s.fun ** 2)
             if best is None or cost < best[0]:
                 best = (cost, full)
-        # The same iteration cap as the Rust refinement (REFINE_ITERATIONS); without it SciPy's
-        # default (100 × parameters) lets poorly determined fits run for many minutes.
+        # The paper's solver: SciPy's defaults (ftol = xtol = gtol = 1e-8, max_nfev = 100 × n for
+        # trf) unless a cap is asked for (the benchmark caps the large sweep cells, and says so).
         sol = least_squares(model.residuals, best[1], bounds=(lo, hi), method="trf", jac="2-point",
-                            args=(lights,), max_nfev=data["refine_iterations"])
+                            args=(lights,), max_nfev=max_nfev)
         nfev += sol.nfev
         njev += sol.njev or 0
         seconds = time.perf_counter() - started
         rmse = math.sqrt(np.mean(sol.fun ** 2))
         stages.append({"lights": lights, "seconds": seconds, "sample_rmse": rmse, "nfev": nfev,
-                       "njev": njev, "params": sol.x.tolist()})
+                       "njev": njev, "status": int(sol.status), "params": sol.x.tolist()})
         x = sol.x
     return stages
 
@@ -261,14 +262,17 @@ def main():
     parser.add_argument("samples")
     parser.add_argument("result")
     parser.add_argument("--lights", type=int, default=None, help="lights to fit (default: the file's max_lights)")
+    parser.add_argument("--max-nfev", type=int, default=None,
+                        help="cap on the refinement's function evaluations (default: SciPy's, 100 × parameters)")
     args = parser.parse_args()
     with open(args.samples) as f:
         data = json.load(f)
-    stages = fit(data, args.lights or data["max_lights"])
+    stages = fit(data, args.lights or data["max_lights"], args.max_nfev)
     with open(args.result, "w") as f:
         json.dump({"stages": stages, "samples": len(data["samples"])}, f)
     for s in stages:
-        print(f"{s['lights']} lights: {s['seconds']:.3f} s, rmse {s['sample_rmse']:.4f}, nfev {s['nfev']}, njev {s['njev']}")
+        print(f"{s['lights']} lights: {s['seconds']:.3f} s, rmse {s['sample_rmse']:.4f}, nfev {s['nfev']}, "
+              f"njev {s['njev']}, status {s['status']}", flush=True)
     return 0
 
 

@@ -28,8 +28,15 @@
 //!
 //! with `E*(y) = (e^y − 1)/y` and the constants `A … E₀` of that listing (below). `U`, `L` and
 //! their derivatives use their power series for `λ ≤ 1`, where the closed forms cancel. f64 and an
-//! accurate `erfc` (libm) make the clamping of `s` that the HLSL needs unnecessary; `s` is still
-//! clamped to [0, 1] as a guard.
+//! accurate `erfc` make the clamping of `s` that the HLSL needs unnecessary; `s` is still clamped
+//! to [0, 1] as a guard.
+//!
+//! **Cost.** `erfc(x) = e^(−x²)·erfcx(|x|)` with `erfcx` a fitted polynomial ([`erfcx`], relative
+//! error below 2e-13, against `libm` in the tests), so `e^(−t²μ²)` is shared with `erfc(−tμ)` and
+//! `e^(−t²)` with `erfc(t)`; the third term of `s` is `(e^(−t²μ²) − e^(−t²))/(2√π·t)` wherever
+//! `y = t²(μ² − 1) ≤ −1` (no cancellation there), so `E*` costs an `exp_m1` only near `μ² = 1`.
+//! One evaluation is four exponentials and two polynomials (libm's `erfc` alone is two
+//! exponentials and a rational function).
 //!
 //! Derivatives are analytic: `∂s/∂μ = ½·erfc(−tμ)` and `∂s/∂t = e^(−t²μ²)(μ² − 1)E*(t²(μ² − 1))/(2√π)`
 //! (both derived by hand from `s`, and checked against finite differences in the tests).
@@ -55,6 +62,13 @@ const INV_SQRT_PI: f64 = 0.564_189_583_547_756_3;
 
 /// Sharpness beyond which `D` is evaluated at this value: `t(λ)` would overflow to ∞/∞ at λ = ∞.
 pub const LAMBDA_MAX: f64 = 1e15;
+
+/// From this `λ` on, where also `μ²λ` exceeds it, `D = max(μ, 0)·(1 − 1/λ)` to within 2e-17:
+/// there `t² ≥ 0.4855·λ` (`λp/q > 0.971` for `λ ≥ 40`), so `t` and `t|μ|` exceed 6.07,
+/// `erfc(t)`, `erfc(t|μ|)` and `e^(−t²μ²)` are below 1e-16 and `e^(−λ)` below 1e-33. In a room
+/// most sample–light pairs are there (a light more than 62 cm away, the surface not near its
+/// horizon), and they need no exponential at all.
+const SHARP_LAMBDA: f64 = 76.0;
 
 /// Below this the power series of `U`, `L` and their derivatives are used.
 const SERIES_BELOW: f64 = 1.0;
@@ -118,43 +132,173 @@ fn steepness(lambda: f64) -> (f64, f64) {
     (lambda * sr, sr + lambda * dr / (2.0 * sr))
 }
 
-/// The normalised SG × clamped-cosine integral `D(μ, λ)` with its derivatives (module docs).
-/// Finite and continuous for every input; `μ` outside [−1, 1] is clamped (zero `d_mu` there).
-pub fn clamped_cosine(mu: f64, lambda: f64) -> Diffuse {
-    let lambda = if lambda.is_nan() {
-        0.0
-    } else {
-        lambda.clamp(0.0, LAMBDA_MAX)
-    };
-    let mu_in = if mu.is_nan() { 0.0 } else { mu };
-    let mu = mu_in.clamp(-1.0, 1.0);
-    let (u, du, m, dm) = upper_lower(lambda);
-    let emx = (-lambda).exp();
-    let (l, dl) = (emx * m, emx * (dm - m));
-    let (t, dt) = steepness(lambda);
+/// `K` of the change of variable `u = 1/(1 + x/K)` in [`erfcx`].
+const ERFCX_K: f64 = 3.0;
+/// `erfcx(x)/u` as a polynomial in `v = 2u − 1`, constant first: a Chebyshev least-squares fit
+/// weighted for relative error, printed by `reference/erfcx_fit.py` (worst relative error of
+/// `erfcx` 6.0e-14 over [0, 1e8] against `scipy.special.erfcx`).
+const ERFCX_COEF: [f64; 19] = [
+    0.358_002_302_362_766_76,
+    0.294_464_817_722_966_95,
+    0.196_742_785_703_467_65,
+    0.103_489_087_321_723_86,
+    0.039_842_587_040_233_24,
+    0.008_942_411_130_362_826,
+    -0.000_404_138_320_706_966_96,
+    -0.001_011_350_452_879_870_8,
+    -0.000_182_772_600_337_890_45,
+    9.224_271_618_839_531e-5,
+    3.586_089_068_328_699e-5,
+    -1.008_704_242_217_445_2e-5,
+    -5.833_397_163_526_132e-6,
+    1.505_802_985_030_898_3e-6,
+    9.279_615_844_704_637e-7,
+    -2.525_702_672_586_606e-7,
+    -1.355_712_528_166_18e-7,
+    2.811_341_603_058_677e-8,
+    1.318_871_013_822_098_2e-8,
+];
 
+/// The scaled complementary error function `erfcx(x) = e^(x²)·erfc(x)` for `x ≥ 0`: 1 at 0,
+/// `≈ 1/(√π·x)` as `x → ∞`, 0 at `+∞`. Relative error below 1e-13 (tested through [`erfc`] against `libm` in
+/// `diffuse/tests.rs`); negative `x` is taken as 0, NaN gives NaN.
+pub fn erfcx(x: f64) -> f64 {
+    let u = 1.0 / (1.0 + x.max(0.0) / ERFCX_K);
+    let v = 2.0 * u - 1.0;
+    // Estrin's scheme: five dependent multiply–adds instead of Horner's eighteen, whose latency
+    // dominated the whole of `D`.
+    let c = &ERFCX_COEF;
+    let v2 = v * v;
+    let v4 = v2 * v2;
+    let v8 = v4 * v4;
+    let p: [f64; 9] = std::array::from_fn(|i| c[2 * i] + c[2 * i + 1] * v);
+    let q = [
+        p[0] + p[1] * v2,
+        p[2] + p[3] * v2,
+        p[4] + p[5] * v2,
+        p[6] + p[7] * v2,
+        p[8] + c[18] * v2,
+    ];
+    let o0 = q[0] + q[1] * v4;
+    let o1 = q[2] + q[3] * v4;
+    u * (o0 + o1 * v8 + q[4] * (v8 * v8))
+}
+
+/// `erfc(x)` for every `x`, as `e^(−x²)·erfcx(|x|)` (reflected for `x < 0`): one exponential and
+/// a polynomial, as fast as `libm::erfc` alone (microbench) and cheaper inside `D`, where the
+/// exponential is `e^(−t²μ²)` or `e^(−t²)`, needed there anyway. Relative error below 2e-13 (6e-14 from
+/// the fit, the rest from rounding `x²`, which grows like `x²·2⁻⁵³` up to 27.3, where `erfc`
+/// underflows); 0 beyond, 2 at `−∞`, NaN for NaN.
+pub fn erfc(x: f64) -> f64 {
+    let a = x.abs();
+    let tail = (-a * a).exp() * erfcx(a);
+    if x >= 0.0 { tail } else { 2.0 - tail }
+}
+
+/// `erfc(−x)` and `e^(−x²)` together, sharing the exponential.
+fn erfc_neg_and_gauss(x: f64) -> (f64, f64) {
+    let gauss = (-x * x).exp();
+    let tail = gauss * erfcx(x.abs());
+    (if x <= 0.0 { tail } else { 2.0 - tail }, gauss)
+}
+
+/// `D` and, when `DERIVATIVES`, its partials: one implementation, so the value-only path
+/// ([`clamped_cosine_value`]) and [`clamped_cosine`] give the same number bit for bit. Inputs
+/// already sanitised: `μ` finite (possibly outside [−1, 1], then clamped with zero `d_mu`), `λ`
+/// in [0, LAMBDA_MAX].
+#[inline(always)]
+fn evaluate<const DERIVATIVES: bool>(mu_in: f64, lambda: f64) -> Diffuse {
+    let mu = mu_in.clamp(-1.0, 1.0);
+    if lambda >= SHARP_LAMBDA && mu * mu * lambda > SHARP_LAMBDA {
+        // A sharp lobe clearly above or below the horizon (SHARP_LAMBDA): D = max(μ, 0)·(1 − 1/λ).
+        let above = mu.max(0.0);
+        let value = above * (1.0 - 1.0 / lambda);
+        return Diffuse {
+            value,
+            d_mu: if DERIVATIVES && mu_in.abs() <= 1.0 && mu > 0.0 {
+                1.0 - 1.0 / lambda
+            } else {
+                0.0
+            },
+            d_lambda: if DERIVATIVES {
+                above / (lambda * lambda)
+            } else {
+                0.0
+            },
+        };
+    }
+    let emx = (-lambda).exp();
+    // U, its derivative, M, its derivative, the normaliser 2E(2λ) and its derivative. Above the
+    // series range nothing cancels and everything follows from e^(−λ).
+    let (u, du, m, dm, den, dden) = if lambda <= SERIES_BELOW {
+        let (u, du, m, dm) = upper_lower(lambda);
+        let den = 2.0 * exp_ratio(2.0 * lambda);
+        let dden = if DERIVATIVES {
+            4.0 * exp_ratio_dy(2.0 * lambda)
+        } else {
+            0.0
+        };
+        (u, du, m, dm, den, dden)
+    } else {
+        let e = (1.0 - emx) / lambda;
+        let u = (1.0 - e) / lambda;
+        let m = (e - emx) / lambda;
+        let den = (1.0 - emx * emx) / lambda;
+        if DERIVATIVES {
+            let de = (emx - e) / lambda;
+            let du = (-de - u) / lambda;
+            let dm = (de + emx - m) / lambda;
+            let dden = (2.0 * emx * emx - den) / lambda;
+            (u, du, m, dm, den, dden)
+        } else {
+            (u, 0.0, m, 0.0, den, 0.0)
+        }
+    };
+    let l = emx * m;
+    let (t, dt) = if DERIVATIVES {
+        steepness(lambda)
+    } else {
+        let p = (lambda + T_A) * lambda + T_B;
+        let q = ((lambda + T_C) * lambda + T_D) * lambda + T_E;
+        (lambda * (0.5 * p / q).sqrt(), 0.0)
+    };
+    let (erfc_neg_tmu, gauss) = erfc_neg_and_gauss(t * mu);
+    let e_t2 = (-t * t).exp();
+    let erfc_t = e_t2 * erfcx(t);
+    // The third term of s, −(1/(2√π))·e^(−t²μ²)·t(μ² − 1)·E*(y) with y = t²(μ² − 1), equals
+    // (e^(−t²μ²) − e^(−t²))/(2√π·t): that difference form costs nothing more (both exponentials
+    // are at hand) but cancels as y → 0, where the E* form is used instead.
     let y = t * t * (mu * mu - 1.0);
-    let gauss = (-t * t * mu * mu).exp();
-    let ey = expm1_over_x(y);
-    let s_raw = 0.5 * (mu * libm::erfc(-t * mu) + libm::erfc(t))
-        - 0.5 * INV_SQRT_PI * gauss * t * (mu * mu - 1.0) * ey;
-    let (s, ds_dmu, ds_dt) = if (0.0..=1.0).contains(&s_raw) {
+    let (third, ds_dt) = if y > -1.0 {
+        let ey = expm1_over_x(y);
         (
-            s_raw,
-            0.5 * libm::erfc(-t * mu),
+            -0.5 * INV_SQRT_PI * gauss * t * (mu * mu - 1.0) * ey,
             0.5 * INV_SQRT_PI * gauss * (mu * mu - 1.0) * ey,
         )
     } else {
-        (s_raw.clamp(0.0, 1.0), 0.0, 0.0)
+        (
+            0.5 * INV_SQRT_PI * (gauss - e_t2) / t,
+            0.5 * INV_SQRT_PI * (e_t2 - gauss) / (t * t),
+        )
     };
-
-    let num = l + s * (u - l);
+    let s_raw = 0.5 * (mu * erfc_neg_tmu + erfc_t) + third;
+    let inside = (0.0..=1.0).contains(&s_raw);
+    let s = s_raw.clamp(0.0, 1.0);
+    let value = (l + s * (u - l)) / den;
+    if !DERIVATIVES {
+        return Diffuse {
+            value,
+            d_mu: 0.0,
+            d_lambda: 0.0,
+        };
+    }
+    let (ds_dmu, ds_dt) = if inside {
+        (0.5 * erfc_neg_tmu, ds_dt)
+    } else {
+        (0.0, 0.0)
+    };
+    let dl = emx * (dm - m);
     let dnum = dl + ds_dt * dt * (u - l) + s * (du - dl);
-    let den = 2.0 * exp_ratio(2.0 * lambda);
-    let dden = 4.0 * exp_ratio_dy(2.0 * lambda);
-    // The value from the value-only path, so both give the same number bit for bit.
-    let value = clamped_cosine_value(mu_in, lambda);
-    debug_assert!((value - num / den).abs() <= 1e-12 + 1e-9 * value.abs());
     let d_mu = if mu_in.abs() <= 1.0 {
         ds_dmu * (u - l) / den
     } else {
@@ -167,60 +311,25 @@ pub fn clamped_cosine(mu: f64, lambda: f64) -> Diffuse {
     }
 }
 
-/// `erfc(x)` is 0 in f64 beyond this (erfc(27.3) < 2⁻¹⁰⁷⁴) and exactly 2 below its negative
-/// counterpart `ERFC_TWO_BELOW` (2 − erfc(6) rounds to 2): skipping the call there changes no bit
-/// that matters.
-const ERFC_ZERO_BEYOND: f64 = 27.3;
-const ERFC_TWO_BELOW: f64 = -6.0;
-
-/// `erfc` with the saturated tails answered without the call.
-fn erfc_fast(x: f64) -> f64 {
-    if x > ERFC_ZERO_BEYOND {
-        0.0
-    } else if x < ERFC_TWO_BELOW {
-        2.0
-    } else {
-        libm::erfc(x)
-    }
-}
-
-/// `D(μ, λ)` without derivatives, at about a third of the cost of [`clamped_cosine`] (whose
-/// `value` is this function's result). For rendering and cost evaluations.
-pub fn clamped_cosine_value(mu: f64, lambda: f64) -> f64 {
-    let lambda = if lambda.is_nan() {
+/// `λ` as every entry point takes it: NaN and negative as 0, capped at [`LAMBDA_MAX`].
+fn sanitise_lambda(lambda: f64) -> f64 {
+    if lambda.is_nan() {
         0.0
     } else {
         lambda.clamp(0.0, LAMBDA_MAX)
-    };
-    let mu = if mu.is_nan() {
-        0.0
-    } else {
-        mu.clamp(-1.0, 1.0)
-    };
-    let emx = (-lambda).exp();
-    // Above the series range nothing cancels: E(λ) = (1 − e^(−λ))/λ and
-    // 2E(2λ) = (1 − e^(−2λ))/λ reuse e^(−λ).
-    let (u, m, den) = if lambda <= SERIES_BELOW {
-        let (u, _, m, _) = upper_lower(lambda);
-        (u, m, 2.0 * exp_ratio(2.0 * lambda))
-    } else {
-        let e = (1.0 - emx) / lambda;
-        (
-            (1.0 - e) / lambda,
-            (e - emx) / lambda,
-            (1.0 - emx * emx) / lambda,
-        )
-    };
-    let l = emx * m;
-    let p = (lambda + T_A) * lambda + T_B;
-    let q = ((lambda + T_C) * lambda + T_D) * lambda + T_E;
-    let t = lambda * (0.5 * p / q).sqrt();
-    let y = t * t * (mu * mu - 1.0);
-    let gauss = (-t * t * mu * mu).exp();
-    let s = (0.5 * (mu * erfc_fast(-t * mu) + erfc_fast(t))
-        - 0.5 * INV_SQRT_PI * gauss * t * (mu * mu - 1.0) * expm1_over_x(y))
-    .clamp(0.0, 1.0);
-    (l + s * (u - l)) / den
+    }
+}
+
+/// The normalised SG × clamped-cosine integral `D(μ, λ)` with its derivatives (module docs).
+/// Finite and continuous for every input; `μ` outside [−1, 1] is clamped (zero `d_mu` there).
+pub fn clamped_cosine(mu: f64, lambda: f64) -> Diffuse {
+    evaluate::<true>(if mu.is_nan() { 0.0 } else { mu }, sanitise_lambda(lambda))
+}
+
+/// `D(μ, λ)` without derivatives, at about half the cost of [`clamped_cosine`] (whose `value` is
+/// this function's result, bit for bit). For rendering and cost evaluations.
+pub fn clamped_cosine_value(mu: f64, lambda: f64) -> f64 {
+    evaluate::<false>(if mu.is_nan() { 0.0 } else { mu }, sanitise_lambda(lambda)).value
 }
 
 /// Hill's fitted SG irradiance (`SGIrradianceFitted`, BakingLab `SG.hlsl`, c0 = 0.36), the

@@ -18,7 +18,8 @@
 //! **Stages.** Stage 0 fits the ambient alone. Stage `L` adds one light to the accepted `L − 1`:
 //! every candidate (window and lamp pixels; the ceiling when none is labelled; the upper half of
 //! the view when nothing is) is scored by how much the best non-negative colour for a light there
-//! would lower the cost, linearised; the [`FitOptions::starts`] best that are at least
+//! would lower the cost, linearised (the light factor of a start at every sample does not depend
+//! on the stage, so it is computed once per fit); the [`FitOptions::starts`] best that are at least
 //! [`START_SEPARATION_M`] apart each get [`START_ITERATIONS`] iterations on the new light, the
 //! colours and the ambient; the best of them is then refined with every parameter free. A stage is
 //! accepted only when its cost is below the previous stage's and its RMSE over the samples is
@@ -54,11 +55,16 @@ pub const START_SHARPNESS: f64 = 1.0;
 pub const START_SEPARATION_M: f64 = 0.5;
 pub const START_ITERATIONS: usize = 4;
 pub const REFINE_ITERATIONS: usize = 100;
+/// A stage stops when an accepted step lowers the cost by less than this fraction: SciPy's
+/// `ftol` default, the reference's rule. At 1e-6 the sample RMSE stopped up to 1.5e-5 above the
+/// reference's on the benchmark rooms; at 1e-8 it equals it to six digits, for about 15 % more
+/// evaluations.
+pub const COST_TOLERANCE: f64 = 1e-8;
 /// Candidate pixels drawn (stratified) to find emitters, and the most kept.
 const CANDIDATE_DRAWS: usize = 8192;
 const CANDIDATES_MAX: usize = 256;
 /// Samples per parallel chunk; chunks are reduced in order, so results do not depend on threads.
-const CHUNK: usize = 256;
+const CHUNK: usize = 128;
 
 /// One pixel used by the fit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -327,6 +333,38 @@ impl FitData {
 /// Parameters per light.
 pub const LIGHT_PARAMS: usize = 10;
 
+/// Side of the register tiles of [`syrk_upper`].
+const TILE: usize = 4;
+
+/// `h += JᵀJ` on and above the diagonal, by tiles of [`TILE`]×[`TILE`] (the diagonal tiles are
+/// formed whole; entries below the diagonal are not to be read). `jac` holds `rows` rows of
+/// `m` entries, `m` a multiple of `TILE`; `h` is `m × m`. Each tile's sixteen sums stay in
+/// registers over all rows and add the rows in order, so the result is that of summing the
+/// outer products sample by sample (blocking the rows for L1 measured slower). Compiled for AVX2 too (`multiversion`), without fused
+/// multiply–adds, so both versions give the same bits.
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn syrk_upper(jac: &[f64], rows: usize, m: usize, h: &mut [f64]) {
+    for a0 in (0..m).step_by(TILE) {
+        for b0 in (a0..m).step_by(TILE) {
+            let mut acc = [[0.0f64; TILE]; TILE];
+            for row in jac.chunks_exact(m).take(rows) {
+                let av: [f64; TILE] = std::array::from_fn(|i| row[a0 + i]);
+                let bv: [f64; TILE] = std::array::from_fn(|k| row[b0 + k]);
+                for i in 0..TILE {
+                    for k in 0..TILE {
+                        acc[i][k] += av[i] * bv[k];
+                    }
+                }
+            }
+            for i in 0..TILE {
+                for k in 0..TILE {
+                    h[(a0 + i) * m + b0 + k] += acc[i][k];
+                }
+            }
+        }
+    }
+}
+
 /// The least-squares problem over a set of samples for a given light count.
 #[derive(Debug)]
 pub struct Problem<'a> {
@@ -350,8 +388,9 @@ impl Problem<'_> {
     /// Adds one chunk's contribution. With `grads = None` only the cost is accumulated.
     ///
     /// The active entries of a Jacobian row have the same pattern for every sample of a channel,
-    /// so each channel's `JᵀJ` is accumulated densely over that pattern (contiguous, vectorisable)
-    /// and scattered into `h` once per chunk; only its upper triangle is formed.
+    /// so each channel's rows are stored densely over that pattern, their `JᵀJ` formed by
+    /// register tiles ([`syrk_upper`]) and scattered into `h` once per chunk; only its upper
+    /// triangle is used.
     fn accumulate(
         &self,
         x: &[f64],
@@ -390,10 +429,12 @@ impl Problem<'_> {
             idx
         };
         let patterns: [Vec<usize>; 3] = std::array::from_fn(row_indices);
-        let mut hc: [Vec<f64>; 3] = std::array::from_fn(|j| vec![0.0; patterns[j].len().pow(2)]);
+        // Each channel's Jacobian rows over its pattern, padded to whole tiles of `syrk_upper`.
+        let widths: [usize; 3] = std::array::from_fn(|j| patterns[j].len().next_multiple_of(TILE));
+        let rows = if grads.is_some() { samples.len() } else { 0 };
+        let mut jac: [Vec<f64>; 3] = std::array::from_fn(|j| vec![0.0; rows * widths[j]]);
         let mut gc: [Vec<f64>; 3] = std::array::from_fn(|j| vec![0.0; patterns[j].len()]);
-        let mut val: Vec<f64> = Vec::with_capacity(8 * self.lights + nb);
-        for s in samples {
+        for (row, s) in samples.iter().enumerate() {
             terms.clear();
             for (i, &grad) in moving.iter().enumerate() {
                 let b = i * LIGHT_PARAMS;
@@ -427,7 +468,8 @@ impl Problem<'_> {
                     continue;
                 }
                 let w = denc * rho;
-                val.clear();
+                let out = &mut jac[j][row * widths[j]..(row + 1) * widths[j]];
+                let mut m = 0;
                 for (i, t) in terms.iter().enumerate() {
                     let b = i * LIGHT_PARAMS;
                     let c = x[b + j];
@@ -443,34 +485,32 @@ impl Problem<'_> {
                     ];
                     for (k, v) in entries {
                         if active[k] {
-                            val.push(w * v);
+                            out[m] = w * v;
+                            m += 1;
                         }
                     }
                 }
                 for (bi, y) in basis.iter().take(nb).enumerate() {
                     if active[off + j * nb + bi] {
-                        val.push(w * y);
+                        out[m] = w * y;
+                        m += 1;
                     }
                 }
-                let m = val.len();
-                let (hj, gj) = (&mut hc[j], &mut gc[j]);
-                for a in 0..m {
-                    let va = val[a];
-                    gj[a] += va * r;
-                    for (hv, &vb) in hj[a * m + a..a * m + m].iter_mut().zip(&val[a..]) {
-                        *hv += va * vb;
-                    }
+                for (gv, &v) in gc[j].iter_mut().zip(&out[..m]) {
+                    *gv += v * r;
                 }
             }
         }
         if let Some((h, g)) = grads.as_mut() {
             for j in 0..3 {
                 let idx = &patterns[j];
-                let m = idx.len();
+                let (m, wj) = (idx.len(), widths[j]);
+                let mut hc = vec![0.0; wj * wj];
+                syrk_upper(&jac[j], rows, wj, &mut hc);
                 for a in 0..m {
                     g[idx[a]] += gc[j][a];
                     for b in a..m {
-                        h[idx[a] * n + idx[b]] += hc[j][a * m + b];
+                        h[idx[a] * n + idx[b]] += hc[a * wj + b];
                     }
                 }
             }
@@ -591,12 +631,30 @@ fn start_light(c: &Candidate, data: &FitData) -> [f64; LIGHT_PARAMS] {
     [0.0, 0.0, 0.0, p.x, p.y, p.z, k.x, k.y, k.z, DECAY_START]
 }
 
+/// `g` of a light at each candidate's start ([`start_light`], before its colour) at every sample,
+/// candidate-major: the same at every stage, so computed once per fit.
+fn candidate_values(data: &FitData) -> Vec<Vec<f64>> {
+    data.candidates
+        .par_iter()
+        .map(|c| {
+            let light = start_light(c, data);
+            let p = DVec3::new(light[3], light[4], light[5]);
+            let k = DVec3::new(light[6], light[7], light[8]);
+            data.samples
+                .iter()
+                .map(|s| light_value(p, k, light[9], s.point, s.normal))
+                .collect()
+        })
+        .collect()
+}
+
 /// The `starts` best candidates for a new light given the current parameters, each with its
-/// linearised best colour.
+/// linearised best colour; `values` is [`candidate_values`].
 fn choose_starts(
     problem: &Problem<'_>,
     x: &[f64],
     data: &FitData,
+    values: &[Vec<f64>],
     starts: usize,
 ) -> Vec<[f64; LIGHT_PARAMS]> {
     // Current residuals and their sensitivities to irradiance, per sample and channel.
@@ -618,11 +676,8 @@ fn choose_starts(
         .enumerate()
         .map(|(ci, c)| {
             let mut light = start_light(c, data);
-            let p = DVec3::new(light[3], light[4], light[5]);
-            let k = DVec3::new(light[6], light[7], light[8]);
             let (mut num, mut den) = ([0.0; 3], [0.0; 3]);
-            for (s, cur) in problem.samples.iter().zip(&current) {
-                let g = light_value(p, k, light[9], s.point, s.normal);
+            for (&g, cur) in values[ci].iter().zip(&current) {
                 for j in 0..3 {
                     let (r, w) = cur[j];
                     num[j] += r * w * g;
@@ -663,7 +718,7 @@ pub fn fit(data: &FitData, options: &FitOptions) -> FitResult {
     let n_samples = data.samples.len();
     let settings = |max_iterations| Settings {
         max_iterations,
-        cost_tolerance: 1e-6,
+        cost_tolerance: COST_TOLERANCE,
     };
 
     // Stage 0: ambient only, from the mean irradiance the samples imply.
@@ -709,6 +764,7 @@ pub fn fit(data: &FitData, options: &FitOptions) -> FitResult {
 
     let mut stages: Vec<Stage> = Vec::new();
     let mut chosen: Option<usize> = None;
+    let mut candidate_g: Option<Vec<Vec<f64>>> = None;
     for lights in 1..=options.max_lights {
         let started = Instant::now();
         let problem = Problem {
@@ -722,7 +778,8 @@ pub fn fit(data: &FitData, options: &FitOptions) -> FitResult {
             lights: lights - 1,
             ambient,
         };
-        let starts = choose_starts(&prev_problem, &prev_x, data, options.starts.max(1));
+        let values = candidate_g.get_or_insert_with(|| candidate_values(data));
+        let starts = choose_starts(&prev_problem, &prev_x, data, values, options.starts.max(1));
         if starts.is_empty() {
             break;
         }

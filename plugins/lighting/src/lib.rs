@@ -61,7 +61,18 @@
 //!
 //! [`mod@fit`]: bounded nonlinear least squares with exact Jacobians by [`solver`], a compact projected
 //! Levenberg–Marquardt (the crate README says why and with what numbers), lights added one at a time
-//! from window and lamp pixels. [`output`] renders the model, measures it and writes the files.
+//! from window and lamp pixels. [`output`] renders the model over every pixel with the f32 kernel
+//! of [`render`] (the shader's precision; tested against this crate's f64 model), measures it and
+//! writes the files.
+//!
+//! ## Speed
+//!
+//! The hot loops are written for the compiler to vectorise: structure-of-arrays chunks, no
+//! branches in lane loops, no library calls there (own `exp2`, `log2`, `erfcx`). Those loops, and
+//! the Jacobian products of the fit, are compiled for AVX2 as well as the x86-64 baseline and the
+//! version is chosen at run time (the `multiversion` crate, already in the tree through `exr`;
+//! this crate itself has no `unsafe`). No fused multiply–add is written, so both versions give the
+//! same bits. Numbers and the profile are in the README.
 //!
 //! | module | what |
 //! |---|---|
@@ -71,13 +82,15 @@
 //! | [`model`] | lights, ambient, `g` and its gradient, sRGB |
 //! | [`solver`] | bounded Levenberg–Marquardt |
 //! | [`mod@fit`] | samples, the problem, staged light search |
-//! | [`output`] | rendering, RMSE/SSIM, `lights.ron`, PNG and EXR |
+//! | [`render`] | the model over pixels in f32 (SIMD chunks) |
+//! | [`output`] | the one pass over the panorama, RMSE/SSIM, `lights.ron`, PNG and EXR |
 
 pub mod diffuse;
 mod error;
 pub mod fit;
 pub mod model;
 pub mod output;
+pub mod render;
 pub mod sg;
 pub mod solver;
 pub mod specular;

@@ -124,11 +124,12 @@ pub fn light_term(
     let ds_dq = r2 / (qr * qr);
     let k_norm = emission.length();
     let k_omega = emission.dot(omega);
-    let e = (-s * (k_norm + k_omega)).exp();
-    let a = qr.powf(-0.5 * decay);
+    // e·a as one exponential, exp(log e + log a), exactly as in `light_value`.
+    let ln_qr = qr.ln();
+    let ea = (-s * (k_norm + k_omega) - 0.5 * decay * ln_qr).exp();
     let lambda = 2.0 * q / r2;
     let diffuse = clamped_cosine(mu, lambda);
-    let value = e * a * diffuse.value;
+    let value = ea * diffuse.value;
 
     let d_mu_dl = (normal - mu * omega) * inv_d;
     let d_komega_dl = (emission - k_omega * omega) * inv_d;
@@ -138,9 +139,9 @@ pub fn light_term(
     let k_hat = emission / (k_norm * k_norm + EMISSION_NORM_EPS * EMISSION_NORM_EPS).sqrt();
     LightTerm {
         value,
-        d_position: value * (dloge_dl + dloga_dl) + e * a * dd_dl,
+        d_position: value * (dloge_dl + dloga_dl) + ea * dd_dl,
         d_emission: -value * s * (k_hat + omega),
-        d_decay: -0.5 * value * qr.ln(),
+        d_decay: -0.5 * value * ln_qr,
     }
 }
 
@@ -190,7 +191,8 @@ pub fn srgb_encode(linear: f64) -> (f64, f64) {
     if linear <= 0.003_130_8 {
         (12.92 * linear, 12.92)
     } else {
-        let p = linear.powf(1.0 / 2.4);
+        // exp(ln x / 2.4): two library calls cost less than one `powf`; relative error ~1e-16.
+        let p = (linear.ln() * (1.0 / 2.4)).exp();
         (1.055 * p - 0.055, 1.055 / 2.4 * p / linear)
     }
 }

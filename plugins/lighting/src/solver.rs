@@ -9,7 +9,9 @@
 //! step is solved on the rest and the trial point is clamped into the box. Damping follows
 //! Marquardt (`μ·diag(JᵀJ)`, so parameters of every unit are treated alike) with Nielsen's update
 //! of `μ` (Nielsen 1999, "Damping parameter in Marquardt's method", IMM-REP-1999-05). A step is
-//! taken only when it lowers the cost, so the cost never increases.
+//! taken only when it lowers the cost, so the cost never increases. Every trial point gets its
+//! normal equations at once (they include the cost): most steps are taken, and a taken step needs
+//! them anyway, so a separate cost evaluation would only add work.
 
 /// What a problem gives the solver.
 pub trait LeastSquares {
@@ -34,7 +36,7 @@ pub struct Settings {
 pub struct Solution {
     pub x: Vec<f64>,
     pub cost: f64,
-    /// Residual evaluations, counting a Jacobian evaluation as one.
+    /// Evaluations of the normal equations (each also gives the cost).
     pub evaluations: usize,
     pub iterations: usize,
 }
@@ -138,7 +140,9 @@ pub fn minimise(
             }
             predicted -= g[i] * step[i] + 0.5 * step[i] * hs;
         }
-        let trial_cost = problem.cost(&trial);
+        // The normal equations at the trial point, not just its cost: most steps are taken, and
+        // then the Jacobian there is needed anyway (the cost is the same number either way).
+        let (trial_cost, trial_h, trial_g) = problem.normal_equations(&trial, active);
         evaluations += 1;
         if trial_cost < cost && trial_cost.is_finite() {
             let gain = if predicted > 0.0 {
@@ -148,8 +152,7 @@ pub fn minimise(
             };
             let relative = (cost - trial_cost) / cost;
             x = trial;
-            (cost, h, g) = problem.normal_equations(&x, active);
-            evaluations += 1;
+            (cost, h, g) = (trial_cost, trial_h, trial_g);
             mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * gain - 1.0).powi(3));
             nu = 2.0;
             if relative < settings.cost_tolerance {

@@ -109,6 +109,39 @@ fn derivatives_match_finite_differences() {
     }
 }
 
+/// `erfc` against libm's (fdlibm, < 1 ulp) over its whole range and beyond: relative error below
+/// 2e-13 where the value is above 1e-290, absolute below 1e-300 further out, exact limits.
+#[test]
+fn erfc_matches_libm_over_the_range_and_edges() {
+    let mut worst = 0.0f64;
+    let grid = (0..=400_000).map(|i| -8.0 + 36.0 * f64::from(i) / 400_000.0);
+    let tiny = [
+        0.0, -0.0, 1e-300, -1e-300, 1e-12, -1e-12, 0.5, -0.5, 0.84375, 1.25, 2.857, 6.0,
+    ];
+    for x in grid.chain(tiny) {
+        let (ours, reference) = (erfc(x), libm::erfc(x));
+        if reference > 1e-290 {
+            worst = worst.max((ours - reference).abs() / reference);
+        } else {
+            assert!(ours.abs() < 1e-290 && ours >= 0.0, "{x}: {ours}");
+        }
+    }
+    assert!(worst < 2e-13, "worst relative error {worst:e}");
+    assert_eq!(erfc(f64::INFINITY), 0.0);
+    assert_eq!(erfc(f64::NEG_INFINITY), 2.0);
+    assert_eq!(erfc(1e300), 0.0);
+    assert!((erfc(0.0) - 1.0).abs() < 1e-13);
+    assert!(erfc(f64::NAN).is_nan());
+    // erfcx: 1 at 0, its asymptote 1/(√π x)(1 − 1/(2x²)) far out, 0 at ∞, negative as 0.
+    assert!((erfcx(0.0) - 1.0).abs() < 1e-13);
+    for x in [1e3, 1e6, 1e12, 1e100] {
+        let asymptote = INV_SQRT_PI / x * (1.0 - 0.5 / (x * x));
+        assert!((erfcx(x) - asymptote).abs() < 1e-12 * asymptote, "{x}");
+    }
+    assert_eq!(erfcx(f64::INFINITY), 0.0);
+    assert_eq!(erfcx(-3.0), erfcx(0.0));
+}
+
 #[test]
 fn series_and_closed_forms_agree_at_the_switch() {
     let below = clamped_cosine(0.4, SERIES_BELOW);

@@ -948,9 +948,9 @@ fn find_openings(
         }
     }
     openings.sort_by(|a, b| {
-        (a.wall, a.along_m[0])
-            .partial_cmp(&(b.wall, b.along_m[0]))
-            .unwrap_or(std::cmp::Ordering::Equal)
+        a.wall
+            .cmp(&b.wall)
+            .then(a.along_m[0].total_cmp(&b.along_m[0]))
     });
     openings
 }

@@ -367,14 +367,9 @@ pub(crate) fn penetration(a: &PolyView, b: &PolyView) -> Option<Penetration> {
             // The true separation is lower still: neither the best nor separating.
             return true;
         }
-        let separation = if exact {
-            bound
-        } else {
-            exact_separation(a, b, axis)
-        };
-        if separation >= 0.0 || separation.is_nan() {
+        let Some(separation) = overlap_separation(a, b, axis, bound, exact) else {
             return false;
-        }
+        };
         if separation > best_separation {
             best_separation = separation;
             best_axis = axis;
@@ -391,6 +386,23 @@ pub(crate) fn penetration(a: &PolyView, b: &PolyView) -> Option<Penetration> {
     .finite()
 }
 
+/// The separation of `a` and `b` along `axis` (the bound itself when it is exact), or `None`
+/// when they do not overlap there (or it is not a number): then `axis` separates them.
+fn overlap_separation(
+    a: &PolyView,
+    b: &PolyView,
+    axis: Vec3,
+    bound: f32,
+    exact: bool,
+) -> Option<f32> {
+    let separation = if exact {
+        bound
+    } else {
+        exact_separation(a, b, axis)
+    };
+    (separation < 0.0).then_some(separation)
+}
+
 /// How far `a` must move along the unit `dir` to leave `b` (the exit of the ray `t·dir` from the
 /// Minkowski difference), or `None` when separated, touching or not finite.
 pub(crate) fn penetration_along(a: &PolyView, b: &PolyView, dir: Vec3) -> Option<f32> {
@@ -405,14 +417,9 @@ pub(crate) fn penetration_along(a: &PolyView, b: &PolyView, dir: Vec3) -> Option
         if !exact && bound < 0.0 && (rate <= 0.0 || -bound / rate >= best) {
             return true;
         }
-        let separation = if exact {
-            bound
-        } else {
-            exact_separation(a, b, axis)
-        };
-        if separation >= 0.0 || separation.is_nan() {
+        let Some(separation) = overlap_separation(a, b, axis, bound, exact) else {
             return false;
-        }
+        };
         if rate > 0.0 {
             best = best.min(-separation / rate);
         }

@@ -23,6 +23,9 @@ enum Command {
     /// Inspect a signal bundle
     #[command(subcommand)]
     Bundle(BundleCommand),
+    /// Infer the empty room from one panorama: a full signal bundle (depth, normals, semantics,
+    /// albedo, shading, empty RGB, clutter mask) from the ONNX model
+    Infer(commands::infer::Args),
     /// Fit spherical-Gaussian lights to a bundle: lights.ron, approx.png/.exr, fit-report.json
     #[command(name = "fit-lights")]
     FitLights(commands::fit_lights::Args),
@@ -54,6 +57,7 @@ impl Cli {
             Command::ImportS3d(args) => commands::import_s3d::run(args),
             Command::Doctor => commands::doctor::run(),
             Command::Synth(args) => commands::synth::run(args),
+            Command::Infer(args) => commands::infer::run(args),
             Command::FitLights(args) => commands::fit_lights::run(args),
             Command::Room(args) => commands::room::run(args),
         }

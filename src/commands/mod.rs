@@ -5,5 +5,6 @@ pub mod bundle;
 pub mod doctor;
 pub mod fit_lights;
 pub mod import_s3d;
+pub mod infer;
 pub mod room;
 pub mod synth;

@@ -1,6 +1,7 @@
 //! Finding and loading the ONNX Runtime shared library.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
 
 /// The ONNX Runtime release the `ort` bindings are built for (`api-31` feature), and the file
 /// name PyPI's `onnxruntime==1.31.1` wheel ships it under (`onnxruntime/capi/`).
@@ -21,12 +22,30 @@ pub enum InferenceError {
     RuntimeMissing { looked: String },
     #[error("cannot load ONNX Runtime from {path}: {reason}; {INSTALL_HINT}")]
     RuntimeUnusable { path: PathBuf, reason: String },
+    #[error("no model found (looked for {looked}); pass one with --model")]
+    ModelMissing { looked: String },
+    #[error("{path}: cannot load the model: {reason}")]
+    ModelUnreadable { path: PathBuf, reason: String },
+    #[error("{path} breaks the model contract (models/README.md): {breach}")]
+    Contract {
+        path: PathBuf,
+        breach: crate::contract::Breach,
+    },
+    #[error("the model failed to run: {reason}")]
+    Run { reason: String },
+    #[error(transparent)]
+    Panorama(#[from] pano::PanoError),
 }
 
 impl InferenceError {
-    /// Every variant is something the user fixes by installing or pointing at a file.
+    /// Whether the user fixes it (installing the runtime, pointing at a valid model), as opposed
+    /// to a failure inside a model that loaded.
     pub fn is_bad_input(&self) -> bool {
-        true
+        match self {
+            InferenceError::Run { .. } => false,
+            InferenceError::Panorama(e) => e.is_bad_input(),
+            _ => true,
+        }
     }
 }
 
@@ -89,8 +108,25 @@ pub struct Runtime {
     pub info: RuntimeInfo,
 }
 
+/// The process's runtime, loaded on first use ([`init`]); a failed load is retried next time.
+pub fn shared() -> Result<&'static Runtime, InferenceError> {
+    static RUNTIME: OnceLock<Runtime> = OnceLock::new();
+    static LOADING: Mutex<()> = Mutex::new(());
+    if let Some(rt) = RUNTIME.get() {
+        return Ok(rt);
+    }
+    let _guard = LOADING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(rt) = RUNTIME.get() {
+        return Ok(rt);
+    }
+    let rt = init()?;
+    Ok(RUNTIME.get_or_init(|| rt))
+}
+
 /// Loads the library and builds ONNX Runtime's environment (once per process: a second call is
-/// an error). Errors, never panics, when the file is missing, is not a shared library or is too old
+/// an error; [`shared`] keeps the one). Errors, never panics, when the file is missing, is not a shared library or is too old
 /// for the bindings.
 pub fn init() -> Result<Runtime, InferenceError> {
     let (source, path) = locate()?;

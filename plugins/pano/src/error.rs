@@ -81,7 +81,7 @@ impl PanoError {
                     && error.kind() != std::io::ErrorKind::InvalidData)
     }
 
-    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
+    pub fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         PanoError::Io {
             path: path.into(),
             error,

@@ -155,7 +155,7 @@ fn decode(path: &Path) -> Result<image::DynamicImage, PanoError> {
 
 /// An 8-bit colour image (PNG or JPEG) as sRGB-encoded RGB; grey is expanded and alpha dropped.
 /// 16-bit images are reduced to 8 bits.
-pub(crate) fn read_rgb8(path: &Path) -> Result<Plane<[u8; 3]>, PanoError> {
+pub fn read_rgb8(path: &Path) -> Result<Plane<[u8; 3]>, PanoError> {
     let rgb = decode(path)?.into_rgb8();
     let (w, h) = rgb.dimensions();
     let data = rgb

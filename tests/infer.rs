@@ -1,0 +1,235 @@
+//! End-to-end runs of `vispi infer`: the shipped model (contract, parity with PyTorch, what it
+//! infers on a synthetic room it never saw), the bundle it writes and that `fit-lights` and `room`
+//! accept, and bad input. Needs ONNX Runtime (README's setup).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{Scratch, assert_bad_input, vispi, vispi_env};
+use inference::{Model, ModelOptions};
+use pano::{Bundle, BundleDir, Signal};
+
+fn shipped() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("models/vispi-net.onnx")
+}
+
+fn fixture(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("plugins/inference/tests/fixtures")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn the_shipped_model_meets_the_contract_and_matches_pytorch() {
+    let runtime = inference::runtime::shared().unwrap_or_else(|e| panic!("{e}"));
+    let options = ModelOptions {
+        threads: Some(2),
+        cpu_only: true,
+    };
+    let mut model = Model::load(runtime, &shipped(), &options).unwrap();
+    assert_eq!(
+        model.contract.heads.len(),
+        7,
+        "every output of the contract"
+    );
+    assert_eq!(model.contract.classes, vec![1, 2, 8, 9, 22, 35]);
+    assert!(model.file_bytes < 30_000_000, "{} bytes", model.file_bytes);
+    let reference = inference::parity::read(&shipped().with_extension("parity.bin")).unwrap();
+    for (name, err) in inference::parity::check(&mut model, &reference).unwrap() {
+        assert!(err <= 1e-4, "{name}: |onnxruntime - torch| = {err}");
+    }
+}
+
+/// A synthetic room the model never saw (seed 9001 is not in the training set's seeds), at the
+/// size of the real panoramas.
+fn unseen_room(dir: &Path) -> PathBuf {
+    let room = dir.join("truth");
+    let run = vispi(&[
+        "synth",
+        "-o",
+        room.to_str().unwrap(),
+        "--bundle",
+        "--seed",
+        "9001",
+        "--size",
+        "256x512",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    room
+}
+
+#[test]
+fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
+    let dir = Scratch::new("infer-synth");
+    let truth_dir = unseen_room(&dir);
+    let out = dir.join("inferred");
+    let photo = truth_dir.join("rgb.png");
+    let run = vispi(&[
+        "infer",
+        photo.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    for stage in [
+        "preprocess",
+        "network",
+        "postprocess",
+        "write bundle",
+        "total",
+    ] {
+        assert!(run.stdout.contains(stage), "{}", run.stdout);
+    }
+    let bundle = Bundle::load_all(&BundleDir::open(&out).unwrap()).unwrap();
+    assert_eq!(bundle.signals(), Signal::ALL.to_vec());
+    assert_eq!(bundle.size(), Some((512, 256)));
+    assert_eq!(
+        std::fs::read(out.join("rgb.png")).unwrap(),
+        std::fs::read(&photo).unwrap()
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("infer-report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["provider"], "CPU");
+    assert!(report["total_seconds"].as_f64().unwrap() > 0.0);
+
+    // What it infers is close to the truth: not a test of quality (the model card measures
+    // that), a test that the pipeline puts each signal where it belongs, in the right units.
+    let truth = Bundle::load_all(&BundleDir::open(&truth_dir).unwrap()).unwrap();
+    let (d, t) = (bundle.depth_m.unwrap(), truth.depth_m.unwrap());
+    let rel: f64 = d
+        .data()
+        .iter()
+        .zip(t.data())
+        .map(|(&d, &t)| f64::from((d - t).abs() / t))
+        .sum::<f64>()
+        / t.data().len() as f64;
+    assert!(rel < 0.25, "depth: mean relative error {rel:.3}");
+    let (s, st) = (bundle.semantic.unwrap(), truth.semantic.unwrap());
+    let agree = s
+        .data()
+        .iter()
+        .zip(st.data())
+        .filter(|(a, b)| a == b)
+        .count();
+    let share = agree as f64 / st.data().len() as f64;
+    assert!(share > 0.8, "semantics agree on {share:.3} of the pixels");
+    // Normals: floor and ceiling. Walls are the shipped model's known defect (models/README.md:
+    // the network is equivariant to rotation about the vertical axis, world-frame wall normals
+    // are not), so they are not asserted here.
+    let (n, nt) = (bundle.normal.unwrap(), truth.normal.unwrap());
+    let flat: Vec<f64> = n
+        .data()
+        .iter()
+        .zip(nt.data())
+        .zip(st.data())
+        .filter(|(_, id)| [pano::nyu40::FLOOR, pano::nyu40::CEILING].contains(id))
+        .map(|((a, b), _)| f64::from(a.dot(*b)))
+        .collect();
+    let cos = flat.iter().sum::<f64>() / flat.len() as f64;
+    assert!(cos > 0.9, "floor and ceiling normals: mean cosine {cos:.3}");
+
+    let lit = dir.join("lights");
+    let run = vispi(&[
+        "fit-lights",
+        out.to_str().unwrap(),
+        "-o",
+        lit.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    assert!(lit.join("lights.ron").is_file());
+    let run = vispi(&["room", out.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    assert!(out.join("room.glb").is_file() && out.join("layout.ron").is_file());
+}
+
+#[test]
+fn a_model_with_fewer_outputs_writes_fewer_signals() {
+    let dir = Scratch::new("infer-subset");
+    let photo = dir.join("photo.png");
+    let rgb = pano::Plane::from_fn(128, 64, |x, y| [x as u8, y as u8, 90]);
+    pano::image_io::write_rgb8_png(&photo, &rgb, pano::image_io::Compression::Fast).unwrap();
+    let out = dir.join("b");
+    let run = vispi(&[
+        "infer",
+        photo.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--model",
+        &fixture("depth-and-semantic.onnx"),
+        "--threads",
+        "1",
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        ["depth.exr", "infer-report.json", "rgb.png", "semantic.png"]
+    );
+    // a step that needs what the model did not give says which file is missing
+    let run = vispi(&["room", out.to_str().unwrap()]);
+    assert_bad_input(&run, &["empty.png"]);
+}
+
+#[test]
+fn bad_input_exits_2_with_a_message() {
+    let dir = Scratch::new("infer-bad");
+    let square = dir.join("square.png");
+    let rgb = pano::Plane::from_fn(64, 64, |_, _| [0u8, 0, 0]);
+    pano::image_io::write_rgb8_png(&square, &rgb, pano::image_io::Compression::Fast).unwrap();
+    let photo = dir.join("photo.png");
+    let rgb = pano::Plane::from_fn(128, 64, |_, _| [255u8, 255, 255]);
+    pano::image_io::write_rgb8_png(&photo, &rgb, pano::image_io::Compression::Fast).unwrap();
+    let out = dir.path("out");
+    let (square, photo) = (square.to_str().unwrap(), photo.to_str().unwrap());
+
+    let run = vispi(&["infer", square, "-o", &out]);
+    assert_bad_input(&run, &["square.png", "2:1"]);
+    let run = vispi(&["infer", &dir.path("missing.png"), "-o", &out]);
+    assert_bad_input(&run, &["missing.png"]);
+    let run = vispi(&[
+        "infer",
+        photo,
+        "-o",
+        &out,
+        "--model",
+        &fixture("unknown-output.onnx"),
+    ]);
+    assert_bad_input(&run, &["unknown-output.onnx", "contract", "'features'"]);
+    let run = vispi(&[
+        "infer",
+        photo,
+        "-o",
+        &out,
+        "--model",
+        &dir.path("none.onnx"),
+    ]);
+    assert_bad_input(&run, &["none.onnx"]);
+    let run = vispi(&["infer", photo, "-o", &out, "--threads", "0"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    let run = vispi_env(
+        &["infer", photo, "-o", &out],
+        &[("ORT_DYLIB_PATH", &dir.path("libonnxruntime.so"))],
+    );
+    assert_bad_input(&run, &["ONNX Runtime", "setup"]);
+    let run = vispi_env(
+        &["infer", photo, "-o", &out],
+        &[("VISPI_MODEL", &dir.path("x.onnx"))],
+    );
+    assert_bad_input(&run, &["x.onnx", "--model"]);
+    // nothing was written by any failed run
+    assert!(!Path::new(&out).exists());
+
+    // a black and a saturated photograph are answered, not refused
+    let run = vispi(&["infer", photo, "-o", &out, "--model", &fixture("tiny.onnx")]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+}

@@ -148,12 +148,24 @@ fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
     assert!(out.join("room.glb").is_file() && out.join("layout.ron").is_file());
 }
 
+/// Writes a `w`×`h` PNG made by `colour` into `dir`.
+fn write_photo(
+    dir: &Path,
+    name: &str,
+    w: u32,
+    h: u32,
+    colour: impl FnMut(u32, u32) -> [u8; 3],
+) -> PathBuf {
+    let path = dir.join(name);
+    let rgb = pano::Plane::from_fn(w, h, colour);
+    pano::image_io::write_rgb8_png(&path, &rgb, pano::image_io::Compression::Fast).unwrap();
+    path
+}
+
 #[test]
 fn a_model_with_fewer_outputs_writes_fewer_signals() {
     let dir = Scratch::new("infer-subset");
-    let photo = dir.join("photo.png");
-    let rgb = pano::Plane::from_fn(128, 64, |x, y| [x as u8, y as u8, 90]);
-    pano::image_io::write_rgb8_png(&photo, &rgb, pano::image_io::Compression::Fast).unwrap();
+    let photo = write_photo(&dir, "photo.png", 128, 64, |x, y| [x as u8, y as u8, 90]);
     let out = dir.join("b");
     let run = vispi(&[
         "infer",
@@ -183,12 +195,9 @@ fn a_model_with_fewer_outputs_writes_fewer_signals() {
 #[test]
 fn bad_input_exits_2_with_a_message() {
     let dir = Scratch::new("infer-bad");
-    let square = dir.join("square.png");
-    let rgb = pano::Plane::from_fn(64, 64, |_, _| [0u8, 0, 0]);
-    pano::image_io::write_rgb8_png(&square, &rgb, pano::image_io::Compression::Fast).unwrap();
-    let photo = dir.join("photo.png");
-    let rgb = pano::Plane::from_fn(128, 64, |_, _| [255u8, 255, 255]);
-    pano::image_io::write_rgb8_png(&photo, &rgb, pano::image_io::Compression::Fast).unwrap();
+    let square = write_photo(&dir, "square.png", 64, 64, |_, _| [0, 0, 0]);
+    let photo = write_photo(&dir, "photo.png", 128, 64, |_, _| [255, 255, 255]);
+    let black = write_photo(&dir, "black.png", 128, 64, |_, _| [0, 0, 0]);
     let out = dir.path("out");
     let (square, photo) = (square.to_str().unwrap(), photo.to_str().unwrap());
 
@@ -229,7 +238,9 @@ fn bad_input_exits_2_with_a_message() {
     // nothing was written by any failed run
     assert!(!Path::new(&out).exists());
 
-    // a black and a saturated photograph are answered, not refused
-    let run = vispi(&["infer", photo, "-o", &out, "--model", &fixture("tiny.onnx")]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    // a saturated and a black photograph are answered, not refused
+    for p in [photo, black.to_str().unwrap()] {
+        let run = vispi(&["infer", p, "-o", &out, "--model", &fixture("tiny.onnx")]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+    }
 }

@@ -134,6 +134,15 @@ fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
     let cos = flat.iter().sum::<f64>() / flat.len() as f64;
     assert!(cos > 0.9, "floor and ceiling normals: mean cosine {cos:.3}");
 
+    // Where the model sees no clutter, the empty room is the photograph at full resolution.
+    let (empty, mask) = (bundle.empty.unwrap(), bundle.mask.unwrap());
+    let photo_px = truth.rgb.unwrap();
+    let clear: Vec<usize> = (0..mask.data().len())
+        .filter(|&i| mask.data()[i] == 0)
+        .collect();
+    assert!(clear.len() > mask.data().len() / 2, "{} clutter-free pixels", clear.len());
+    assert!(clear.iter().all(|&i| empty.data()[i] == photo_px.data()[i]));
+
     let lit = dir.join("lights");
     let run = vispi(&[
         "fit-lights",

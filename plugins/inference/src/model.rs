@@ -7,7 +7,9 @@
 //! 3. *postprocess*: each output back to the panorama's size, bilinearly (depth, normals, albedo,
 //!    shading, empty RGB, mask) or by nearest neighbour (labels); normals renormalised (a zero
 //!    vector stays unknown); semantics the argmax over the declared classes, as their NYU40 ids;
-//!    the mask kept as a probability (`mask.png` = p × 255) — [`clutter_share`] thresholds it.
+//!    the mask kept as a probability (`mask.png` = p × 255) — [`clutter_share`] thresholds it;
+//!    with both a mask and an empty RGB, the empty RGB is the full-resolution photograph where
+//!    the mask sees no clutter (`empty = p · empty + (1 − p) · photo`).
 //!
 //! Outputs the model lacks are absent from the bundle; the input is kept as `rgb`.
 
@@ -158,6 +160,7 @@ impl Model {
         for (head, data) in raw {
             size.place(&mut bundle, head, &data, &self.contract.classes);
         }
+        keep_photo_outside_clutter(&mut bundle, rgb);
         lap(Stage::Postprocess, &mut timings);
         Ok(Inference { bundle, timings })
     }
@@ -194,6 +197,27 @@ impl Model {
             raw.push((head, data.to_vec()));
         }
         Ok(raw)
+    }
+}
+
+/// Where the model sees no clutter, the empty room is the photograph itself, at its full
+/// resolution: `empty = p · empty + (1 − p) · photo` with p the clutter probability (a model runs
+/// at a fraction of the photo's size, so its own empty RGB is blurred everywhere).
+fn keep_photo_outside_clutter(bundle: &mut Bundle, photo: &Plane<[u8; 3]>) {
+    let (Some(empty), Some(mask)) = (bundle.empty.as_mut(), bundle.mask.as_ref()) else {
+        return;
+    };
+    for ((e, &m), p) in empty
+        .data_mut()
+        .iter_mut()
+        .zip(mask.data())
+        .zip(photo.data())
+    {
+        let t = f32::from(m) / 255.0;
+        for c in 0..3 {
+            let v = t * f32::from(e[c]) + (1.0 - t) * f32::from(p[c]);
+            e[c] = v.round().clamp(0.0, 255.0) as u8;
+        }
     }
 }
 

@@ -165,3 +165,22 @@ fn a_wrong_input_size_is_an_error_not_a_crash() {
     bad[8] = f32::INFINITY;
     assert_eq!(model.run(bad).unwrap().len(), 7);
 }
+
+#[test]
+fn the_empty_room_is_the_photograph_where_there_is_no_clutter() {
+    let mut model = load("tiny.onnx").unwrap();
+    let pano = panorama(256, 128);
+    let out = model.infer(&pano, |_| {}).unwrap();
+    let (empty, mask) = (out.bundle.empty.unwrap(), out.bundle.mask.unwrap());
+    for ((e, &m), p) in empty.data().iter().zip(mask.data()).zip(pano.data()) {
+        let t = f32::from(m) / 255.0;
+        for c in 0..3 {
+            // within the blend of the photo and the network's guess, and the photo where p = 0
+            let (pc, ec) = (f32::from(p[c]), f32::from(e[c]));
+            assert!(
+                (ec - pc).abs() <= t * 255.0 + 1.0,
+                "{ec} vs photo {pc} at p = {t}"
+            );
+        }
+    }
+}

@@ -140,7 +140,11 @@ fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
     let clear: Vec<usize> = (0..mask.data().len())
         .filter(|&i| mask.data()[i] == 0)
         .collect();
-    assert!(clear.len() > mask.data().len() / 2, "{} clutter-free pixels", clear.len());
+    assert!(
+        clear.len() > mask.data().len() / 2,
+        "{} clutter-free pixels",
+        clear.len()
+    );
     assert!(clear.iter().all(|&i| empty.data()[i] == photo_px.data()[i]));
 
     let lit = dir.join("lights");

@@ -88,8 +88,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     clock = Instant::now();
 
     bar.set_message("writing the bundle");
-    let bundle = inference.bundle;
-    inference::io::write_bundle(&out, &args.panorama, &rgb, &bundle)?;
+    let mut bundle = inference.bundle;
+    inference::io::write_bundle(&out, &args.panorama, &rgb, &mut bundle)?;
     times.push(("write bundle", clock.elapsed()));
     bar.finish_and_clear();
 

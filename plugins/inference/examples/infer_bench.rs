@@ -56,9 +56,10 @@ fn main() {
         let rgb = inference::io::read_panorama(&panorama).unwrap();
         size = (rgb.width(), rgb.height());
         let read = start.elapsed().as_secs_f64();
-        let inf = model.infer(&rgb, |_| {}).unwrap();
+        let mut inf = model.infer(&rgb, |_| {}).unwrap();
         let t = Instant::now();
-        inference::io::write_bundle(&scratch.join("out"), &panorama, &rgb, &inf.bundle).unwrap();
+        inference::io::write_bundle(&scratch.join("out"), &panorama, &rgb, &mut inf.bundle)
+            .unwrap();
         let write = t.elapsed().as_secs_f64();
         let mut row = vec![read];
         row.extend(inf.timings.iter().map(|(_, d)| d.as_secs_f64()));

@@ -15,19 +15,19 @@ pub fn read_panorama(path: &Path) -> Result<Plane<[u8; 3]>, InferenceError> {
 
 /// Writes the signals of `bundle` into `out` (created when missing; each file atomically) with
 /// the photograph as `rgb.png`: an 8-bit RGB PNG is copied byte for byte, anything else
-/// re-encoded from `rgb`.
+/// re-encoded from `rgb`. `bundle` is left as it was.
 pub fn write_bundle(
     out: &Path,
     panorama: &Path,
     rgb: &Plane<[u8; 3]>,
-    bundle: &Bundle,
+    bundle: &mut Bundle,
 ) -> Result<BundleDir, InferenceError> {
     let dir = BundleDir::create(out)?;
-    let signals = Bundle {
-        rgb: None,
-        ..bundle.clone()
-    };
-    signals.save(&dir)?;
+    // The photograph is written below, not by `save`: take it out rather than copy every signal.
+    let photo = bundle.rgb.take();
+    let saved = bundle.save(&dir);
+    bundle.rgb = photo;
+    saved?;
     let dst = dir.path(Signal::Rgb);
     if is_rgb8_png(panorama) {
         let bytes = std::fs::read(panorama).map_err(|e| pano::PanoError::io(panorama, e))?;

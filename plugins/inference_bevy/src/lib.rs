@@ -152,12 +152,12 @@ fn run(
     let Some(model) = slot.as_mut() else {
         unreachable!("the model was loaded above")
     };
-    let inference = model.infer(&rgb, |_| {})?;
+    let mut inference = model.infer(&rgb, |_| {})?;
     let provider = model.provider;
     drop(slot);
     let dir = match &request.out {
         Some(out) => {
-            inference::io::write_bundle(out, &request.panorama, &rgb, &inference.bundle)?;
+            inference::io::write_bundle(out, &request.panorama, &rgb, &mut inference.bundle)?;
             out.clone()
         }
         None => request

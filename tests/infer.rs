@@ -119,20 +119,27 @@ fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
         .count();
     let share = agree as f64 / st.data().len() as f64;
     assert!(share > 0.8, "semantics agree on {share:.3} of the pixels");
-    // Normals: floor and ceiling. Walls are the shipped model's known defect (models/README.md:
-    // the network is equivariant to rotation about the vertical axis, world-frame wall normals
-    // are not), so they are not asserted here.
+    // Normals of the floor, the ceiling and the walls. Walls turn with longitude, which the
+    // network gets right only since it predicts in each pixel's own frame (models/README.md): on
+    // this room the shipped model's mean cosine is 0.82 on walls (the world-frame model before
+    // it: 0.00, every wall off by 90°) and 0.98 on floor and ceiling.
     let (n, nt) = (bundle.normal.unwrap(), truth.normal.unwrap());
-    let flat: Vec<f64> = n
-        .data()
-        .iter()
-        .zip(nt.data())
-        .zip(st.data())
-        .filter(|(_, id)| [pano::nyu40::FLOOR, pano::nyu40::CEILING].contains(id))
-        .map(|((a, b), _)| f64::from(a.dot(*b)))
-        .collect();
-    let cos = flat.iter().sum::<f64>() / flat.len() as f64;
-    assert!(cos > 0.9, "floor and ceiling normals: mean cosine {cos:.3}");
+    for (class, name, least) in [
+        (pano::nyu40::FLOOR, "floor", 0.9),
+        (pano::nyu40::CEILING, "ceiling", 0.9),
+        (pano::nyu40::WALL, "wall", 0.7),
+    ] {
+        let cosines: Vec<f64> = n
+            .data()
+            .iter()
+            .zip(nt.data())
+            .zip(st.data())
+            .filter(|(_, id)| **id == class)
+            .map(|((a, b), _)| f64::from(a.dot(*b)))
+            .collect();
+        let cos = cosines.iter().sum::<f64>() / cosines.len() as f64;
+        assert!(cos > least, "{name} normals: mean cosine {cos:.3}");
+    }
 
     // Where the model sees no clutter, the empty room is the photograph at full resolution.
     let (empty, mask) = (bundle.empty.unwrap(), bundle.mask.unwrap());

@@ -10,7 +10,7 @@ from vispi_net import OUTPUTS, SEMANTIC_CLASSES
 from vispi_net.data import augment
 from vispi_net.export import TINY, export_onnx, torch_outputs_vs_onnx
 from vispi_net.losses import HybridLoss, berhu, dice_loss, gradient_loss, semantic_loss, task_losses
-from vispi_net.model import NetConfig, VispiNet, pad_pano
+from vispi_net.model import NetConfig, VispiNet, pad_pano, ray_frame_to_world
 
 
 def directions(h, w):
@@ -56,6 +56,37 @@ def test_convolutions_wrap_around_the_seam():
     assert torch.allclose(a.roll(16, dims=-1), b, atol=1e-4)
     assert torch.equal(pad_pano(torch.arange(4.0).reshape(1, 1, 1, 4), 1)[0, 0, 1],
                        torch.tensor([3.0, 0, 1, 2, 3, 0]))
+
+
+def test_the_ray_frame_is_a_rotation_onto_each_pixels_ray():
+    h, w = 16, 32
+    d = directions(h, w)
+    ray = torch.zeros(1, 3, h, w)
+    ray[:, 2] = 1
+    assert torch.allclose(ray_frame_to_world(ray)[0], d, atol=1e-6)
+    up = torch.zeros(1, 3, h, w)
+    up[:, 1] = 1
+    north = ray_frame_to_world(up)[0]
+    assert (north[1] > 0).all() and torch.allclose((north * d).sum(0), torch.zeros(h, w), atol=1e-6)
+    v = torch.randn(2, 3, h, w)
+    assert torch.allclose(ray_frame_to_world(v).norm(dim=1), v.norm(dim=1), atol=1e-5)
+
+
+def test_normals_turn_with_the_room():
+    """Rolling the photo by k columns turns the room about +Y by 2 pi k / W, so its world-frame
+    normals must turn by that angle too (as `augment` turns the targets); a head that predicted
+    world-frame vectors directly could only roll them, which is wrong on every wall."""
+    torch.manual_seed(2)
+    net = VispiNet(NetConfig(widths=TINY.widths, attention_blocks=(1, 1), heads=2)).eval()
+    x, k = torch.rand(1, 3, 32, 64), 16
+    with torch.no_grad():
+        a = net(x)[1].roll(k, dims=-1)
+        b = net(x.roll(k, dims=-1))[1]
+    turn = {"normal": a.clone(), "rgb": torch.zeros(1, 3, 32, 64)}
+    turn["normal"][0] = a[0].roll(-k, dims=-1)
+    augment(turn, 0, k, False)
+    assert torch.allclose(turn["normal"], b, atol=1e-4)
+    assert not torch.allclose(a, b, atol=1e-2)
 
 
 def test_berhu_is_l1_below_and_quadratic_above_the_threshold():

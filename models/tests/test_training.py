@@ -86,11 +86,21 @@ def test_training_runs_resumes_exports_and_evaluates(dataset, tmp_path):
     assert "from step 2 to 3" in resumed.stdout
     ckpt = torch.load(out / "checkpoint.pt", weights_only=False)
     assert ckpt["step"] == 3
+    # A fine-tune from those weights counts its own steps and remembers the run before it.
+    tuned = tmp_path / "tuned"
+    train(["--data", str(dataset), "--out", str(tuned), "--steps", "1",
+           "--init", str(out / "checkpoint.pt")])
+    ckpt = torch.load(tuned / "checkpoint.pt", weights_only=False)
+    assert (ckpt["step"], ckpt["prior_steps"]) == (1, 3)
 
     from vispi_net.export import main as export
 
-    export(["--checkpoint", str(out / "checkpoint.pt"), "--out", str(tmp_path / "m.onnx")])
+    export(["--checkpoint", str(tuned / "checkpoint.pt"), "--out", str(tmp_path / "m.onnx")])
     assert (tmp_path / "m.parity.bin").is_file()
+    import onnx
+
+    meta = {p.key: p.value for p in onnx.load(tmp_path / "m.onnx").metadata_props}
+    assert meta["vispi.steps"] == "4" and "trained 4 steps" in meta["vispi.description"]
     test = load_split(dataset, "test", H, W)
     metrics = evaluate(torch_predictor(out / "checkpoint.pt"), test)
     for key in ("depth_mae", "normal_mean_deg", "semantic_miou", "empty_ssim", "mask_iou"):

@@ -207,9 +207,10 @@ def main(argv=None):
         kind = "mask-attention" if model.config.mask_attention else "baseline (no mask attention)"
         if model.config.composite_empty:
             kind += ", empty RGB composited by the mask"
-        desc = (f"VISPI multi-task panorama network, {kind}, trained {ckpt['step']} steps at "
-                f"{h}x{w} on vispi synth rooms")
-        path = export_onnx(model, args.out, h, w, desc, {"vispi.steps": str(ckpt["step"])})
+        steps = ckpt["step"] + ckpt.get("prior_steps", 0)
+        desc = (f"VISPI multi-task panorama network, {kind}, normals in each pixel's ray frame, "
+                f"trained {steps} steps at {h}x{w} on vispi synth rooms")
+        path = export_onnx(model, args.out, h, w, desc, {"vispi.steps": str(steps)})
         write_parity(model, path.with_suffix(".parity.bin"), h, w, args.stride)
         diff = torch_outputs_vs_onnx(model, path, h, w)
         print(f"{path}: {path.stat().st_size / 1e6:.1f} MB; max |torch - onnxruntime|", diff)

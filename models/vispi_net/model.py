@@ -13,7 +13,8 @@ A four-stage encoder-decoder in the spirit of MultiPanoWise, sized for two CPU c
   spatial attention (`MaskAttention`) before the task heads read them: the heads learn where
   furniture hides the room. `mask_attention=False` removes the mask head and the gate: the paper's
   baseline;
-- heads for depth (metres, exp of a log-depth), normals (unit vectors), semantics (logits over
+- heads for depth (metres, exp of a log-depth), normals (unit vectors, see `ray_frame_to_world`),
+  semantics (logits over
   `SEMANTIC_CLASSES`), albedo and empty RGB (sigmoid, sRGB), shading (softplus, linear) and the
   clutter mask (sigmoid); with `composite_empty`, the empty RGB keeps the photograph where the
   mask sees no clutter.
@@ -61,6 +62,28 @@ class NetConfig:
         for key in ("widths", "attention_blocks", "classes"):
             d[key] = tuple(d[key])
         return NetConfig(**d)
+
+
+def ray_frame_to_world(v):
+    """Turns per-pixel coefficients along (east, north, outward ray) into world-frame vectors.
+
+    The convolutions are equivariant to a roll of the longitude, so a head cannot know which way
+    a pixel looks: it could never name a wall's world-frame normal, which turns with longitude.
+    The normal head predicts in each pixel's own frame instead (a wall facing the camera is -ray
+    wherever it stands) and this fixed, parameter-free layer rotates to the world frame of
+    DESIGN.md: ray d = (sin φ cos θ, sin θ, -cos φ cos θ), east = (cos φ, 0, sin φ),
+    north = (-sin φ sin θ, cos θ, cos φ sin θ), at pixel centres.
+    """
+    _, _, h, w = v.shape
+    phi = (torch.arange(w, dtype=v.dtype, device=v.device) + 0.5) * (2 * math.pi / w) - math.pi
+    theta = math.pi / 2 - (torch.arange(h, dtype=v.dtype, device=v.device) + 0.5) * (math.pi / h)
+    sp, cp = torch.sin(phi)[None, :], torch.cos(phi)[None, :]
+    st, ct = torch.sin(theta)[:, None], torch.cos(theta)[:, None]
+    e, n, r = v[:, 0:1], v[:, 1:2], v[:, 2:3]
+    x = e * cp - n * (sp * st) + r * (sp * ct)
+    y = n * ct + r * st
+    z = e * sp + n * (cp * st) - r * (cp * ct)
+    return torch.cat([x, y, z], dim=1)
 
 
 def pad_pano(x, p):
@@ -258,7 +281,7 @@ class VispiNet(nn.Module):
             x = self.gate(x, mask)
         h = self.heads
         depth = torch.exp(torch.clamp(h["depth"](x), -4.0, 4.0))
-        normal = h["normal"](x)
+        normal = ray_frame_to_world(h["normal"](x))
         if not self.config.raw_normals:
             normal = F.normalize(normal, dim=1, eps=1e-6)
         empty = torch.sigmoid(h["empty"](x))

@@ -1,12 +1,13 @@
 """Trains the network on signal bundles.
 
     python -m vispi_net.train --data DATASET --out RUN [--steps N] [--batch 4] [--size 128x256]
-                              [--seed 0] [--baseline] [--threads N]
+                              [--seed 0] [--baseline] [--threads N] [--init CHECKPOINT]
 
 Resumable: RUN/checkpoint.pt is written atomically every --save-every steps and at the end, and a
 second call with the same RUN continues from it (same data order: the sampler is seeded by step).
 Multi-GPU: `torchrun --nproc-per-node G -m vispi_net.train ...` runs data-parallel (DDP), each
-rank drawing its own seeded batches; --batch is per rank. RUN/log.jsonl gets one line per
+rank drawing its own seeded batches; --batch is per rank. --init starts a new run from another
+run's weights (fine-tuning: its own step count, schedule and optimizer). RUN/log.jsonl gets one line per
 --log-every steps: the losses, alpha, the learning rate, seconds per step.
 """
 
@@ -46,6 +47,7 @@ def arguments(argv=None):
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0: PyTorch's default)")
     p.add_argument("--save-every", type=int, default=250)
     p.add_argument("--log-every", type=int, default=25)
+    p.add_argument("--init", type=Path, help="start from this checkpoint's weights")
     return p.parse_args(argv)
 
 
@@ -87,6 +89,7 @@ def main(argv=None):
     params = list(model.parameters()) + list(objective.parameters())
     opt = torch.optim.AdamW(params, lr=args.lr, weight_decay=1e-4)
     step = 0
+    prior_steps = 0  # steps of the runs this one was started from (--init)
     args.out.mkdir(parents=True, exist_ok=True)
     ckpt_path = args.out / "checkpoint.pt"
     if ckpt_path.is_file():
@@ -95,6 +98,12 @@ def main(argv=None):
         objective.load_state_dict(ckpt["objective"])
         opt.load_state_dict(ckpt["optimizer"])
         step = ckpt["step"]
+        prior_steps = ckpt.get("prior_steps", 0)
+    elif args.init:
+        ckpt = torch.load(args.init, map_location=device, weights_only=False)
+        model.load_state_dict(ckpt["model"])
+        objective.load_state_dict(ckpt["objective"])
+        prior_steps = ckpt["step"] + ckpt.get("prior_steps", 0)
     net = torch.nn.parallel.DistributedDataParallel(model) if distributed else model
     if rank == 0:
         print(f"{parameter_count(model)} parameters, {len(train['rgb'])} training rooms, "
@@ -103,8 +112,9 @@ def main(argv=None):
     def checkpoint():
         if rank == 0:
             save_atomic(dict(model=model.state_dict(), objective=objective.state_dict(),
-                             optimizer=opt.state_dict(), step=step, config=config.to_dict(),
-                             size=[h, w], args={k: str(v) for k, v in vars(args).items()}),
+                             optimizer=opt.state_dict(), step=step, prior_steps=prior_steps,
+                             config=config.to_dict(), size=[h, w],
+                             args={k: str(v) for k, v in vars(args).items()}),
                         ckpt_path)
 
     log = open(args.out / "log.jsonl", "a") if rank == 0 else None

@@ -9,7 +9,13 @@ use std::process::Command;
 /// Capability crates that must build without the engine. Every crate under `plugins/` must be
 /// listed here or in `ENGINE_CRATES`, so a new crate is classified when it is added.
 const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "room", "synth"];
-const ENGINE_CRATES: &[&str] = &["inference_bevy", "lighting_bevy", "pano_bevy", "room_bevy"];
+const ENGINE_CRATES: &[&str] = &[
+    "inference_bevy",
+    "lighting_bevy",
+    "pano_bevy",
+    "room_bevy",
+    "sg_material",
+];
 
 fn workspace() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

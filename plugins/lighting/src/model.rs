@@ -145,6 +145,35 @@ pub fn light_term(
     }
 }
 
+/// The light as a point `x` receives it: `e·a`, the unit direction `ω` to the light (zero at the
+/// light) and the sharpness `λ = 2q/r₀²` of its incident lobe (crate docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Incident {
+    pub ea: f64,
+    pub omega: DVec3,
+    pub lambda: f64,
+}
+
+/// [`Incident`] of a light at `position_m` with emission vector `emission` (`σ·ξ`) and decay `γ`,
+/// at `point`.
+pub fn incident(position_m: DVec3, emission: DVec3, decay: f64, point: DVec3) -> Incident {
+    let r2 = LIGHT_RADIUS_M * LIGHT_RADIUS_M;
+    let l = position_m - point;
+    let q = l.length_squared();
+    let d = q.sqrt();
+    let inv_d = if d > 1e-150 { 1.0 / d } else { 0.0 };
+    let omega = l * inv_d;
+    let qr = q + r2;
+    let s = q / qr;
+    // e·a as one exponential: exp(log e + log a).
+    let ea = (-s * (emission.length() + emission.dot(omega)) - 0.5 * decay * qr.ln()).exp();
+    Incident {
+        ea,
+        omega,
+        lambda: 2.0 * q / r2,
+    }
+}
+
 /// `g` alone (see [`light_term`]): the same arithmetic for the value, without the gradient.
 pub fn light_value(
     position_m: DVec3,
@@ -153,18 +182,8 @@ pub fn light_value(
     point: DVec3,
     normal: DVec3,
 ) -> f64 {
-    let r2 = LIGHT_RADIUS_M * LIGHT_RADIUS_M;
-    let l = position_m - point;
-    let q = l.length_squared();
-    let d = q.sqrt();
-    let inv_d = if d > 1e-150 { 1.0 / d } else { 0.0 };
-    let omega = l * inv_d;
-    let mu = normal.dot(omega);
-    let qr = q + r2;
-    let s = q / qr;
-    // e·a as one exponential: exp(log e + log a).
-    let ea = (-s * (emission.length() + emission.dot(omega)) - 0.5 * decay * qr.ln()).exp();
-    ea * clamped_cosine_value(mu, 2.0 * q / r2)
+    let inc = incident(position_m, emission, decay, point);
+    inc.ea * clamped_cosine_value(normal.dot(inc.omega), inc.lambda)
 }
 
 impl Lighting {

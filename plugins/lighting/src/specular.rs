@@ -17,7 +17,9 @@
 
 use glam::DVec3;
 
-use crate::sg::{Sg, product_integral};
+use crate::diffuse::LAMBDA_MAX;
+use crate::model::incident;
+use crate::sg::{Sg, exp_ratio, product_integral};
 
 /// Roughness below which the SG NDF is too sharp for f64 products to mean anything.
 pub const ROUGHNESS_MIN: f64 = 1e-3;
@@ -58,6 +60,39 @@ pub fn specular(light: &Sg, normal: DVec3, view: DVec3, roughness: f64, f0: f64)
     (out * fresnel * n_dot_l).max(0.0)
 }
 
+/// The specular radiance, per unit of the light's colour, of an SG light (crate docs) seen at
+/// `point` from the direction `view` (unit, surface to eye), on a GGX surface.
+///
+/// The light reaches `point` as a lobe around `ω` of sharpness `λ` ([`incident`]) whose power is
+/// fixed by the diffuse term: a Lambertian surface of albedo `ρ` shows `ρ·c·e·a·D`, so the
+/// incident radiance is `π·c·e·a·exp(λ(ω'·ω − 1))/(4π·E(2λ))` (the colour absorbs the 1/π of the
+/// Lambertian BRDF), an SG of amplitude `e·a/(4·E(2λ))` per unit colour, handed to [`specular`].
+/// The shader's `sg_light_specular` is the same function.
+#[allow(clippy::too_many_arguments)]
+pub fn light_specular(
+    position_m: DVec3,
+    emission: DVec3,
+    decay: f64,
+    point: DVec3,
+    normal: DVec3,
+    view: DVec3,
+    roughness: f64,
+    f0: f64,
+) -> f64 {
+    let inc = incident(position_m, emission, decay, point);
+    let lambda = if inc.lambda.is_nan() {
+        0.0
+    } else {
+        inc.lambda.min(LAMBDA_MAX)
+    };
+    let lobe = Sg {
+        amplitude: inc.ea / (4.0 * exp_ratio(2.0 * lambda)),
+        axis: inc.omega,
+        sharpness: lambda,
+    };
+    specular(&lobe, normal, view, roughness, f0)
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
 mod tests {
@@ -90,7 +125,35 @@ mod tests {
         assert!(specular(&light, DVec3::Y, -DVec3::Y, f64::NAN, f64::NAN).is_finite());
     }
 
+    #[test]
+    fn a_light_in_the_mirror_of_the_eye_shines_and_at_the_point_stays_finite() {
+        let (floor, up) = (DVec3::ZERO, DVec3::Y);
+        let eye = DVec3::new(-1.0, 1.0, 0.0).normalize_or_zero();
+        let lamp = |p: DVec3| light_specular(p, DVec3::ZERO, 2.0, floor, up, eye, 0.2, 0.04);
+        let mirror = lamp(DVec3::new(2.0, 2.0, 0.0));
+        let aside = lamp(DVec3::new(-2.0, 2.0, 0.0));
+        assert!(
+            mirror > 20.0 * aside && mirror.is_finite(),
+            "{mirror} {aside}"
+        );
+        for p in [floor, DVec3::splat(1e-9), DVec3::new(1e5, 1e5, 0.0)] {
+            let s = lamp(p);
+            assert!(s.is_finite() && s >= 0.0, "{p}: {s}");
+        }
+    }
+
     proptest! {
+        #[test]
+        fn light_specular_is_finite(
+            px in -5.0f64..5.0, py in -5.0f64..5.0, pz in -5.0f64..5.0,
+            kx in -50.0f64..50.0, decay in 0.0f64..4.0, m in 0.0f64..1.0,
+            vx in -1.0f64..1.0, vy in -1.0f64..1.0,
+        ) {
+            let s = light_specular(DVec3::new(px, py, pz), DVec3::new(kx, 0.0, 0.0), decay,
+                DVec3::ZERO, DVec3::Y, DVec3::new(vx, vy, 0.3), m, 0.04);
+            prop_assert!(s.is_finite() && s >= 0.0);
+        }
+
         #[test]
         fn finite_and_non_negative(
             lx in -1.0f64..1.0, ly in -1.0f64..1.0, lz in -1.0f64..1.0,

@@ -1,0 +1,285 @@
+//! # sg_material: the spherical-Gaussian material
+//!
+//! Furniture placed in a VISPI room is shaded by the lights fitted to the photograph. This crate
+//! puts those lights on the GPU and draws with them:
+//!
+//! * [`SgMaterial`], a Bevy [`Material`] whose fragment shader (`shaders/sg_material.wgsl`, with
+//!   the model in `shaders/sg_lighting.wgsl`) evaluates the `lighting` crate's model: the same
+//!   equations, constants and names, in f32. Diffuse `ρ ⊙ (Σ cᵢ·gᵢ + A(n))`, optionally GGX
+//!   specular by the warped-SG method, or unlit (the texture as it is).
+//! * One storage buffer of lights and ambient for the whole scene ([`SgLightBuffer`]), built from
+//!   the `lighting_bevy` [`SgLight`] entities and the [`SgAmbient`] resource and rewritten only in
+//!   a frame where one of them changed.
+//! * Shader definitions compile in only what a material uses: `SG_LIGHTS` (the number of lights,
+//!   a constant loop bound), `SG_SPECULAR`, `SG_TEXTURE`, `SG_UNLIT`.
+//! * The room: every `room_bevy` room entity gets an unlit [`SgMaterial`] with the emptied
+//!   panorama as its texture, so from the panorama's centre the room looks exactly like the photo
+//!   (with `Tonemapping::None` on the camera, which is the caller's to set).
+//!
+//! | | |
+//! |---|---|
+//! | schedule | `PostUpdate`, after transform propagation |
+//! | reads | `SgLight` + `GlobalTransform`, `SgAmbient`, `RoomSurface` (added) |
+//! | writes | the `SgLightBuffer` storage buffer, `SgMaterial` assets (light count), the room's `MeshMaterial3d<SgMaterial>` |
+
+use bevy::asset::{RenderAssetUsages, uuid_handle};
+use bevy::mesh::MeshVertexBufferLayoutRef;
+use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
+use bevy::prelude::*;
+use bevy::render::render_resource::{
+    AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
+};
+use bevy::render::storage::ShaderBuffer;
+use bevy::shader::{Shader, ShaderDefVal, ShaderRef};
+use bevy::transform::TransformSystems;
+use lighting::Ambient;
+use lighting_bevy::{SgAmbient, SgLight};
+use room_bevy::RoomSurface;
+
+mod pack;
+
+pub use pack::{GPU_HEADER_BYTES, GPU_LIGHT_BYTES, GpuLight, pack_lights};
+
+/// The model's functions (`#import vispi::sg_lighting`).
+pub const SG_LIGHTING_SHADER: Handle<Shader> = uuid_handle!("6f0e7f5c-2d1b-4c8e-9a51-1f3b7c0d9e21");
+/// The material's fragment shader.
+pub const SG_MATERIAL_SHADER: Handle<Shader> = uuid_handle!("b3a4c1d2-8e7f-4a6b-9c0d-2e1f3a4b5c6d");
+
+/// Registers the shaders, the material, the light buffer and its systems.
+#[derive(Debug, Default)]
+pub struct SgMaterialPlugin;
+
+/// The scene's one light buffer (ambient SH and the enabled lights, `pack::pack_lights` layout),
+/// which every [`SgMaterial`] binds.
+#[derive(Resource, Debug, Clone)]
+pub struct SgLightBuffer {
+    pub buffer: Handle<ShaderBuffer>,
+    /// Lights in the buffer (the enabled `SgLight` entities).
+    pub count: u32,
+}
+
+/// What a surface reflects.
+#[derive(Clone, Copy, Debug, PartialEq, ShaderType)]
+pub struct SgSurface {
+    /// Linear albedo (multiplied by the texture, when there is one); alpha is opacity.
+    pub base_colour: Vec4,
+    /// GGX roughness `m` in [0.001, 1] (used with `specular`).
+    pub roughness: f32,
+    /// Reflectance at normal incidence (used with `specular`).
+    pub f0: f32,
+}
+
+impl Default for SgSurface {
+    fn default() -> Self {
+        SgSurface {
+            base_colour: Vec4::new(0.8, 0.8, 0.8, 1.0),
+            roughness: 0.5,
+            f0: 0.04,
+        }
+    }
+}
+
+/// The spherical-Gaussian material. Build it with [`SgMaterial::lit`] or [`SgMaterial::unlit`]:
+/// both bind the scene's [`SgLightBuffer`].
+#[derive(Asset, TypePath, AsBindGroup, Debug, Clone)]
+#[bind_group_data(SgMaterialKey)]
+pub struct SgMaterial {
+    #[uniform(0)]
+    pub surface: SgSurface,
+    /// sRGB colour texture (the albedo, or what an unlit surface shows).
+    #[texture(1)]
+    #[sampler(2)]
+    pub texture: Option<Handle<Image>>,
+    #[storage(3, read_only)]
+    pub lights: Handle<ShaderBuffer>,
+    /// GGX specular on top of the diffuse term.
+    pub specular: bool,
+    /// Shows the texture (times `base_colour`) as it is: the photographed room.
+    pub unlit: bool,
+    /// Lights compiled into the shader; kept equal to [`SgLightBuffer::count`] by the plugin.
+    pub light_count: u32,
+}
+
+/// The pipeline variant of a material: what its shader compiles in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SgMaterialKey {
+    pub light_count: u32,
+    pub specular: bool,
+    pub textured: bool,
+    pub unlit: bool,
+}
+
+impl From<&SgMaterial> for SgMaterialKey {
+    fn from(m: &SgMaterial) -> Self {
+        SgMaterialKey {
+            light_count: m.light_count,
+            specular: m.specular,
+            textured: m.texture.is_some(),
+            unlit: m.unlit,
+        }
+    }
+}
+
+impl SgMaterial {
+    /// A surface shaded by the scene's lights.
+    pub fn lit(lights: &SgLightBuffer, surface: SgSurface, specular: bool) -> SgMaterial {
+        SgMaterial {
+            surface,
+            texture: None,
+            lights: lights.buffer.clone(),
+            specular,
+            unlit: false,
+            light_count: lights.count,
+        }
+    }
+
+    /// A surface that shows `texture` as it is.
+    pub fn unlit(lights: &SgLightBuffer, texture: Handle<Image>) -> SgMaterial {
+        SgMaterial {
+            surface: SgSurface {
+                base_colour: Vec4::ONE,
+                ..default()
+            },
+            texture: Some(texture),
+            lights: lights.buffer.clone(),
+            specular: false,
+            unlit: true,
+            light_count: lights.count,
+        }
+    }
+
+    /// The shader definitions of a pipeline variant.
+    pub fn shader_defs(key: &SgMaterialKey) -> Vec<ShaderDefVal> {
+        let mut defs = vec![ShaderDefVal::UInt("SG_LIGHTS".into(), key.light_count)];
+        for (on, name) in [
+            (key.specular, "SG_SPECULAR"),
+            (key.textured, "SG_TEXTURE"),
+            (key.unlit, "SG_UNLIT"),
+        ] {
+            if on {
+                defs.push(name.into());
+            }
+        }
+        defs
+    }
+}
+
+impl Material for SgMaterial {
+    fn fragment_shader() -> ShaderRef {
+        SG_MATERIAL_SHADER.into()
+    }
+
+    fn alpha_mode(&self) -> AlphaMode {
+        if self.surface.base_colour.w < 1.0 {
+            AlphaMode::Blend
+        } else {
+            AlphaMode::Opaque
+        }
+    }
+
+    fn specialize(
+        _pipeline: &MaterialPipeline,
+        descriptor: &mut RenderPipelineDescriptor,
+        _layout: &MeshVertexBufferLayoutRef,
+        key: MaterialPipelineKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        if let Some(fragment) = descriptor.fragment.as_mut() {
+            fragment
+                .shader_defs
+                .extend(SgMaterial::shader_defs(&key.bind_group_data));
+        }
+        Ok(())
+    }
+}
+
+impl Plugin for SgMaterialPlugin {
+    fn build(&self, app: &mut App) {
+        let mut shaders = app.world_mut().resource_mut::<Assets<Shader>>();
+        for (handle, source, path) in [
+            (
+                SG_LIGHTING_SHADER,
+                include_str!("../../../shaders/sg_lighting.wgsl"),
+                "shaders/sg_lighting.wgsl",
+            ),
+            (
+                SG_MATERIAL_SHADER,
+                include_str!("../../../shaders/sg_material.wgsl"),
+                "shaders/sg_material.wgsl",
+            ),
+        ] {
+            // Inserting under a fixed id cannot fail for a live `Assets` (the id is a UUID).
+            let _ = shaders.insert(handle.id(), Shader::from_wgsl(source, path));
+        }
+        let bytes = pack_lights(&[], &Ambient::Constant([0.0; 3]));
+        let buffer = app
+            .world_mut()
+            .resource_mut::<Assets<ShaderBuffer>>()
+            .add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
+        app.insert_resource(SgLightBuffer { buffer, count: 0 })
+            .init_resource::<SgAmbient>()
+            .add_plugins(MaterialPlugin::<SgMaterial>::default())
+            .add_systems(
+                PostUpdate,
+                (upload_lights, texture_rooms).after(TransformSystems::Propagate),
+            );
+    }
+}
+
+/// Rewrites the light buffer in a frame where a light or the ambient term changed, and keeps
+/// every material's compiled light count equal to the buffer's.
+#[allow(clippy::type_complexity)]
+fn upload_lights(
+    lights: Query<(&SgLight, &GlobalTransform)>,
+    changed: Query<
+        (),
+        (
+            With<SgLight>,
+            Or<(Changed<SgLight>, Changed<GlobalTransform>)>,
+        ),
+    >,
+    mut removed: RemovedComponents<SgLight>,
+    ambient: Res<SgAmbient>,
+    mut state: ResMut<SgLightBuffer>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    mut materials: ResMut<Assets<SgMaterial>>,
+) {
+    let removed = removed.read().count() > 0;
+    if changed.is_empty() && !removed && !ambient.is_changed() {
+        return;
+    }
+    let gpu: Vec<GpuLight> = lights
+        .iter()
+        .filter(|(light, _)| light.enabled)
+        .map(|(light, at)| GpuLight::new(light, at.translation()))
+        .collect();
+    if let Some(mut buffer) = buffers.get_mut(&state.buffer) {
+        buffer.data = Some(pack_lights(&gpu, &ambient.0));
+    }
+    let count = gpu.len() as u32;
+    if count != state.count {
+        state.count = count;
+        let stale: Vec<_> = materials
+            .iter()
+            .filter(|(_, m)| m.light_count != count)
+            .map(|(id, _)| id)
+            .collect();
+        for id in stale {
+            if let Some(mut m) = materials.get_mut(id) {
+                m.light_count = count;
+            }
+        }
+    }
+}
+
+/// Gives each new room entity its unlit photograph.
+fn texture_rooms(
+    mut commands: Commands,
+    rooms: Query<(Entity, &RoomSurface), Added<RoomSurface>>,
+    lights: Res<SgLightBuffer>,
+    mut materials: ResMut<Assets<SgMaterial>>,
+) {
+    for (entity, surface) in &rooms {
+        let material = materials.add(SgMaterial::unlit(&lights, surface.texture.clone()));
+        commands.entity(entity).insert(MeshMaterial3d(material));
+    }
+}

@@ -1,0 +1,427 @@
+//! The material through Bevy's real renderer: a floor and a turned box lit by SG lights, drawn
+//! headless into a half-float image (Mesa's software Vulkan where there is no GPU), read back and
+//! compared pixel by pixel with the `lighting` crate's f64 model, evaluated on the CPU at each
+//! pixel centre's ray hit. Also checks that the room surface is drawn exactly as its photograph.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+
+use bevy::app::PluginsState;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::{Hdr, RenderTarget};
+use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::image::ImageSampler;
+use bevy::math::DVec3;
+use bevy::prelude::*;
+use bevy::render::RenderPlugin;
+use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
+use bevy::render::view::Msaa;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::window::ExitCondition;
+use lighting::model::light_value;
+use lighting::specular::light_specular;
+use lighting::{Ambient, Lighting};
+use lighting_bevy::{SgAmbient, SgLight};
+use room_bevy::RoomSurface;
+use sg_material::{SgLightBuffer, SgMaterial, SgMaterialPlugin, SgSurface};
+
+const W: u32 = 160;
+const H: u32 = 120;
+const FOV_Y: f32 = 0.9;
+const EYE: Vec3 = Vec3::new(0.2, 1.3, 2.4);
+
+/// The box: centre, half size, turn about +Y.
+const BOX_CENTRE: Vec3 = Vec3::new(0.3, 0.35, -0.2);
+const BOX_HALF: f32 = 0.35;
+const BOX_TURN: f32 = 0.5;
+const FLOOR_HALF: f32 = 3.0;
+
+const FLOOR_ALBEDO: Vec3 = Vec3::new(0.7, 0.6, 0.5);
+const BOX_ALBEDO: Vec3 = Vec3::new(0.3, 0.5, 0.8);
+const BOX_ROUGHNESS: f32 = 0.3;
+const BOX_F0: f32 = 0.04;
+
+fn lights() -> Vec<lighting::SgLight> {
+    vec![
+        // A spot overhead.
+        lighting::SgLight {
+            colour: DVec3::new(3.0, 2.7, 2.2),
+            position_m: DVec3::new(-0.2, 2.2, 0.1),
+            axis: DVec3::new(0.1, -1.0, 0.0),
+            sharpness: 3.0,
+            decay: 2.0,
+        },
+        // A lamp 25 cm off the floor beside the box: a soft, near light (small λ).
+        lighting::SgLight {
+            colour: DVec3::new(0.25, 0.3, 0.45),
+            position_m: DVec3::new(-0.6, 0.25, 0.4),
+            axis: DVec3::ZERO,
+            sharpness: 0.0,
+            decay: 1.5,
+        },
+    ]
+}
+
+fn ambient() -> Ambient {
+    Ambient::Constant([0.04, 0.045, 0.05])
+}
+
+#[derive(Resource, Default)]
+struct Captured(Option<Vec<u8>>);
+
+fn app() -> App {
+    // Bevy reports pipeline and asset errors through `tracing`: show them.
+    let _ = tracing_subscriber::fmt()
+        .with_max_level(tracing_subscriber::filter::LevelFilter::WARN)
+        .try_init();
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: None,
+                exit_condition: ExitCondition::DontExit,
+                ..default()
+            })
+            .set(RenderPlugin {
+                synchronous_pipeline_compilation: true,
+                ..default()
+            }),
+    )
+    .add_plugins(SgMaterialPlugin)
+    .init_resource::<Captured>();
+    // What `App::run` does first: wait for the render device, then finish the plugins.
+    while app.plugins_state() == PluginsState::Adding {
+        bevy::tasks::tick_global_task_pools_on_main_thread();
+    }
+    app.finish();
+    app.cleanup();
+    app
+}
+
+fn camera(app: &mut App, clear: Color) -> Handle<Image> {
+    let world = app.world_mut();
+    let target = world
+        .resource_mut::<Assets<Image>>()
+        .add(Image::new_target_texture(
+            W,
+            H,
+            TextureFormat::Rgba16Float,
+            None,
+        ));
+    world.spawn((
+        Camera3d::default(),
+        Camera {
+            clear_color: ClearColorConfig::Custom(clear),
+            ..default()
+        },
+        RenderTarget::Image(target.clone().into()),
+        Hdr,
+        Tonemapping::None,
+        Msaa::Off,
+        Projection::Perspective(PerspectiveProjection {
+            fov: FOV_Y,
+            ..default()
+        }),
+        Transform::from_translation(EYE).looking_at(Vec3::new(0.2, 0.3, -0.2), Vec3::Y),
+    ));
+    target
+}
+
+/// Runs frames until the pipelines are ready, then reads the target back as linear RGB.
+fn render(app: &mut App, target: Handle<Image>) -> Vec<[f32; 3]> {
+    for _ in 0..4 {
+        app.update();
+    }
+    app.world_mut().spawn(Screenshot::image(target)).observe(
+        |done: On<ScreenshotCaptured>, mut out: ResMut<Captured>| {
+            out.0 = done.image.data.clone();
+        },
+    );
+    for _ in 0..200 {
+        app.update();
+        if app.world().resource::<Captured>().0.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let bytes = app
+        .world_mut()
+        .resource_mut::<Captured>()
+        .0
+        .take()
+        .expect("the render target was read back");
+    assert_eq!(bytes.len(), (W * H * 8) as usize, "RGBA16F, no row padding");
+    bytes
+        .chunks_exact(8)
+        .map(|p| {
+            let h = |i: usize| half_to_f32(u16::from_le_bytes([p[i], p[i + 1]]));
+            [h(0), h(2), h(4)]
+        })
+        .collect()
+}
+
+fn half_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let frac = f32::from(h & 0x3ff);
+    sign * match exp {
+        0 => frac * 2f32.powi(-24),
+        31 => f32::INFINITY,
+        _ => (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
+    }
+}
+
+/// What a pixel's ray hits: the surface (0 floor, 1..=6 a box face), point and normal.
+fn trace(px: f64, py: f64, view: &Transform) -> Option<(u32, DVec3, DVec3)> {
+    let t = (f64::from(FOV_Y) * 0.5).tan();
+    let aspect = f64::from(W) / f64::from(H);
+    let local = DVec3::new(
+        (2.0 * px / f64::from(W) - 1.0) * t * aspect,
+        (1.0 - 2.0 * py / f64::from(H)) * t,
+        -1.0,
+    );
+    let dir = (view.rotation.as_dquat() * local).normalize_or_zero();
+    let origin = view.translation.as_dvec3();
+    let mut best: Option<(f64, u32, DVec3)> = None;
+    // The floor, y = 0.
+    if dir.y < 0.0 {
+        let s = -origin.y / dir.y;
+        let p = origin + s * dir;
+        if p.x.abs() <= f64::from(FLOOR_HALF) && p.z.abs() <= f64::from(FLOOR_HALF) {
+            best = Some((s, 0, DVec3::Y));
+        }
+    }
+    // The box, by slabs in its own frame.
+    let turn = Quat::from_rotation_y(BOX_TURN).as_dquat();
+    let (o, d) = (
+        turn.inverse() * (origin - BOX_CENTRE.as_dvec3()),
+        turn.inverse() * dir,
+    );
+    let half = f64::from(BOX_HALF);
+    let (mut near, mut far, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0usize);
+    for k in 0..3 {
+        let (a, b) = ((-half - o[k]) / d[k], (half - o[k]) / d[k]);
+        let (a, b) = (a.min(b), a.max(b));
+        if a > near {
+            near = a;
+            axis = k;
+        }
+        far = far.min(b);
+    }
+    if near <= far && near > 0.0 && best.is_none_or(|(s, _, _)| near < s) {
+        let mut n = DVec3::ZERO;
+        n[axis] = -d[axis].signum();
+        let face = 1 + 2 * axis as u32 + u32::from(n[axis] > 0.0);
+        best = Some((near, face, turn * n));
+    }
+    best.map(|(s, id, n)| (id, origin + s * dir, n))
+}
+
+#[test]
+fn the_gpu_draws_what_the_cpu_model_computes() {
+    let mut app = app();
+    app.insert_resource(SgAmbient(ambient()));
+    for light in lights() {
+        app.world_mut().spawn(SgLight::from_model(&light));
+    }
+    app.update(); // the light buffer is written, its count known
+    let buffer = app.world().resource::<SgLightBuffer>().clone();
+    assert_eq!(buffer.count, 2);
+    let world = app.world_mut();
+    let (floor_mesh, box_mesh) = {
+        let mut meshes = world.resource_mut::<Assets<Mesh>>();
+        (
+            meshes.add(
+                Plane3d::default()
+                    .mesh()
+                    .size(2.0 * FLOOR_HALF, 2.0 * FLOOR_HALF),
+            ),
+            meshes.add(Cuboid::from_length(2.0 * BOX_HALF)),
+        )
+    };
+    let (floor_material, box_material) = {
+        let mut materials = world.resource_mut::<Assets<SgMaterial>>();
+        let surface = |albedo: Vec3| SgSurface {
+            base_colour: albedo.extend(1.0),
+            roughness: BOX_ROUGHNESS,
+            f0: BOX_F0,
+        };
+        (
+            materials.add(SgMaterial::lit(&buffer, surface(FLOOR_ALBEDO), false)),
+            materials.add(SgMaterial::lit(&buffer, surface(BOX_ALBEDO), true)),
+        )
+    };
+    world.spawn((Mesh3d(floor_mesh), MeshMaterial3d(floor_material)));
+    world.spawn((
+        Mesh3d(box_mesh),
+        MeshMaterial3d(box_material),
+        Transform::from_translation(BOX_CENTRE).with_rotation(Quat::from_rotation_y(BOX_TURN)),
+    ));
+    let target = camera(&mut app, Color::BLACK);
+    let view = Transform::from_translation(EYE).looking_at(Vec3::new(0.2, 0.3, -0.2), Vec3::Y);
+    let gpu = render(&mut app, target);
+
+    let lighting = Lighting {
+        lights: lights(),
+        ambient: ambient(),
+    };
+    let eye = EYE.as_dvec3();
+    let (mut compared, mut worst, mut worst_at) = (0, 0.0f64, (0, 0));
+    let mut picture = Vec::with_capacity((W * H * 3) as usize);
+    for y in 0..H {
+        for x in 0..W {
+            let g = gpu[(y * W + x) as usize];
+            picture.extend(g.map(|v| lighting::output::srgb8(f64::from(v))));
+            let centre = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let Some((id, p, n)) = trace(centre.0, centre.1, &view) else {
+                assert!(
+                    g.iter().all(|&v| v == 0.0),
+                    "({x}, {y}) hits nothing: {g:?}"
+                );
+                continue;
+            };
+            // Skip pixels whose neighbourhood sees another surface: edges rasterise by coverage.
+            let edge = [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)]
+                .iter()
+                .any(|(dx, dy)| {
+                    trace(centre.0 + dx, centre.1 + dy, &view).map(|h| h.0) != Some(id)
+                });
+            if edge {
+                continue;
+            }
+            let (albedo, specular) = if id == 0 {
+                (FLOOR_ALBEDO, false)
+            } else {
+                (BOX_ALBEDO, true)
+            };
+            let mut cpu = lighting.radiance(p, n, albedo.as_dvec3());
+            if specular {
+                for l in &lighting.lights {
+                    let s = light_specular(
+                        l.position_m,
+                        l.emission(),
+                        l.decay,
+                        p,
+                        n,
+                        (eye - p).normalize_or_zero(),
+                        f64::from(BOX_ROUGHNESS),
+                        f64::from(BOX_F0),
+                    );
+                    cpu += l.colour * s;
+                }
+            }
+            for k in 0..3 {
+                let err = (f64::from(g[k]) - cpu[k]).abs() / (cpu[k].abs() + 1e-3);
+                if err > worst {
+                    worst = err;
+                    worst_at = (x, y);
+                }
+            }
+            compared += 1;
+        }
+    }
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sg_material_render.png");
+    image_png(&out, &picture);
+    println!(
+        "{compared} pixels compared, worst relative error {worst:.2e} at {worst_at:?}; picture: {}",
+        out.display()
+    );
+    assert!(
+        compared > (W * H / 2) as usize,
+        "only {compared} pixels compared"
+    );
+    // Half floats hold 11 significant bits (4.9e-4); the shader's f32 adds ~1e-5.
+    assert!(
+        worst < 2e-3,
+        "worst relative error {worst:.3e} at {worst_at:?}"
+    );
+    // The comparison is not carried by the ambient term: under the spot the floor gets more than
+    // ten times the ambient light.
+    let spot = &lights()[0];
+    let lit = light_value(
+        spot.position_m,
+        spot.emission(),
+        spot.decay,
+        DVec3::ZERO,
+        DVec3::Y,
+    );
+    assert!(lit * spot.colour.x > 10.0 * 0.04, "{lit}");
+}
+
+#[test]
+fn the_room_is_drawn_as_its_photograph() {
+    let mut app = app();
+    // A 4×4 texture of distinct sRGB codes (sampled nearest, so every pixel is one texel), as a
+    // room's surface on a quad that fills most of the view.
+    let codes: Vec<u8> = (0..16u16)
+        .flat_map(|i| [i * 16 + 3, 255 - i * 13, (i * 37) % 251, 255].map(|c| c as u8))
+        .collect();
+    let world = app.world_mut();
+    let mut image = Image::new(
+        Extent3d {
+            width: 4,
+            height: 4,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        codes.clone(),
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::default(),
+    );
+    image.sampler = ImageSampler::nearest();
+    let texture = world.resource_mut::<Assets<Image>>().add(image);
+    let quad = world
+        .resource_mut::<Assets<Mesh>>()
+        .add(Rectangle::new(6.0, 4.4));
+    let view = Transform::from_translation(EYE).looking_at(Vec3::new(0.2, 0.3, -0.2), Vec3::Y);
+    let room = world
+        .spawn((
+            Mesh3d(quad),
+            RoomSurface { texture },
+            Transform::from_translation(EYE + view.forward() * 5.0).with_rotation(view.rotation),
+        ))
+        .id();
+    let target = camera(&mut app, Color::BLACK);
+    let gpu = render(&mut app, target);
+    let handle = app
+        .world()
+        .get::<MeshMaterial3d<SgMaterial>>(room)
+        .expect("the room got its material")
+        .0
+        .clone();
+    let material = app
+        .world()
+        .resource::<Assets<SgMaterial>>()
+        .get(&handle)
+        .unwrap();
+    assert!(material.unlit && material.texture.is_some());
+    // Every pixel is the clear colour or one texel: encoded back to 8-bit sRGB, exactly its
+    // codes. The unlit path adds nothing to the photograph.
+    let texel_codes: Vec<[u8; 3]> = codes.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect();
+    let mut texels = 0;
+    for (i, g) in gpu.iter().enumerate() {
+        if g.iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        let code = g.map(|v| lighting::output::srgb8(f64::from(v)));
+        assert!(
+            texel_codes.contains(&code),
+            "pixel {i}: {g:?} = {code:?} is no texel"
+        );
+        texels += 1;
+    }
+    assert!(
+        texels > gpu.len() * 3 / 4,
+        "{texels} of {} pixels show the room",
+        gpu.len()
+    );
+}
+
+fn image_png(path: &std::path::Path, rgb: &[u8]) {
+    let file = std::fs::File::create(path).unwrap();
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), W, H);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder
+        .write_header()
+        .unwrap()
+        .write_image_data(rgb)
+        .unwrap();
+}

@@ -8,7 +8,7 @@ use std::process::Command;
 
 /// Capability crates that must build without the engine. Every crate under `plugins/` must be
 /// listed here or in `ENGINE_CRATES`, so a new crate is classified when it is added.
-const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "room", "synth"];
+const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "room", "scene", "synth"];
 const ENGINE_CRATES: &[&str] = &[
     "inference_bevy",
     "lighting_bevy",

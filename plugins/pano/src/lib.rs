@@ -29,6 +29,7 @@
 
 pub mod bundle;
 pub mod colour;
+pub mod cube;
 pub mod equirect;
 mod error;
 #[cfg(any(test, feature = "fixtures"))]

@@ -15,6 +15,8 @@
 //! * The room: every `room_bevy` room entity gets an unlit [`SgMaterial`] with the emptied
 //!   panorama as its texture, so from the panorama's centre the room looks exactly like the photo
 //!   (with `Tonemapping::None` on the camera, which is the caller's to set).
+//! * The background: [`panorama_cubemap`] turns the panorama into a cube map on load (Bevy has
+//!   no equirectangular skybox) and [`photo_skybox`] shows it at the photograph's own colours.
 //!
 //! | | |
 //! |---|---|
@@ -36,8 +38,10 @@ use lighting::Ambient;
 use lighting_bevy::{SgAmbient, SgLight};
 use room_bevy::RoomSurface;
 
+mod environment;
 mod pack;
 
+pub use environment::{panorama_cubemap, photo_skybox};
 pub use pack::{GPU_HEADER_BYTES, GPU_LIGHT_BYTES, GpuLight, pack_lights};
 
 /// The model's functions (`#import vispi::sg_lighting`).

@@ -6,7 +6,7 @@
 
 use bevy::app::PluginsState;
 use bevy::asset::RenderAssetUsages;
-use bevy::camera::{Hdr, RenderTarget};
+use bevy::camera::{Exposure, Hdr, RenderTarget};
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::image::ImageSampler;
 use bevy::math::DVec3;
@@ -21,7 +21,9 @@ use lighting::specular::light_specular;
 use lighting::{Ambient, Lighting};
 use lighting_bevy::{SgAmbient, SgLight};
 use room_bevy::RoomSurface;
-use sg_material::{SgLightBuffer, SgMaterial, SgMaterialPlugin, SgSurface};
+use sg_material::{
+    SgLightBuffer, SgMaterial, SgMaterialPlugin, SgSurface, panorama_cubemap, photo_skybox,
+};
 
 const W: u32 = 160;
 const H: u32 = 120;
@@ -67,6 +69,10 @@ fn ambient() -> Ambient {
 #[derive(Resource, Default)]
 struct Captured(Option<Vec<u8>>);
 
+fn standard_view() -> Transform {
+    Transform::from_translation(EYE).looking_at(Vec3::new(0.2, 0.3, -0.2), Vec3::Y)
+}
+
 fn app() -> App {
     // Bevy reports pipeline and asset errors through `tracing`: show them.
     let _ = tracing_subscriber::fmt()
@@ -96,7 +102,7 @@ fn app() -> App {
     app
 }
 
-fn camera(app: &mut App, clear: Color) -> Handle<Image> {
+fn camera(app: &mut App, clear: Color, view: Transform) -> Handle<Image> {
     let world = app.world_mut();
     let target = world
         .resource_mut::<Assets<Image>>()
@@ -120,7 +126,7 @@ fn camera(app: &mut App, clear: Color) -> Handle<Image> {
             fov: FOV_Y,
             ..default()
         }),
-        Transform::from_translation(EYE).looking_at(Vec3::new(0.2, 0.3, -0.2), Vec3::Y),
+        view,
     ));
     target
 }
@@ -169,8 +175,8 @@ fn half_to_f32(h: u16) -> f32 {
     }
 }
 
-/// What a pixel's ray hits: the surface (0 floor, 1..=6 a box face), point and normal.
-fn trace(px: f64, py: f64, view: &Transform) -> Option<(u32, DVec3, DVec3)> {
+/// The world direction of the ray through pixel position `(px, py)`.
+fn ray(px: f64, py: f64, view: &Transform) -> DVec3 {
     let t = (f64::from(FOV_Y) * 0.5).tan();
     let aspect = f64::from(W) / f64::from(H);
     let local = DVec3::new(
@@ -178,7 +184,12 @@ fn trace(px: f64, py: f64, view: &Transform) -> Option<(u32, DVec3, DVec3)> {
         (1.0 - 2.0 * py / f64::from(H)) * t,
         -1.0,
     );
-    let dir = (view.rotation.as_dquat() * local).normalize_or_zero();
+    (view.rotation.as_dquat() * local).normalize_or_zero()
+}
+
+/// What a pixel's ray hits: the surface (0 floor, 1..=6 a box face), point and normal.
+fn trace(px: f64, py: f64, view: &Transform) -> Option<(u32, DVec3, DVec3)> {
+    let dir = ray(px, py, view);
     let origin = view.translation.as_dvec3();
     let mut best: Option<(f64, u32, DVec3)> = None;
     // The floor, y = 0.
@@ -255,8 +266,8 @@ fn the_gpu_draws_what_the_cpu_model_computes() {
         MeshMaterial3d(box_material),
         Transform::from_translation(BOX_CENTRE).with_rotation(Quat::from_rotation_y(BOX_TURN)),
     ));
-    let target = camera(&mut app, Color::BLACK);
-    let view = Transform::from_translation(EYE).looking_at(Vec3::new(0.2, 0.3, -0.2), Vec3::Y);
+    let view = standard_view();
+    let target = camera(&mut app, Color::BLACK, view);
     let gpu = render(&mut app, target);
 
     let lighting = Lighting {
@@ -371,7 +382,7 @@ fn the_room_is_drawn_as_its_photograph() {
     let quad = world
         .resource_mut::<Assets<Mesh>>()
         .add(Rectangle::new(6.0, 4.4));
-    let view = Transform::from_translation(EYE).looking_at(Vec3::new(0.2, 0.3, -0.2), Vec3::Y);
+    let view = standard_view();
     let room = world
         .spawn((
             Mesh3d(quad),
@@ -379,7 +390,7 @@ fn the_room_is_drawn_as_its_photograph() {
             Transform::from_translation(EYE + view.forward() * 5.0).with_rotation(view.rotation),
         ))
         .id();
-    let target = camera(&mut app, Color::BLACK);
+    let target = camera(&mut app, Color::BLACK, view);
     let gpu = render(&mut app, target);
     let handle = app
         .world()
@@ -413,6 +424,55 @@ fn the_room_is_drawn_as_its_photograph() {
         "{texels} of {} pixels show the room",
         gpu.len()
     );
+}
+
+#[test]
+fn the_panorama_is_the_background_in_every_direction() {
+    // A panorama whose colour says its direction: R, G, B = (d + 1)/2, in linear light.
+    let eq = pano::Equirect::new(256, 128).unwrap();
+    let colour = |d: DVec3| (d + DVec3::ONE) * 0.5;
+    let photo = pano::Plane::from_fn(256, 128, |x, y| {
+        pano::colour::srgb8_from_linear_rgb(colour(eq.dir_from_pixel_f64(x, y)))
+    });
+    let mut worst = 0i32;
+    // Towards −Z and down, towards +X, and up towards +Z: every face is seen by one of them.
+    let views = [
+        standard_view(),
+        Transform::from_translation(EYE).looking_at(EYE + Vec3::new(1.0, 0.1, 0.2), Vec3::Y),
+        Transform::from_translation(EYE).looking_at(EYE + Vec3::new(-0.3, 0.9, 1.0), Vec3::Y),
+        Transform::from_translation(EYE).looking_at(EYE + Vec3::new(-1.0, -0.8, 0.6), Vec3::Y),
+    ];
+    for view in views {
+        let mut app = app();
+        let cube = app
+            .world_mut()
+            .resource_mut::<Assets<Image>>()
+            .add(panorama_cubemap(&photo, 64));
+        let target = camera(&mut app, Color::BLACK, view);
+        let mut cameras = app.world_mut().query_filtered::<Entity, With<Camera3d>>();
+        let cam = cameras.single(app.world()).unwrap();
+        app.world_mut()
+            .entity_mut(cam)
+            .insert(photo_skybox(cube, &Exposure::default()));
+        let gpu = render(&mut app, target);
+        for y in 0..H {
+            for x in 0..W {
+                let dir = ray(f64::from(x) + 0.5, f64::from(y) + 0.5, &view);
+                let want = pano::colour::srgb8_from_linear_rgb(colour(dir));
+                let got = gpu[(y * W + x) as usize].map(|v| lighting::output::srgb8(f64::from(v)));
+                for k in 0..3 {
+                    worst = worst.max((i32::from(got[k]) - i32::from(want[k])).abs());
+                }
+            }
+        }
+    }
+    println!(
+        "skybox: worst 8-bit difference {worst} over 4 views of {} pixels",
+        W * H
+    );
+    // Two bilinear resamplings (panorama to faces, faces to pixels) and 8-bit faces: a few codes.
+    // A face turned or mirrored would be off by a hundred.
+    assert!(worst <= 4, "worst 8-bit difference {worst}");
 }
 
 fn image_png(path: &std::path::Path, rgb: &[u8]) {

@@ -21,6 +21,7 @@
 //! | | |
 //! |---|---|
 //! | schedule | `PostUpdate`, after transform propagation |
+//! | sets | [`SgMaterialSystems::Upload`] |
 //! | reads | `SgLight` + `GlobalTransform`, `SgAmbient`, `RoomSurface` (added) |
 //! | writes | the `SgLightBuffer` storage buffer, `SgMaterial` assets (light count), the room's `MeshMaterial3d<SgMaterial>` |
 
@@ -52,6 +53,13 @@ pub const SG_MATERIAL_SHADER: Handle<Shader> = uuid_handle!("b3a4c1d2-8e7f-4a6b-
 /// Registers the shaders, the material, the light buffer and its systems.
 #[derive(Debug, Default)]
 pub struct SgMaterialPlugin;
+
+/// The plugin's systems, for others to order against.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum SgMaterialSystems {
+    /// Writes the light buffer and gives new rooms their material.
+    Upload,
+}
 
 /// The scene's one light buffer (ambient SH and the enabled lights, `pack::pack_lights` layout),
 /// which every [`SgMaterial`] binds.
@@ -224,7 +232,9 @@ impl Plugin for SgMaterialPlugin {
             .add_plugins(MaterialPlugin::<SgMaterial>::default())
             .add_systems(
                 PostUpdate,
-                (upload_lights, texture_rooms).after(TransformSystems::Propagate),
+                (upload_lights, texture_rooms)
+                    .in_set(SgMaterialSystems::Upload)
+                    .after(TransformSystems::Propagate),
             );
     }
 }

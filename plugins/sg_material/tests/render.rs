@@ -74,6 +74,11 @@ fn standard_view() -> Transform {
 }
 
 fn app() -> App {
+    app_with(|_| {})
+}
+
+/// The headless app with the plugins `more` adds, ready to run.
+fn app_with(more: impl FnOnce(&mut App)) -> App {
     // Bevy reports pipeline and asset errors through `tracing`: show them.
     let _ = tracing_subscriber::fmt()
         .with_max_level(tracing_subscriber::filter::LevelFilter::WARN)
@@ -93,6 +98,7 @@ fn app() -> App {
     )
     .add_plugins(SgMaterialPlugin)
     .init_resource::<Captured>();
+    more(&mut app);
     // What `App::run` does first: wait for the render device, then finish the plugins.
     while app.plugins_state() == PluginsState::Adding {
         bevy::tasks::tick_global_task_pools_on_main_thread();
@@ -473,6 +479,99 @@ fn the_panorama_is_the_background_in_every_direction() {
     // Two bilinear resamplings (panorama to faces, faces to pixels) and 8-bit faces: a few codes.
     // A face turned or mirrored would be off by a hundred.
     assert!(worst <= 4, "worst 8-bit difference {worst}");
+}
+
+/// The bundled demo room, built by `room_bevy` from its depth and drawn from the panorama's
+/// centre with the photograph as background where the mesh has holes: the view is the
+/// photograph, pixel for pixel within the two resamplings.
+#[test]
+fn the_demo_room_seen_from_its_centre_is_its_photograph() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/bundles/demo");
+    let bundle = pano::Bundle::load_all(&pano::BundleDir::open(&dir).unwrap()).unwrap();
+    let photo = bundle.empty.clone().unwrap();
+    let mut app = app_with(|app| {
+        app.add_plugins(room_bevy::RoomPlugin);
+    });
+    app.world_mut().write_message(pano_bevy::SignalsReady {
+        dir,
+        bundle: std::sync::Arc::new(bundle),
+    });
+    let start = std::time::Instant::now();
+    loop {
+        app.update();
+        let mut rooms = app
+            .world_mut()
+            .query_filtered::<(), (With<RoomSurface>, With<MeshMaterial3d<SgMaterial>>)>();
+        if rooms.iter(app.world()).next().is_some() {
+            break;
+        }
+        assert!(start.elapsed().as_secs() < 60, "no room within 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let cube = app
+        .world_mut()
+        .resource_mut::<Assets<Image>>()
+        .add(panorama_cubemap(&photo, 128));
+    let (w, h) = photo.size();
+    let linear = pano::Plane::from_fn(w, h, |x, y| {
+        pano::colour::linear_rgb_from_srgb8(photo.get(x, y)).as_vec3()
+    });
+    let (mut worst, mut total, mut close, mut n) = (0i32, 0i64, 0usize, 0usize);
+    // Towards the image centre, towards +X and a little down, and up towards a corner.
+    let views = [
+        Transform::IDENTITY,
+        Transform::IDENTITY.looking_to(Vec3::new(1.0, -0.3, 0.1), Vec3::Y),
+        Transform::IDENTITY.looking_to(Vec3::new(-0.6, 0.5, 0.7), Vec3::Y),
+    ];
+    let mut picture = Vec::new();
+    let mut wanted = Vec::new();
+    for view in views {
+        let mut cameras = app.world_mut().query_filtered::<Entity, With<Camera3d>>();
+        let old: Vec<Entity> = cameras.iter(app.world()).collect();
+        for entity in old {
+            app.world_mut().despawn(entity);
+        }
+        let target = camera(&mut app, Color::BLACK, view);
+        let cam = cameras.single(app.world()).unwrap();
+        app.world_mut()
+            .entity_mut(cam)
+            .insert(photo_skybox(cube.clone(), &Exposure::default()));
+        let gpu = render(&mut app, target);
+        for y in 0..H {
+            for x in 0..W {
+                let d = ray(f64::from(x) + 0.5, f64::from(y) + 0.5, &view);
+                let want = pano::colour::srgb8_from_linear_rgb(
+                    pano::equirect::sample_dir(&linear, d).as_dvec3(),
+                );
+                let got = gpu[(y * W + x) as usize].map(|v| lighting::output::srgb8(f64::from(v)));
+                let diff = (0..3)
+                    .map(|k| (i32::from(got[k]) - i32::from(want[k])).abs())
+                    .max()
+                    .unwrap_or(0);
+                worst = worst.max(diff);
+                total += i64::from(diff);
+                close += usize::from(diff <= 3);
+                n += 1;
+                if picture.len() < (W * H * 3) as usize {
+                    picture.extend(got);
+                    wanted.extend(want);
+                }
+            }
+        }
+    }
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sg_material_demo_room.png");
+    image_png(&out, &picture);
+    image_png(&out.with_extension("want.png"), &wanted);
+    let mean = total as f64 / n as f64;
+    println!(
+        "demo room: {:.1} % of {n} pixels within 3 codes of the photograph, mean {mean:.2}, worst {worst}; picture: {}",
+        100.0 * close as f64 / n as f64,
+        out.display()
+    );
+    assert!(
+        close as f64 > 0.97 * n as f64 && mean < 1.5,
+        "{close} of {n}, mean {mean}"
+    );
 }
 
 fn image_png(path: &std::path::Path, rgb: &[u8]) {

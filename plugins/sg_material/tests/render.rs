@@ -13,6 +13,7 @@ use bevy::math::DVec3;
 use bevy::prelude::*;
 use bevy::render::RenderPlugin;
 use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
+use bevy::render::storage::ShaderBuffer;
 use bevy::render::view::Msaa;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::ExitCondition;
@@ -572,6 +573,68 @@ fn the_demo_room_seen_from_its_centre_is_its_photograph() {
         close as f64 > 0.97 * n as f64 && mean < 1.5,
         "{close} of {n}, mean {mean}"
     );
+}
+
+/// The light buffer is written in a frame where a light, its transform or the ambient term
+/// changed, and in no other; materials follow the number of lights.
+#[test]
+fn the_light_buffer_is_rewritten_only_when_a_light_changes() {
+    let mut app = app();
+    app.update();
+    let buffer = app.world().resource::<SgLightBuffer>().clone();
+    let material = app
+        .world_mut()
+        .resource_mut::<Assets<SgMaterial>>()
+        .add(SgMaterial::lit(&buffer, SgSurface::default(), false));
+    let mut events = app
+        .world()
+        .resource::<Messages<AssetEvent<ShaderBuffer>>>()
+        .get_cursor();
+    let mut writes = |app: &mut App, frames: usize| {
+        let mut n = 0;
+        for _ in 0..frames {
+            app.update();
+            let messages = app.world().resource::<Messages<AssetEvent<ShaderBuffer>>>();
+            n += events
+                .read(messages)
+                .filter(|e| e.is_modified(&buffer.buffer))
+                .count();
+        }
+        n
+    };
+    writes(&mut app, 3); // whatever start-up did
+    let lights: Vec<Entity> = lights()
+        .iter()
+        .map(|l| app.world_mut().spawn(SgLight::from_model(l)).id())
+        .collect();
+    assert_eq!(writes(&mut app, 5), 1, "spawning two lights");
+    assert_eq!(writes(&mut app, 10), 0, "ten idle frames");
+    let count = |app: &App| {
+        let m = app
+            .world()
+            .resource::<Assets<SgMaterial>>()
+            .get(&material)
+            .unwrap();
+        (app.world().resource::<SgLightBuffer>().count, m.light_count)
+    };
+    assert_eq!(count(&app), (2, 2));
+    app.world_mut()
+        .get_mut::<Transform>(lights[0])
+        .unwrap()
+        .translation
+        .x += 0.5;
+    assert_eq!(writes(&mut app, 5), 1, "moving a light");
+    app.world_mut()
+        .get_mut::<SgLight>(lights[1])
+        .unwrap()
+        .enabled = false;
+    assert_eq!(writes(&mut app, 5), 1, "switching a light off");
+    assert_eq!(count(&app), (1, 1));
+    app.world_mut().despawn(lights[0]);
+    assert_eq!(writes(&mut app, 5), 1, "removing a light");
+    assert_eq!(count(&app), (0, 0));
+    app.insert_resource(SgAmbient(Ambient::Constant([0.2; 3])));
+    assert_eq!(writes(&mut app, 5), 1, "a new ambient term");
 }
 
 fn image_png(path: &std::path::Path, rgb: &[u8]) {

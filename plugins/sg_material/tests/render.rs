@@ -525,7 +525,6 @@ fn the_demo_room_seen_from_its_centre_is_its_photograph() {
         Transform::IDENTITY.looking_to(Vec3::new(-0.6, 0.5, 0.7), Vec3::Y),
     ];
     let mut picture = Vec::new();
-    let mut wanted = Vec::new();
     for view in views {
         let mut cameras = app.world_mut().query_filtered::<Entity, With<Camera3d>>();
         let old: Vec<Entity> = cameras.iter(app.world()).collect();
@@ -555,14 +554,12 @@ fn the_demo_room_seen_from_its_centre_is_its_photograph() {
                 n += 1;
                 if picture.len() < (W * H * 3) as usize {
                     picture.extend(got);
-                    wanted.extend(want);
                 }
             }
         }
     }
     let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sg_material_demo_room.png");
     image_png(&out, &picture);
-    image_png(&out.with_extension("want.png"), &wanted);
     let mean = total as f64 / n as f64;
     println!(
         "demo room: {:.1} % of {n} pixels within 3 codes of the photograph, mean {mean:.2}, worst {worst}; picture: {}",

@@ -204,11 +204,43 @@ impl Bundle {
                 .iter()
                 .map(|(_, path)| image_io::dimensions(path).map(|size| (path, size))),
         )?;
+        // Each file decodes on a thread of its own (PNG inflation and EXR reading are
+        // single-threaded); the first error in the order above is the one reported.
+        let parts: Vec<Result<Bundle, PanoError>> = std::thread::scope(|scope| {
+            let decoding: Vec<_> = files
+                .iter()
+                .map(|(signal, path)| {
+                    scope.spawn(move || {
+                        let mut part = Bundle::default();
+                        part.read_signal(*signal, path).map(|()| part)
+                    })
+                })
+                .collect();
+            decoding
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+                })
+                .collect()
+        });
         let mut bundle = Bundle::default();
-        for (signal, path) in &files {
-            bundle.read_signal(*signal, path)?;
+        for part in parts {
+            bundle.take_signals(part?);
         }
         Ok(bundle)
+    }
+
+    /// Moves every signal `other` has into `self`.
+    fn take_signals(&mut self, other: Bundle) {
+        self.rgb = other.rgb.or(self.rgb.take());
+        self.empty = other.empty.or(self.empty.take());
+        self.depth_m = other.depth_m.or(self.depth_m.take());
+        self.normal = other.normal.or(self.normal.take());
+        self.albedo = other.albedo.or(self.albedo.take());
+        self.shading = other.shading.or(self.shading.take());
+        self.semantic = other.semantic.or(self.semantic.take());
+        self.mask = other.mask.or(self.mask.take());
     }
 
     /// Loads every signal present in `dir`.

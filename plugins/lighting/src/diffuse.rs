@@ -312,7 +312,7 @@ fn evaluate<const DERIVATIVES: bool>(mu_in: f64, lambda: f64) -> Diffuse {
 }
 
 /// `λ` as every entry point takes it: NaN and negative as 0, capped at [`LAMBDA_MAX`].
-fn sanitise_lambda(lambda: f64) -> f64 {
+pub(crate) fn sanitise_lambda(lambda: f64) -> f64 {
     if lambda.is_nan() {
         0.0
     } else {

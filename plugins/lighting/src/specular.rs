@@ -17,7 +17,7 @@
 
 use glam::DVec3;
 
-use crate::diffuse::LAMBDA_MAX;
+use crate::diffuse::sanitise_lambda;
 use crate::model::incident;
 use crate::sg::{Sg, exp_ratio, product_integral};
 
@@ -80,11 +80,7 @@ pub fn light_specular(
     f0: f64,
 ) -> f64 {
     let inc = incident(position_m, emission, decay, point);
-    let lambda = if inc.lambda.is_nan() {
-        0.0
-    } else {
-        inc.lambda.min(LAMBDA_MAX)
-    };
+    let lambda = sanitise_lambda(inc.lambda);
     let lobe = Sg {
         amplitude: inc.ea / (4.0 * exp_ratio(2.0 * lambda)),
         axis: inc.omega,

@@ -14,6 +14,7 @@
 //! so an empty scene carries one disabled light.
 
 use bevy::math::Vec3;
+use bevy::transform::components::Transform;
 use lighting::Ambient;
 use lighting_bevy::SgLight;
 
@@ -40,16 +41,13 @@ impl GpuLight {
     /// as the CPU model forms it (`lighting::SgLight::emission`): a zero axis or a negative
     /// sharpness gives an isotropic light.
     pub fn new(light: &SgLight, position: Vec3) -> GpuLight {
-        let axis = light.axis.normalize_or_zero();
+        let model = light.to_model(&Transform::from_translation(position));
+        let emission = model.emission();
         GpuLight {
             colour: light.colour,
             position,
-            axis,
-            sharpness: if axis == Vec3::ZERO {
-                0.0
-            } else {
-                light.sharpness.max(0.0)
-            },
+            axis: emission.normalize_or_zero().as_vec3(),
+            sharpness: emission.length() as f32,
             decay: light.decay,
         }
     }

@@ -14,9 +14,8 @@ A four-stage encoder-decoder in the spirit of MultiPanoWise, sized for two CPU c
   furniture hides the room. `mask_attention=False` removes the mask head and the gate: the paper's
   baseline;
 - heads for depth (metres, exp of a log-depth), normals (unit vectors, see `ray_frame_to_world`),
-  semantics (logits over
-  `SEMANTIC_CLASSES`), albedo and empty RGB (sigmoid, sRGB), shading (softplus, linear) and the
-  clutter mask (sigmoid); with `composite_empty`, the empty RGB keeps the photograph where the
+  semantics (logits over `SEMANTIC_CLASSES`), albedo and empty RGB (sigmoid, sRGB), shading
+  (softplus, linear) and the clutter mask (sigmoid); with `composite_empty`, the empty RGB keeps the photograph where the
   mask sees no clutter.
 
 The output order is `OUTPUTS` (without `mask` for the baseline).

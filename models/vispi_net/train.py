@@ -7,8 +7,8 @@ Resumable: RUN/checkpoint.pt is written atomically every --save-every steps and 
 second call with the same RUN continues from it (same data order: the sampler is seeded by step).
 Multi-GPU: `torchrun --nproc-per-node G -m vispi_net.train ...` runs data-parallel (DDP), each
 rank drawing its own seeded batches; --batch is per rank. --init starts a new run from another
-run's weights (fine-tuning: its own step count, schedule and optimizer). RUN/log.jsonl gets one line per
---log-every steps: the losses, alpha, the learning rate, seconds per step.
+run's weights (fine-tuning: its own step count, schedule and optimizer). RUN/log.jsonl gets one
+line per --log-every steps: the losses, alpha, the learning rate, seconds per step.
 """
 
 import argparse

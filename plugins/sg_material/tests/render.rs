@@ -138,6 +138,21 @@ fn camera(app: &mut App, clear: Color, view: Transform) -> Handle<Image> {
     target
 }
 
+/// The only camera of `app`: [`camera`] with the photo skybox of `cube` behind everything.
+fn skybox_camera(app: &mut App, view: Transform, cube: Handle<Image>) -> Handle<Image> {
+    let mut cameras = app.world_mut().query_filtered::<Entity, With<Camera3d>>();
+    let old: Vec<Entity> = cameras.iter(app.world()).collect();
+    for entity in old {
+        app.world_mut().despawn(entity);
+    }
+    let target = camera(app, Color::BLACK, view);
+    let cam = cameras.single(app.world()).unwrap();
+    app.world_mut()
+        .entity_mut(cam)
+        .insert(photo_skybox(cube, &Exposure::default()));
+    target
+}
+
 /// Runs frames until the pipelines are ready, then reads the target back as linear RGB.
 fn render(app: &mut App, target: Handle<Image>) -> Vec<[f32; 3]> {
     for _ in 0..4 {
@@ -455,12 +470,7 @@ fn the_panorama_is_the_background_in_every_direction() {
             .world_mut()
             .resource_mut::<Assets<Image>>()
             .add(panorama_cubemap(&photo, 64));
-        let target = camera(&mut app, Color::BLACK, view);
-        let mut cameras = app.world_mut().query_filtered::<Entity, With<Camera3d>>();
-        let cam = cameras.single(app.world()).unwrap();
-        app.world_mut()
-            .entity_mut(cam)
-            .insert(photo_skybox(cube, &Exposure::default()));
+        let target = skybox_camera(&mut app, view, cube);
         let gpu = render(&mut app, target);
         for y in 0..H {
             for x in 0..W {
@@ -526,16 +536,7 @@ fn the_demo_room_seen_from_its_centre_is_its_photograph() {
     ];
     let mut picture = Vec::new();
     for view in views {
-        let mut cameras = app.world_mut().query_filtered::<Entity, With<Camera3d>>();
-        let old: Vec<Entity> = cameras.iter(app.world()).collect();
-        for entity in old {
-            app.world_mut().despawn(entity);
-        }
-        let target = camera(&mut app, Color::BLACK, view);
-        let cam = cameras.single(app.world()).unwrap();
-        app.world_mut()
-            .entity_mut(cam)
-            .insert(photo_skybox(cube.clone(), &Exposure::default()));
+        let target = skybox_camera(&mut app, view, cube.clone());
         let gpu = render(&mut app, target);
         for y in 0..H {
             for x in 0..W {

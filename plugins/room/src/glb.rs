@@ -76,37 +76,12 @@ pub fn glb_bytes(mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, R
     }
     let png = encode_png(texture).map_err(|e| bad(format!("cannot encode the texture: {e}")))?;
 
-    let mut bin: Vec<u8> = Vec::new();
-    let mut views: Vec<Value> = Vec::new();
-    let mut push_view = |bin: &mut Vec<u8>, bytes: &[u8], target: Option<u32>| -> usize {
-        pad_to_4(bin, 0);
-        let mut view = json!({ "buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len() });
-        if let Some(target) = target {
-            view["target"] = json!(target);
-        }
-        bin.extend_from_slice(bytes);
-        views.push(view);
-        views.len() - 1
-    };
-    let floats = |v: &mut Vec<u8>, xs: &[f32]| xs.iter().for_each(|x| v.extend(x.to_le_bytes()));
-    let mut scratch = Vec::with_capacity(n * 12);
-    mesh.positions.iter().for_each(|p| floats(&mut scratch, p));
-    let position_view = push_view(&mut bin, &scratch, Some(ARRAY_BUFFER));
-    scratch.clear();
-    mesh.normals.iter().for_each(|p| floats(&mut scratch, p));
-    let normal_view = push_view(&mut bin, &scratch, Some(ARRAY_BUFFER));
-    scratch.clear();
-    mesh.uvs.iter().for_each(|p| floats(&mut scratch, p));
-    let uv_view = push_view(&mut bin, &scratch, Some(ARRAY_BUFFER));
-    scratch.clear();
-    mesh.indices
-        .iter()
-        .for_each(|i| scratch.extend(i.to_le_bytes()));
-    let index_view = push_view(&mut bin, &scratch, Some(ELEMENT_ARRAY_BUFFER));
-    let image_view = push_view(&mut bin, &png, None);
-    pad_to_4(&mut bin, 0);
-
-    let (min, max) = bounds(&mesh.positions);
+    let mut glb = GlbBuilder::default();
+    let positions = glb.vec3(&mesh.positions, true);
+    let normals = glb.vec3(&mesh.normals, false);
+    let uvs = glb.vec2(&mesh.uvs);
+    let indices = glb.indices(&mesh.indices);
+    let image_view = glb.view(&png, None);
     let document = json!({
         "asset": { "version": "2.0", "generator": "VISPI room mesher" },
         "extensionsUsed": ["KHR_materials_unlit"],
@@ -116,8 +91,8 @@ pub fn glb_bytes(mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, R
         "meshes": [{
             "name": "room",
             "primitives": [{
-                "attributes": { "POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2 },
-                "indices": 3,
+                "attributes": { "POSITION": positions, "NORMAL": normals, "TEXCOORD_0": uvs },
+                "indices": indices,
                 "material": 0,
                 "mode": TRIANGLES,
             }],
@@ -139,35 +114,96 @@ pub fn glb_bytes(mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, R
             "wrapT": CLAMP_TO_EDGE,
         }],
         "images": [{ "bufferView": image_view, "mimeType": "image/png", "name": "empty" }],
-        "accessors": [
-            { "bufferView": position_view, "componentType": FLOAT, "count": n, "type": "VEC3",
-              "min": min, "max": max },
-            { "bufferView": normal_view, "componentType": FLOAT, "count": n, "type": "VEC3" },
-            { "bufferView": uv_view, "componentType": FLOAT, "count": n, "type": "VEC2" },
-            { "bufferView": index_view, "componentType": UNSIGNED_INT,
-              "count": mesh.indices.len(), "type": "SCALAR" },
-        ],
-        "bufferViews": views,
-        "buffers": [{ "byteLength": bin.len() }],
     });
-    let mut json_bytes =
-        serde_json::to_vec(&document).map_err(|e| bad(format!("cannot write the JSON: {e}")))?;
-    pad_to_4(&mut json_bytes, b' ');
+    glb.finish(document).map_err(bad)
+}
 
-    let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
-    let total = u32::try_from(total)
-        .map_err(|_| bad(format!("{total} bytes is more than glTF's 4 GiB limit")))?;
-    let mut out = Vec::with_capacity(total as usize);
-    out.extend_from_slice(GLB_MAGIC);
-    out.extend(GLB_VERSION.to_le_bytes());
-    out.extend(total.to_le_bytes());
-    for (kind, chunk) in [(CHUNK_JSON, &json_bytes), (CHUNK_BIN, &bin)] {
-        // Both lengths are below `total`, which fits in u32.
-        out.extend((chunk.len() as u32).to_le_bytes());
-        out.extend_from_slice(kind);
-        out.extend_from_slice(chunk);
+/// Builds a glTF binary: attribute and index blocks go into the BIN chunk, each with its buffer
+/// view and accessor; [`GlbBuilder::finish`] adds those to the caller's JSON document (which
+/// holds everything else: scenes, nodes, meshes, materials) and frames both chunks.
+#[derive(Debug, Default)]
+pub struct GlbBuilder {
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+/// Primitive mode TRIANGLES, for callers' primitives.
+pub const GLTF_TRIANGLES: u32 = TRIANGLES;
+
+impl GlbBuilder {
+    /// Appends raw bytes (an image, say) as a buffer view; returns the view's index.
+    pub fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        pad_to_4(&mut self.bin, 0);
+        let mut view =
+            json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
+        if let Some(target) = target {
+            view["target"] = json!(target);
+        }
+        self.bin.extend_from_slice(bytes);
+        self.views.push(view);
+        self.views.len() - 1
     }
-    Ok(out)
+
+    fn accessor(&mut self, bytes: &[u8], target: u32, mut accessor: Value) -> usize {
+        accessor["bufferView"] = json!(self.view(bytes, Some(target)));
+        self.accessors.push(accessor);
+        self.accessors.len() - 1
+    }
+
+    /// A VEC3 float attribute; `with_bounds` records its min and max (POSITION requires them).
+    /// Returns the accessor's index.
+    pub fn vec3(&mut self, xs: &[[f32; 3]], with_bounds: bool) -> usize {
+        let bytes: Vec<u8> = xs.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let mut accessor = json!({ "componentType": FLOAT, "count": xs.len(), "type": "VEC3" });
+        if with_bounds {
+            let (min, max) = bounds(xs);
+            accessor["min"] = json!(min);
+            accessor["max"] = json!(max);
+        }
+        self.accessor(&bytes, ARRAY_BUFFER, accessor)
+    }
+
+    /// A VEC2 float attribute (texture coordinates); returns the accessor's index.
+    pub fn vec2(&mut self, xs: &[[f32; 2]]) -> usize {
+        let bytes: Vec<u8> = xs.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let accessor = json!({ "componentType": FLOAT, "count": xs.len(), "type": "VEC2" });
+        self.accessor(&bytes, ARRAY_BUFFER, accessor)
+    }
+
+    /// Triangle indices (u32); returns the accessor's index.
+    pub fn indices(&mut self, xs: &[u32]) -> usize {
+        let bytes: Vec<u8> = xs.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let accessor =
+            json!({ "componentType": UNSIGNED_INT, "count": xs.len(), "type": "SCALAR" });
+        self.accessor(&bytes, ELEMENT_ARRAY_BUFFER, accessor)
+    }
+
+    /// The file: `document` with the buffer views, accessors and buffer added, framed as a
+    /// glTF binary. Fails past glTF's 4 GiB.
+    pub fn finish(mut self, mut document: Value) -> Result<Vec<u8>, String> {
+        pad_to_4(&mut self.bin, 0);
+        document["bufferViews"] = Value::Array(self.views);
+        document["accessors"] = Value::Array(self.accessors);
+        document["buffers"] = json!([{ "byteLength": self.bin.len() }]);
+        let mut json_bytes =
+            serde_json::to_vec(&document).map_err(|e| format!("cannot write the JSON: {e}"))?;
+        pad_to_4(&mut json_bytes, b' ');
+        let total = 12 + 8 + json_bytes.len() + 8 + self.bin.len();
+        let total = u32::try_from(total)
+            .map_err(|_| format!("{total} bytes is more than glTF's 4 GiB limit"))?;
+        let mut out = Vec::with_capacity(total as usize);
+        out.extend_from_slice(GLB_MAGIC);
+        out.extend(GLB_VERSION.to_le_bytes());
+        out.extend(total.to_le_bytes());
+        for (kind, chunk) in [(CHUNK_JSON, &json_bytes), (CHUNK_BIN, &self.bin)] {
+            // Both lengths are below `total`, which fits in u32.
+            out.extend((chunk.len() as u32).to_le_bytes());
+            out.extend_from_slice(kind);
+            out.extend_from_slice(chunk);
+        }
+        Ok(out)
+    }
 }
 
 fn pad_to_4(bytes: &mut Vec<u8>, with: u8) {

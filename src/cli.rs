@@ -32,6 +32,9 @@ enum Command {
     /// Rebuild the emptied room: room.glb (textured mesh), layout.ron (floor, ceiling, walls,
     /// openings), room-report.json
     Room(commands::room::Args),
+    /// Render a staged scene without a window: a camera view, a new 360° panorama, or an
+    /// orthographic plan or elevation, as PNG or EXR
+    Render(commands::render::Args),
     /// Check the machine: ONNX Runtime library, where it was found, its version
     Doctor,
 }
@@ -60,6 +63,7 @@ impl Cli {
             Command::Infer(args) => commands::infer::run(args),
             Command::FitLights(args) => commands::fit_lights::run(args),
             Command::Room(args) => commands::room::run(args),
+            Command::Render(args) => commands::render::run(args),
         }
     }
 }
@@ -82,6 +86,10 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<room::RoomError>()
                 .is_some_and(room::RoomError::is_bad_input)
+            || cause
+                .downcast_ref::<render::RenderError>()
+                .is_some_and(render::RenderError::is_bad_input)
+            || cause.is::<commands::render::BadOutput>()
     });
     if bad_input { 2 } else { 1 }
 }

@@ -8,12 +8,23 @@ use std::process::Command;
 
 /// Capability crates that must build without the engine. Every crate under `plugins/` must be
 /// listed here or in `ENGINE_CRATES`, so a new crate is classified when it is added.
-const ENGINE_FREE: &[&str] = &["inference", "lighting", "pano", "room", "scene", "synth"];
+const ENGINE_FREE: &[&str] = &[
+    "furniture",
+    "inference",
+    "lighting",
+    "pano",
+    "room",
+    "scene",
+    "synth",
+];
 const ENGINE_CRATES: &[&str] = &[
+    "furniture_bevy",
     "inference_bevy",
     "lighting_bevy",
     "pano_bevy",
+    "render",
     "room_bevy",
+    "scene_bevy",
     "sg_material",
 ];
 

@@ -6,5 +6,6 @@ pub mod doctor;
 pub mod fit_lights;
 pub mod import_s3d;
 pub mod infer;
+pub mod render;
 pub mod room;
 pub mod synth;

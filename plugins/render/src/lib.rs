@@ -1,0 +1,485 @@
+//! # render: a staged scene rendered without a window
+//!
+//! What `vispi render` does, as a library: [`headless_app`] is Bevy with every VISPI plugin and
+//! no window (a render target image, read back to the CPU; Mesa's software Vulkan serves on a
+//! machine without a GPU), [`open`] opens a scene file and runs frames until the scene is in the
+//! world, and [`render`] draws one [`View`] of it as linear radiance:
+//!
+//! * [`View::Camera`]: the scene's first camera bookmark, else the panorama's centre looking
+//!   along −Z, with the photograph behind everything (a cube-map skybox at its own colours);
+//! * [`View::Pano`]: a new 360° equirectangular panorama of the restaged room, from six 90°
+//!   square views at the centre (`pano::cube::to_equirect`), for VR viewers;
+//! * [`View::Top`], [`View::Front`], [`View::Side`]: orthographic plan and elevations framing the
+//!   room's layout. Seen from outside, the room's inward-facing walls nearest the viewer are
+//!   culled, so the views look into the room like a doll's house.
+//!
+//! Colours are the photograph's: the room is drawn unlit from it, the furniture in the fitted
+//! lights' linear units, no tone mapping, so [`srgb8`] of a camera view at the centre gives the
+//! photo's own pixel codes where no furniture stands.
+
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use bevy::app::PluginsState;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::primitives::MeshAabb;
+use bevy::camera::{Exposure, Hdr, RenderTarget, ScalingMode};
+use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::ecs::message::MessageCursor;
+use bevy::prelude::*;
+use bevy::render::RenderPlugin;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::window::ExitCondition;
+use pano::Plane;
+use room_bevy::{RoomLayout, RoomSurface};
+use scene_bevy::{CurrentScene, OpenScene, SceneFailed, SceneReady};
+use sg_material::{panorama_cubemap, photo_skybox};
+use wgpu_types::TextureFormat;
+
+/// What to draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    Camera,
+    Pano,
+    Top,
+    Front,
+    Side,
+}
+
+/// Why a scene could not be rendered.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("{0}")]
+    Scene(Arc<scene_bevy::OpenError>),
+    #[error("the scene did not open within {0:?}")]
+    Timeout(Duration),
+    #[error("the room has no layout or mesh to frame the {0:?} view")]
+    NothingToFrame(View),
+    #[error("the render target was not read back ({0})")]
+    Readback(String),
+    #[error("a {width}×{height} image is not possible{why}")]
+    Size {
+        width: u32,
+        height: u32,
+        why: &'static str,
+    },
+}
+
+impl RenderError {
+    /// Whether the input is at fault (a bad scene file, a missing source, a bad size).
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            RenderError::Scene(e) => matches!(
+                **e,
+                scene_bevy::OpenError::File(_)
+                    | scene_bevy::OpenError::NoSource(_)
+                    | scene_bevy::OpenError::Lights { .. }
+            ),
+            RenderError::Size { .. } => true,
+            _ => false,
+        }
+    }
+}
+
+/// Bevy without a window, with every VISPI plugin, pipelines compiled before the frame that
+/// needs them (no frame misses a mesh), ready to update.
+pub fn headless_app() -> App {
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: None,
+                exit_condition: ExitCondition::DontExit,
+                ..default()
+            })
+            .set(RenderPlugin {
+                synchronous_pipeline_compilation: true,
+                ..default()
+            }),
+    )
+    .add_plugins((
+        pano_bevy::BundlePlugin,
+        inference_bevy::InferencePlugin,
+        lighting_bevy::LightingPlugin,
+        room_bevy::RoomPlugin,
+        sg_material::SgMaterialPlugin,
+        furniture_bevy::FurniturePlugin,
+        scene_bevy::ScenePlugin,
+    ));
+    // What `App::run` does first: wait for the render device, then finish the plugins.
+    while app.plugins_state() == PluginsState::Adding {
+        bevy::tasks::tick_global_task_pools_on_main_thread();
+    }
+    app.finish();
+    app.cleanup();
+    app
+}
+
+/// Opens `scene` and runs frames until it is in the world (room, lights, furniture).
+pub fn open(app: &mut App, scene: &Path, timeout: Duration) -> Result<(), RenderError> {
+    app.world_mut().write_message(OpenScene {
+        path: scene.to_path_buf(),
+    });
+    let mut ready = MessageCursor::<SceneReady>::default();
+    let mut failed = MessageCursor::<SceneFailed>::default();
+    let start = Instant::now();
+    loop {
+        app.update();
+        let world = app.world();
+        if let Some(f) = failed
+            .read(world.resource::<Messages<SceneFailed>>())
+            .last()
+        {
+            return Err(RenderError::Scene(f.error.clone()));
+        }
+        if ready
+            .read(world.resource::<Messages<SceneReady>>())
+            .next()
+            .is_some()
+        {
+            return Ok(());
+        }
+        if start.elapsed() > timeout {
+            return Err(RenderError::Timeout(timeout));
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// One view of the open scene, `width`×`height` (for [`View::Pano`], `height` is `width / 2`),
+/// as linear RGB, rows top to bottom.
+pub fn render(
+    app: &mut App,
+    view: View,
+    width: u32,
+    height: u32,
+) -> Result<Plane<Vec3>, RenderError> {
+    let size_error = |why| RenderError::Size { width, height, why };
+    if width < 2 || height < 2 || width > 16384 || height > 16384 {
+        return Err(size_error(" (each side from 2 to 16384 pixels)"));
+    }
+    match view {
+        View::Pano => {
+            if width < 8 {
+                return Err(size_error(" (a panorama is at least 8 pixels wide)"));
+            }
+            // A face of a quarter of the panorama's width keeps its pixels about as wide.
+            let face = (width / 4).max(2);
+            let shots: Vec<Shot> = pano::cube::FACES
+                .iter()
+                .map(|f| {
+                    let forward = f.major.as_vec3();
+                    let up = -f.t_axis.as_vec3();
+                    Shot {
+                        transform: Transform::IDENTITY.looking_to(forward, up),
+                        projection: Projection::Perspective(PerspectiveProjection {
+                            fov: std::f32::consts::FRAC_PI_2,
+                            aspect_ratio: 1.0,
+                            ..default()
+                        }),
+                        // The camera's right is forward × up; the face's s axis runs the other
+                        // way when they differ (a cube map is seen from inside).
+                        mirror: forward.cross(up).dot(f.s_axis.as_vec3()) < 0.0,
+                        skybox: true,
+                    }
+                })
+                .collect();
+            let faces = capture(app, &shots, face, face)?;
+            let faces: [Plane<Vec3>; 6] = faces
+                .try_into()
+                .map_err(|_| RenderError::Readback("six faces".into()))?;
+            pano::cube::to_equirect(&faces, width)
+                .ok_or_else(|| RenderError::Readback("the faces are not six squares".into()))
+        }
+        View::Camera => {
+            let aspect = width as f32 / height as f32;
+            let bookmark = app
+                .world()
+                .get_resource::<CurrentScene>()
+                .and_then(|s| s.0.file.cameras.first().cloned());
+            let (position, yaw, pitch, fov) = match bookmark {
+                Some(b) => (
+                    Vec3::from_array(b.position_m),
+                    b.yaw_deg,
+                    b.pitch_deg,
+                    b.fov_deg,
+                ),
+                None => (Vec3::ZERO, 0.0, 0.0, 60.0),
+            };
+            let shot =
+                Shot {
+                    transform: Transform::from_translation(position).with_rotation(
+                        Quat::from_euler(EulerRot::YXZ, yaw.to_radians(), pitch.to_radians(), 0.0),
+                    ),
+                    projection: Projection::Perspective(PerspectiveProjection {
+                        fov: fov.to_radians(),
+                        aspect_ratio: aspect,
+                        ..default()
+                    }),
+                    mirror: false,
+                    skybox: true,
+                };
+            Ok(capture(app, &[shot], width, height)?.remove(0))
+        }
+        View::Top | View::Front | View::Side => {
+            let (lo, hi) = room_bounds(app).ok_or(RenderError::NothingToFrame(view))?;
+            let centre = (lo + hi) / 2.0;
+            let extent = hi - lo;
+            let margin = 1.08;
+            let (transform, across, up) = match view {
+                View::Top => (
+                    Transform::from_translation(Vec3::new(centre.x, hi.y + 1.0, centre.z))
+                        .looking_to(Vec3::NEG_Y, Vec3::NEG_Z),
+                    extent.x,
+                    extent.z,
+                ),
+                View::Front => (
+                    Transform::from_translation(Vec3::new(centre.x, centre.y, hi.z + 1.0))
+                        .looking_to(Vec3::NEG_Z, Vec3::Y),
+                    extent.x,
+                    extent.y,
+                ),
+                _ => (
+                    Transform::from_translation(Vec3::new(hi.x + 1.0, centre.y, centre.z))
+                        .looking_to(Vec3::NEG_X, Vec3::Y),
+                    extent.z,
+                    extent.y,
+                ),
+            };
+            let aspect = width as f32 / height as f32;
+            let shot = Shot {
+                transform,
+                projection: Projection::Orthographic(OrthographicProjection {
+                    scaling_mode: ScalingMode::FixedVertical {
+                        viewport_height: (up.max(across / aspect) * margin).max(0.01),
+                    },
+                    far: extent.length() + 10.0,
+                    ..OrthographicProjection::default_3d()
+                }),
+                mirror: false,
+                skybox: false,
+            };
+            Ok(capture(app, &[shot], width, height)?.remove(0))
+        }
+    }
+}
+
+/// The room's box: its layout (walls, floor, ceiling), else its mesh's bounds.
+fn room_bounds(app: &mut App) -> Option<(Vec3, Vec3)> {
+    let world = app.world_mut();
+    let mut layouts = world.query::<&RoomLayout>();
+    if let Some(RoomLayout(layout)) = layouts.iter(world).next()
+        && !layout.walls.is_empty()
+    {
+        let (lo, hi) = layout
+            .walls
+            .iter()
+            .fold((Vec2::INFINITY, Vec2::NEG_INFINITY), |(lo, hi), &c| {
+                (lo.min(c), hi.max(c))
+            });
+        return Some((
+            Vec3::new(lo.x, layout.floor_y, lo.y),
+            Vec3::new(hi.x, layout.ceiling_y, hi.y),
+        ));
+    }
+    let mut rooms = world.query_filtered::<&Mesh3d, With<RoomSurface>>();
+    let mesh = rooms.iter(world).next()?.0.clone();
+    let mesh = world.resource::<Assets<Mesh>>().get(&mesh)?;
+    let aabb = mesh.compute_aabb()?;
+    Some((aabb.min().into(), aabb.max().into()))
+}
+
+/// One camera to capture.
+struct Shot {
+    transform: Transform,
+    projection: Projection,
+    /// Whether the image is read back mirrored left to right.
+    mirror: bool,
+    /// The photograph behind everything, else a neutral grey.
+    skybox: bool,
+}
+
+type Captures = Arc<Mutex<Vec<Option<Vec<u8>>>>>;
+
+/// Renders every shot at once into its own `width`×`height` target and reads them back.
+fn capture(
+    app: &mut App,
+    shots: &[Shot],
+    width: u32,
+    height: u32,
+) -> Result<Vec<Plane<Vec3>>, RenderError> {
+    let skybox = if shots.iter().any(|s| s.skybox) {
+        photo_cubemap(app)
+    } else {
+        None
+    };
+    let world = app.world_mut();
+    let mut cameras = Vec::new();
+    let mut targets = Vec::new();
+    for shot in shots {
+        let target = world
+            .resource_mut::<Assets<Image>>()
+            .add(Image::new_target_texture(
+                width,
+                height,
+                TextureFormat::Rgba16Float,
+                None,
+            ));
+        let mut camera = world.spawn((
+            Camera3d::default(),
+            Camera {
+                clear_color: ClearColorConfig::Custom(Color::linear_rgb(0.18, 0.18, 0.18)),
+                ..default()
+            },
+            RenderTarget::Image(target.clone().into()),
+            Hdr,
+            Tonemapping::None,
+            Msaa::Off,
+            shot.projection.clone(),
+            shot.transform,
+        ));
+        if shot.skybox
+            && let Some(cube) = &skybox
+        {
+            camera.insert(photo_skybox(cube.clone(), &Exposure::default()));
+        }
+        cameras.push(camera.id());
+        targets.push(target);
+    }
+    // Meshes, textures and the skybox reach the GPU over the next frames.
+    for _ in 0..4 {
+        app.update();
+    }
+    let captures: Captures = Arc::new(Mutex::new(vec![None; shots.len()]));
+    for (i, target) in targets.iter().enumerate() {
+        let captures = captures.clone();
+        app.world_mut()
+            .spawn(Screenshot::image(target.clone()))
+            .observe(move |done: On<ScreenshotCaptured>| {
+                if let Ok(mut c) = captures.lock() {
+                    c[i] = done.image.data.clone();
+                }
+            });
+    }
+    let start = Instant::now();
+    let all_back = |c: &Captures| {
+        c.lock()
+            .map(|c| c.iter().all(Option::is_some))
+            .unwrap_or(false)
+    };
+    while !all_back(&captures) {
+        if start.elapsed() > Duration::from_secs(60) {
+            return Err(RenderError::Readback("no image after 60 s".into()));
+        }
+        app.update();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    for camera in cameras {
+        app.world_mut().despawn(camera);
+    }
+    let captures = captures
+        .lock()
+        .map_err(|_| RenderError::Readback("a capture panicked".into()))?
+        .clone();
+    captures
+        .into_iter()
+        .zip(shots)
+        .map(|(bytes, shot)| {
+            let bytes = bytes.unwrap_or_default();
+            decode_rgba16f(&bytes, width, height, shot.mirror)
+        })
+        .collect()
+}
+
+/// The photograph the room is textured with as a cube map, for the skybox.
+fn photo_cubemap(app: &mut App) -> Option<Handle<Image>> {
+    let world = app.world_mut();
+    let mut rooms = world.query::<&RoomSurface>();
+    let texture = rooms.iter(world).next()?.texture.clone();
+    let image = world.resource::<Assets<Image>>().get(&texture)?;
+    let (w, h) = (image.width(), image.height());
+    let data = image.data.as_ref()?;
+    if data.len() != (w * h * 4) as usize {
+        return None;
+    }
+    let photo = Plane::from_fn(w, h, |x, y| {
+        let i = ((y * w + x) * 4) as usize;
+        [data[i], data[i + 1], data[i + 2]]
+    });
+    let size = (w / 4).clamp(16, 1024);
+    let mut cube = panorama_cubemap(&photo, size);
+    cube.asset_usage = RenderAssetUsages::default();
+    Some(world.resource_mut::<Assets<Image>>().add(cube))
+}
+
+/// Rows of RGBA16F (row padding allowed) as linear RGB, mirrored left to right if asked.
+fn decode_rgba16f(
+    bytes: &[u8],
+    width: u32,
+    height: u32,
+    mirror: bool,
+) -> Result<Plane<Vec3>, RenderError> {
+    let row = bytes.len() / height.max(1) as usize;
+    if row < width as usize * 8 || bytes.len() != row * height as usize {
+        return Err(RenderError::Readback(format!(
+            "{} bytes for a {width}×{height} RGBA16F image",
+            bytes.len()
+        )));
+    }
+    Ok(Plane::from_fn(width, height, |x, y| {
+        let x = if mirror { width - 1 - x } else { x };
+        let p = y as usize * row + x as usize * 8;
+        let h = |k: usize| half_to_f32(u16::from_le_bytes([bytes[p + k], bytes[p + k + 1]]));
+        Vec3::new(h(0), h(2), h(4))
+    }))
+}
+
+/// An IEEE half-precision float.
+pub fn half_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let frac = f32::from(h & 0x3ff);
+    sign * match exp {
+        0 => frac * 2f32.powi(-24),
+        31 if frac == 0.0 => f32::INFINITY,
+        31 => f32::NAN,
+        _ => (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
+    }
+}
+
+/// Linear radiance as 8-bit sRGB (clamped to [0, 1]; NaN gives 0).
+pub fn srgb8(linear: &Plane<Vec3>) -> Plane<[u8; 3]> {
+    let (w, h) = linear.size();
+    Plane::from_fn(w, h, |x, y| {
+        let c = linear.get(x, y);
+        pano::colour::srgb8_from_linear_rgb(c.as_dvec3())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halves_decode() {
+        assert_eq!(half_to_f32(0x3c00), 1.0);
+        assert_eq!(half_to_f32(0xc000), -2.0);
+        assert_eq!(half_to_f32(0x0001), 2f32.powi(-24));
+        assert_eq!(half_to_f32(0x7c00), f32::INFINITY);
+        assert!(half_to_f32(0x7e00).is_nan());
+    }
+
+    #[test]
+    fn padded_rows_and_mirroring_decode() {
+        // 2×1 pixels, rows padded to 24 bytes: (1, 0, 0) then (0, 1, 0).
+        let mut bytes = vec![0u8; 24];
+        bytes[0..2].copy_from_slice(&0x3c00u16.to_le_bytes());
+        bytes[10..12].copy_from_slice(&0x3c00u16.to_le_bytes());
+        let plain = decode_rgba16f(&bytes, 2, 1, false).unwrap();
+        assert_eq!(plain.get(0, 0), Vec3::X);
+        let mirrored = decode_rgba16f(&bytes, 2, 1, true).unwrap();
+        assert_eq!(mirrored.get(0, 0), Vec3::Y);
+        assert!(decode_rgba16f(&bytes[..20], 2, 1, false).is_err());
+    }
+}

@@ -1,0 +1,317 @@
+//! # scene_bevy: a scene file opened into the world
+//!
+//! [`ScenePlugin`] opens a `scene` file into entities and keeps what it opened as the
+//! [`CurrentScene`] resource. On an [`OpenScene`] message it reads the file (a bad file gives
+//! [`SceneFailed`] and changes nothing), removes the previous scene's lights and furniture, and
+//! asks the other plugins for the rest, by their messages and components:
+//!
+//! * the source: a signal bundle folder is opened (`OpenBundle`), a photograph is inferred
+//!   (`RunInference`); either ends in `SignalsReady`, and the room plugin builds the room from
+//!   it, scaled to the scene's camera height when the scene sets one;
+//! * the lights: the scene's own, else the bundle's `lights.ron`, else a fit (`FitLights`) once
+//!   the signals are there;
+//! * the furniture: one entity a piece, with its transform and a `FurnitureAsset` that the
+//!   furniture plugin dresses, and a [`ScenePiece`] with the piece's index in the file. A piece
+//!   whose file is missing stays (marked by the furniture plugin), so a save keeps it.
+//!
+//! When the room is built, the lights are there and every piece is dressed or marked missing,
+//! [`SceneReady`] is written; a stage that fails gives [`SceneFailed`] with its reason.
+//!
+//! | | |
+//! |---|---|
+//! | schedule | `Update` |
+//! | sets | [`SceneSystems::Open`] then [`SceneSystems::Follow`] |
+//! | reads | `OpenScene`, `SignalsReady`, `RoomBuilt` / `RoomFailed`, `LightsFitted`, `BundleFailed`, `InferenceFailed` messages; `FurnitureBounds` / `FurnitureMissing` |
+//! | writes | `CurrentScene`, `RoomConfig`, `SgAmbient`; piece and light entities; `OpenBundle`, `RunInference`, `FitLights`, `SceneReady` / `SceneFailed` messages |
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use furniture_bevy::{FurnitureAsset, FurnitureBounds, FurnitureMissing};
+use inference_bevy::{InferenceFailed, RunInference};
+use lighting::output::LightsFile;
+use lighting_bevy::{FitLights, FittedLight, LightsFitted, SgAmbient, SgLight};
+use pano_bevy::{BundleFailed, OpenBundle, SignalsReady};
+use room_bevy::{RoomBuilt, RoomConfig, RoomFailed};
+use scene::{Piece, Scene, SceneError};
+
+/// Adds the scene's messages, resources and systems.
+#[derive(Debug, Default)]
+pub struct ScenePlugin;
+
+/// The plugin's systems, for others to order against.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum SceneSystems {
+    /// Reads `OpenScene` files and spawns their pieces and lights.
+    Open,
+    /// Follows the stages of an opening scene to `SceneReady`.
+    Follow,
+}
+
+/// Open the scene file at `path`.
+#[derive(Message, Debug, Clone)]
+pub struct OpenScene {
+    pub path: PathBuf,
+}
+
+/// The scene is in the world: room built, lights there, every piece dressed or marked missing.
+#[derive(Message, Debug, Clone)]
+pub struct SceneReady {
+    pub path: PathBuf,
+}
+
+/// Why a scene could not be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    #[error(transparent)]
+    File(#[from] SceneError),
+    #[error("the scene's source {} does not exist", .0.display())]
+    NoSource(PathBuf),
+    #[error("cannot read the lights {}: {reason}", path.display())]
+    Lights { path: PathBuf, reason: String },
+    #[error("{stage}: {reason}")]
+    Stage { stage: &'static str, reason: String },
+}
+
+/// A scene could not be opened (the file), or a stage of opening it failed.
+#[derive(Message, Debug, Clone)]
+pub struct SceneFailed {
+    pub path: PathBuf,
+    pub error: Arc<OpenError>,
+}
+
+/// The scene last opened, as read from its file.
+#[derive(Resource, Debug, Clone)]
+pub struct CurrentScene(pub Scene);
+
+/// A piece of the current scene: its index in `SceneFile::furniture`.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ScenePiece {
+    pub index: usize,
+}
+
+/// A light the current scene brought (its own, or its bundle's `lights.ron`).
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct SceneLight;
+
+/// What an opening scene still waits for.
+#[derive(Resource, Debug, Default)]
+struct Opening {
+    path: PathBuf,
+    lights: bool,
+    room: bool,
+}
+
+impl Plugin for ScenePlugin {
+    fn build(&self, app: &mut App) {
+        app.add_message::<OpenScene>()
+            .add_message::<SceneReady>()
+            .add_message::<SceneFailed>()
+            .configure_sets(Update, (SceneSystems::Open, SceneSystems::Follow).chain())
+            .add_systems(Update, open_scenes.in_set(SceneSystems::Open))
+            .add_systems(
+                Update,
+                (light_from_signals, follow)
+                    .chain()
+                    .in_set(SceneSystems::Follow),
+            );
+    }
+}
+
+/// A piece's transform: Euler angles applied yaw first (Y, then X, then Z).
+pub fn piece_transform(piece: &Piece) -> Transform {
+    let [x, y, z] = piece.rotation_deg.map(f32::to_radians);
+    Transform {
+        translation: Vec3::from_array(piece.translation_m),
+        rotation: Quat::from_euler(EulerRot::YXZ, y, x, z),
+        scale: Vec3::from_array(piece.scale),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn open_scenes(
+    mut commands: Commands,
+    mut requests: MessageReader<OpenScene>,
+    old: Query<Entity, Or<(With<ScenePiece>, With<SceneLight>, With<FittedLight>)>>,
+    mut config: ResMut<RoomConfig>,
+    mut ambient: ResMut<SgAmbient>,
+    mut bundles: MessageWriter<OpenBundle>,
+    mut inferences: MessageWriter<RunInference>,
+    mut failed: MessageWriter<SceneFailed>,
+) {
+    let Some(request) = requests.read().last() else {
+        return;
+    };
+    let fail = |failed: &mut MessageWriter<SceneFailed>, error: OpenError| {
+        failed.write(SceneFailed {
+            path: request.path.clone(),
+            error: Arc::new(error),
+        });
+    };
+    let scene = match Scene::load(&request.path) {
+        Ok(scene) => scene,
+        Err(err) => return fail(&mut failed, err.into()),
+    };
+    let source = scene.resolve(&scene.file.source);
+    if scene.source_missing {
+        return fail(&mut failed, OpenError::NoSource(source));
+    }
+    for entity in &old {
+        commands.entity(entity).despawn();
+    }
+    config.options.layout.camera_height_m = scene.file.camera_height_m.map(f64::from);
+    if source.is_dir() {
+        bundles.write(OpenBundle::all(&source));
+    } else {
+        inferences.write(RunInference {
+            panorama: source,
+            out: None,
+        });
+    }
+    let mut opening = Opening {
+        path: request.path.clone(),
+        ..default()
+    };
+    if let Some(lights) = &scene.file.lights {
+        spawn_lights(&mut commands, &mut ambient, lights);
+        opening.lights = true;
+    }
+    for (index, piece) in scene.file.furniture.iter().enumerate() {
+        commands.spawn((
+            FurnitureAsset {
+                path: scene.resolve(&piece.asset),
+                material: piece.material.clone(),
+            },
+            piece_transform(piece),
+            ScenePiece { index },
+            Name::new(
+                piece
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| asset_name(&piece.asset)),
+            ),
+        ));
+    }
+    commands.insert_resource(opening);
+    commands.insert_resource(CurrentScene(scene));
+}
+
+fn asset_name(asset: &Path) -> String {
+    asset
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "piece".into())
+}
+
+fn spawn_lights(commands: &mut Commands, ambient: &mut SgAmbient, lights: &LightsFile) {
+    let lighting = lights.lighting();
+    for light in &lighting.lights {
+        let (light, transform) = SgLight::from_model(light);
+        commands.spawn((light, transform, SceneLight));
+    }
+    ambient.0 = lighting.ambient;
+}
+
+/// Once the signals are there, the bundle's `lights.ron`, or a fit.
+fn light_from_signals(
+    mut commands: Commands,
+    mut signals: MessageReader<SignalsReady>,
+    opening: Option<ResMut<Opening>>,
+    mut ambient: ResMut<SgAmbient>,
+    mut fits: MessageWriter<FitLights>,
+    mut failed: MessageWriter<SceneFailed>,
+) {
+    let Some(mut opening) = opening else {
+        signals.clear();
+        return;
+    };
+    let Some(ready) = signals.read().last() else {
+        return;
+    };
+    if opening.lights {
+        return;
+    }
+    let path = ready.dir.join("lights.ron");
+    if path.exists() {
+        let read = std::fs::read_to_string(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|text| ron::from_str::<LightsFile>(&text).map_err(|e| e.to_string()));
+        match read {
+            Ok(lights) => {
+                spawn_lights(&mut commands, &mut ambient, &lights);
+                opening.lights = true;
+            }
+            Err(reason) => {
+                failed.write(SceneFailed {
+                    path: opening.path.clone(),
+                    error: Arc::new(OpenError::Lights { path, reason }),
+                });
+                commands.remove_resource::<Opening>();
+            }
+        }
+    } else {
+        fits.write(FitLights {
+            bundle: ready.bundle.clone(),
+            samples: 1024,
+            seed: 0,
+            options: default(),
+        });
+    }
+}
+
+/// Ticks off the stages; writes `SceneReady` when all are done, `SceneFailed` when one fails.
+#[allow(clippy::too_many_arguments)]
+fn follow(
+    mut commands: Commands,
+    opening: Option<ResMut<Opening>>,
+    mut built: MessageReader<RoomBuilt>,
+    mut room_failed: MessageReader<RoomFailed>,
+    mut fitted: MessageReader<LightsFitted>,
+    mut bundle_failed: MessageReader<BundleFailed>,
+    mut inference_failed: MessageReader<InferenceFailed>,
+    pieces: Query<(Has<FurnitureBounds>, Has<FurnitureMissing>), With<ScenePiece>>,
+    mut ready: MessageWriter<SceneReady>,
+    mut failed: MessageWriter<SceneFailed>,
+) {
+    let Some(mut opening) = opening else {
+        built.clear();
+        room_failed.clear();
+        fitted.clear();
+        bundle_failed.clear();
+        inference_failed.clear();
+        return;
+    };
+    opening.room |= built.read().count() > 0;
+    let mut failure: Option<(&'static str, String)> = None;
+    for f in room_failed.read() {
+        failure = Some(("the room", f.error.to_string()));
+    }
+    for f in bundle_failed.read() {
+        failure = Some(("the bundle", f.error.to_string()));
+    }
+    for f in inference_failed.read() {
+        failure = Some(("inference", f.error.to_string()));
+    }
+    for f in fitted.read() {
+        match &f.result {
+            Ok(_) => opening.lights = true,
+            Err(err) => failure = Some(("the light fit", err.to_string())),
+        }
+    }
+    if let Some((stage, reason)) = failure {
+        failed.write(SceneFailed {
+            path: opening.path.clone(),
+            error: Arc::new(OpenError::Stage { stage, reason }),
+        });
+        commands.remove_resource::<Opening>();
+        return;
+    }
+    let dressed = pieces.iter().all(|(bounds, missing)| bounds || missing);
+    if opening.room && opening.lights && dressed {
+        ready.write(SceneReady {
+            path: opening.path.clone(),
+        });
+        commands.remove_resource::<Opening>();
+    }
+}

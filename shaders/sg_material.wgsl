@@ -6,12 +6,23 @@
 //   SG_SPECULAR  GGX specular of each light by the warped-SG method
 //   SG_TEXTURE   the base colour times an sRGB texture at UV 0
 //   SG_UNLIT     the base colour (and texture) as it is: the photographed room
+//   SG_SHADOWS   each light's term times its visibility from Bevy's point-light shadow map of a
+//                light at the same position; on an unlit surface (the photo), the base colour
+//                times the ratio of the shading with and without shadows (differential
+//                rendering: what inserted objects take away from the photographed light),
+//                except on surfaces facing down (the ceiling)
 //
-// Output: linear radiance, L = ρ ⊙ (Σ cᵢ·gᵢ + A(n)) + Σ cᵢ·specularᵢ, alpha from the base colour.
+// Output: linear radiance, L = ρ ⊙ (Σ vᵢ·cᵢ·gᵢ + A(n)) + Σ vᵢ·cᵢ·specularᵢ (vᵢ = 1 without
+// SG_SHADOWS); unlit, L = base ⊙ (Σ vᵢ·cᵢ·gᵢ + A(n)) / (Σ cᵢ·gᵢ + A(n)). Alpha from the base colour.
 
 #import bevy_pbr::forward_io::VertexOutput
 #import bevy_pbr::mesh_view_bindings::view
 #import vispi::sg_lighting::{SgLight, sg_light_value, sg_light_specular, sg_sh2}
+#ifdef SG_SHADOWS
+#import bevy_pbr::mesh_view_bindings as view_bindings
+#import bevy_pbr::mesh_view_types::POINT_LIGHT_FLAGS_SHADOWS_ENABLED_BIT
+#import bevy_pbr::shadows::fetch_point_shadow
+#endif
 
 struct SgSurface {
     base_colour: vec4<f32>,
@@ -31,6 +42,26 @@ struct SgLights {
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var colour_sampler: sampler;
 @group(#{MATERIAL_BIND_GROUP}) @binding(3) var<storage, read> sg_lights: SgLights;
 
+// The fraction of `light` that reaches `x` past the shadow casters: Bevy's shadow map of the
+// point light at the light's position (1 when there is none).
+fn visibility(light: SgLight, x: vec3<f32>, n: vec3<f32>, frag_xy: vec2<f32>) -> f32 {
+#ifdef SG_SHADOWS
+#if AVAILABLE_STORAGE_BUFFER_BINDINGS >= 3
+    let count = arrayLength(&view_bindings::clustered_lights.data);
+#else
+    let count = 204u;
+#endif
+    for (var j = 0u; j < count; j++) {
+        let other = view_bindings::clustered_lights.data[j];
+        if (other.flags & POINT_LIGHT_FLAGS_SHADOWS_ENABLED_BIT) != 0u
+            && distance(other.position_radius.xyz, light.position) < 1e-3 {
+            return fetch_point_shadow(j, vec4<f32>(x, 1.0), n, frag_xy);
+        }
+    }
+#endif
+    return 1.0;
+}
+
 @fragment
 fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @location(0) vec4<f32> {
     var base = surface.base_colour;
@@ -40,8 +71,10 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
 #endif
 #endif
 #ifdef SG_UNLIT
+#ifndef SG_SHADOWS
     return base;
-#else
+#endif
+#endif
     let x = in.world_position.xyz;
     var n = normalize(in.world_normal);
     if !is_front {
@@ -51,18 +84,33 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     for (var i = 0; i < 9; i++) {
         sh[i] = sg_lights.ambient[i].xyz;
     }
-    var irradiance = sg_sh2(sh, n);
+    let ambient = sg_sh2(sh, n);
+    var irradiance = ambient;
+    var unshadowed = ambient;
     var specular = vec3<f32>(0.0);
 #ifdef SG_SPECULAR
     let v = normalize(view.world_position - x);
 #endif
     for (var i = 0u; i < #{SG_LIGHTS}u; i++) {
         let light = sg_lights.lights[i];
-        irradiance += light.colour * sg_light_value(light, x, n);
+        let g = light.colour * sg_light_value(light, x, n);
+        let seen = visibility(light, x, n, in.position.xy);
+        irradiance += seen * g;
+        unshadowed += g;
 #ifdef SG_SPECULAR
-        specular += light.colour * sg_light_specular(light, x, n, v, surface.roughness, surface.f0);
+        specular += seen * light.colour * sg_light_specular(light, x, n, v, surface.roughness, surface.f0);
 #endif
     }
+#ifdef SG_UNLIT
+    // The ceiling keeps the photo: fitted lights sit where the fit put them, often below the
+    // tops of furniture, and would throw shadows up onto it that no photographed room shows.
+    if n.y < -0.5 {
+        return base;
+    }
+    // Differential rendering: the photo darkened where inserted objects take light away.
+    let ratio = select(vec3<f32>(1.0), irradiance / unshadowed, unshadowed > vec3<f32>(1e-6));
+    return vec4<f32>(base.rgb * clamp(ratio, vec3<f32>(0.0), vec3<f32>(1.0)), base.a);
+#else
     return vec4<f32>(base.rgb * irradiance + specular, base.a);
 #endif
 }

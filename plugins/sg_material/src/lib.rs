@@ -15,6 +15,12 @@
 //! * The room: every `room_bevy` room entity gets an unlit [`SgMaterial`] with the emptied
 //!   panorama as its texture, so from the panorama's centre the room looks exactly like the photo
 //!   (with `Tonemapping::None` on the camera, which is the caller's to set).
+//! * Shadows ([`SgShadows`]): every enabled light also gets a Bevy `PointLight` of no intensity
+//!   whose only use is its cube shadow map of the furniture; the shader finds the map of the
+//!   light at its light's position. Furniture is shadowed light by light; the photographed room,
+//!   which casts no shadows itself (its light is already in the photo), is darkened by the ratio
+//!   of its SG shading with and without those shadows, so a chair darkens the floor under it
+//!   without repainting the floor.
 //! * The background: [`panorama_cubemap`] turns the panorama into a cube map on load (Bevy has
 //!   no equirectangular skybox) and [`photo_skybox`] shows it at the photograph's own colours.
 //!
@@ -22,10 +28,11 @@
 //! |---|---|
 //! | schedule | `PostUpdate`, after transform propagation |
 //! | sets | [`SgMaterialSystems::Upload`] |
-//! | reads | `SgLight` + `GlobalTransform`, `SgAmbient`, `RoomSurface` (added) |
-//! | writes | the `SgLightBuffer` storage buffer, `SgMaterial` assets (light count), the room's `MeshMaterial3d<SgMaterial>` |
+//! | reads | `SgLight` + `GlobalTransform`, `SgAmbient`, `SgShadows`, `RoomSurface` (added) |
+//! | writes | the `SgLightBuffer` storage buffer, `SgMaterial` assets (light count), the lights' `PointLight` (shadow maps only), the room's `MeshMaterial3d<SgMaterial>` and `NotShadowCaster` |
 
 use bevy::asset::{RenderAssetUsages, uuid_handle};
+use bevy::light::{NotShadowCaster, PointLightShadowMap};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
@@ -70,6 +77,23 @@ pub struct SgLightBuffer {
     pub count: u32,
 }
 
+/// Whether the lights cast shadows (on by default), and the resolution of their cube maps.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
+pub struct SgShadows {
+    pub enabled: bool,
+    /// Texels along a face's side (Bevy's `PointLightShadowMap`).
+    pub map_size: usize,
+}
+
+impl Default for SgShadows {
+    fn default() -> Self {
+        SgShadows {
+            enabled: true,
+            map_size: 1024,
+        }
+    }
+}
+
 /// What a surface reflects.
 #[derive(Clone, Copy, Debug, PartialEq, ShaderType)]
 pub struct SgSurface {
@@ -108,6 +132,9 @@ pub struct SgMaterial {
     pub specular: bool,
     /// Shows the texture (times `base_colour`) as it is: the photographed room.
     pub unlit: bool,
+    /// Each light's term is shadowed by the shadow casters (lit), or the photo is darkened by
+    /// what the shadows take away (unlit): see [`SgShadows`].
+    pub shadows: bool,
     /// Lights compiled into the shader; kept equal to [`SgLightBuffer::count`] by the plugin.
     pub light_count: u32,
 }
@@ -119,6 +146,7 @@ pub struct SgMaterialKey {
     pub specular: bool,
     pub textured: bool,
     pub unlit: bool,
+    pub shadows: bool,
 }
 
 impl From<&SgMaterial> for SgMaterialKey {
@@ -128,6 +156,7 @@ impl From<&SgMaterial> for SgMaterialKey {
             specular: m.specular,
             textured: m.texture.is_some(),
             unlit: m.unlit,
+            shadows: m.shadows,
         }
     }
 }
@@ -141,6 +170,7 @@ impl SgMaterial {
             lights: lights.buffer.clone(),
             specular,
             unlit: false,
+            shadows: true,
             light_count: lights.count,
         }
     }
@@ -156,6 +186,7 @@ impl SgMaterial {
             lights: lights.buffer.clone(),
             specular: false,
             unlit: true,
+            shadows: true,
             light_count: lights.count,
         }
     }
@@ -167,6 +198,7 @@ impl SgMaterial {
             (key.specular, "SG_SPECULAR"),
             (key.textured, "SG_TEXTURE"),
             (key.unlit, "SG_UNLIT"),
+            (key.shadows && key.light_count > 0, "SG_SHADOWS"),
         ] {
             if on {
                 defs.push(name.into());
@@ -229,10 +261,11 @@ impl Plugin for SgMaterialPlugin {
             .add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
         app.insert_resource(SgLightBuffer { buffer, count: 0 })
             .init_resource::<SgAmbient>()
+            .init_resource::<SgShadows>()
             .add_plugins(MaterialPlugin::<SgMaterial>::default())
             .add_systems(
                 PostUpdate,
-                (upload_lights, texture_rooms)
+                (upload_lights, texture_rooms, shadow_maps)
                     .in_set(SgMaterialSystems::Upload)
                     .after(TransformSystems::Propagate),
             );
@@ -285,6 +318,35 @@ fn upload_lights(
     }
 }
 
+/// Keeps a shadow-only Bevy `PointLight` on every enabled light while shadows are on.
+fn shadow_maps(
+    mut commands: Commands,
+    lights: Query<(Entity, &SgLight, Has<PointLight>)>,
+    settings: Res<SgShadows>,
+    mut map: ResMut<PointLightShadowMap>,
+) {
+    if settings.is_changed() && map.size != settings.map_size {
+        map.size = settings.map_size;
+    }
+    for (entity, light, has) in &lights {
+        let want = settings.enabled && light.enabled;
+        if want && !has {
+            commands.entity(entity).insert(PointLight {
+                intensity: 0.0,
+                range: SHADOW_RANGE_M,
+                radius: 0.0,
+                shadow_maps_enabled: true,
+                ..default()
+            });
+        } else if !want && has {
+            commands.entity(entity).remove::<PointLight>();
+        }
+    }
+}
+
+/// How far a light's shadow map reaches: past any room.
+const SHADOW_RANGE_M: f32 = 100.0;
+
 /// Gives each new room entity its unlit photograph.
 fn texture_rooms(
     mut commands: Commands,
@@ -294,6 +356,8 @@ fn texture_rooms(
 ) {
     for (entity, surface) in &rooms {
         let material = materials.add(SgMaterial::unlit(&lights, surface.texture.clone()));
-        commands.entity(entity).insert(MeshMaterial3d(material));
+        commands
+            .entity(entity)
+            .insert((MeshMaterial3d(material), NotShadowCaster));
     }
 }

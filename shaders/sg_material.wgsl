@@ -10,7 +10,9 @@
 //                light at the same position; on an unlit surface (the photo), the base colour
 //                times the ratio of the shading with and without shadows (differential
 //                rendering: what inserted objects take away from the photographed light),
-//                except on surfaces facing down (the ceiling)
+//                except on surfaces facing down (the ceiling); there the ambient term is also
+//                occluded by the furniture's contact-shadow ellipsoids, and the lights'
+//                shadows fade out three radii from any piece (`contact`)
 //
 // Output: linear radiance, L = ρ ⊙ (Σ vᵢ·cᵢ·gᵢ + A(n)) + Σ vᵢ·cᵢ·specularᵢ (vᵢ = 1 without
 // SG_SHADOWS); unlit, L = base ⊙ (Σ vᵢ·cᵢ·gᵢ + A(n)) / (Σ cᵢ·gᵢ + A(n)). Alpha from the base colour.
@@ -37,10 +39,23 @@ struct SgLights {
     lights: array<SgLight>,
 }
 
+// `sg_material::pack_occluders` writes this layout: each furniture box's contact-shadow
+// ellipsoid, as the map from the world into its unit-sphere frame and its world centre.
+struct SgOccluder {
+    unit_from_world: array<vec4<f32>, 3>,
+    centre: vec4<f32>,
+}
+
+struct SgOccluders {
+    count: u32,
+    boxes: array<SgOccluder>,
+}
+
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> surface: SgSurface;
 @group(#{MATERIAL_BIND_GROUP}) @binding(1) var colour_texture: texture_2d<f32>;
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var colour_sampler: sampler;
 @group(#{MATERIAL_BIND_GROUP}) @binding(3) var<storage, read> sg_lights: SgLights;
+@group(#{MATERIAL_BIND_GROUP}) @binding(4) var<storage, read> sg_occluders: SgOccluders;
 
 // The fraction of `light` that reaches `x` past the shadow casters: Bevy's shadow map of the
 // point light at the light's position (1 when there is none).
@@ -60,6 +75,35 @@ fn visibility(light: SgLight, x: vec3<f32>, n: vec3<f32>, frag_xy: vec2<f32>) ->
     }
 #endif
     return 1.0;
+}
+
+// What the furniture's ellipsoids do to the photographed room at `x` (normal `n`):
+// * `x`: the fraction of the ambient light they leave. Each occludes cos θ · (r/d)², a sphere's
+//   occlusion with d in units of its radius (all of it inside), faded out by (4 − d²)²/9
+//   towards two radii: a contact shadow, since furniture is mostly open (legs, frames) where a
+//   solid ellipsoid would darken the room far away. The fractions they leave multiply.
+// * `y`: how much of the lights' shadows to keep, 1 within one radius of a piece, fading to 0 at
+//   three. Fitted lights sit where the fit to the photo's shading put them, not where lamps
+//   are, and the long shadows they throw across a room land where the photo shows none.
+fn contact(x: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
+    var open = 1.0;
+    var near = 0.0;
+    for (var k = 0u; k < sg_occluders.count; k++) {
+        let o = sg_occluders.boxes[k];
+        let m = o.unit_from_world;
+        let p = vec3<f32>(
+            dot(m[0].xyz, x) + m[0].w,
+            dot(m[1].xyz, x) + m[1].w,
+            dot(m[2].xyz, x) + m[2].w,
+        );
+        let d2 = dot(p, p);
+        let cosine = max(dot(n, normalize(o.centre.xyz - x)), 0.0);
+        let fade = clamp((4.0 - d2) / 3.0, 0.0, 1.0);
+        let occluded = select(cosine / d2 * fade * fade, 1.0, d2 <= 1.0);
+        open *= 1.0 - clamp(occluded, 0.0, 1.0);
+        near = max(near, clamp((9.0 - d2) / 8.0, 0.0, 1.0));
+    }
+    return vec2<f32>(open, near);
 }
 
 @fragment
@@ -85,7 +129,12 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
         sh[i] = sg_lights.ambient[i].xyz;
     }
     let ambient = sg_sh2(sh, n);
+#ifdef SG_UNLIT
+    let around = contact(x, n);
+    var irradiance = ambient * around.x;
+#else
     var irradiance = ambient;
+#endif
     var unshadowed = ambient;
     var specular = vec3<f32>(0.0);
 #ifdef SG_SPECULAR
@@ -94,7 +143,11 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     for (var i = 0u; i < #{SG_LIGHTS}u; i++) {
         let light = sg_lights.lights[i];
         let g = light.colour * sg_light_value(light, x, n);
+#ifdef SG_UNLIT
+        let seen = mix(1.0, visibility(light, x, n, in.position.xy), around.y);
+#else
         let seen = visibility(light, x, n, in.position.xy);
+#endif
         irradiance += seen * g;
         unshadowed += g;
 #ifdef SG_SPECULAR

@@ -72,28 +72,78 @@ fn an_empty_scene_renders_back_to_its_photograph_as_a_panorama() {
 }
 
 #[test]
-fn furniture_and_its_shadow_change_the_view_and_every_view_renders() {
+fn furniture_darkens_the_floor_near_it_and_leaves_the_rest_of_the_photo() {
     let dir = Scratch::new("render-views");
-    let empty = demo_scene(&dir, "");
-    let plain = dir.path("plain.png");
-    let run = vispi(&["render", &empty, "--size", "320x180", "-o", &plain]);
-    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-    let table = format!(
-        "(asset: {:?}, translation_m: (0.0, -1.68, -0.6))",
-        repo("assets/furniture/dining-table.glb")
+    let pano = |scene: &str, name: &str| {
+        let out = dir.path(name);
+        let run = vispi(&[
+            "render", scene, "--view", "pano", "--size", "256x128", "-o", &out,
+        ]);
+        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+        read_rgb(&out)
+    };
+    let empty = pano(&demo_scene(&dir, ""), "plain.png");
+    // A sideboard on the floor 2 m from the centre along +X (azimuth 90°, column 192 of 256).
+    let sideboard = format!(
+        "(asset: {:?}, translation_m: (2.0, -1.68, 0.0), rotation_deg: (0.0, -90.0, 0.0))",
+        repo("assets/furniture/sideboard.glb")
     );
-    let staged = demo_scene(&dir, &table);
-    let with = dir.path("with.png");
-    let run = vispi(&["render", &staged, "--size", "320x180", "-o", &with]);
-    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-    let (a, b) = (read_rgb(&plain), read_rgb(&with));
-    let changed = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
-    eprintln!("{changed} of {} pixels changed", a.len() / 3);
-    assert!(changed > 2000, "the table shows: {changed} pixels changed");
-    for view in ["top", "front", "side"] {
+    let staged_scene = demo_scene(&dir, &sideboard);
+    let staged = pano(&staged_scene, "staged.png");
+    let luma = |p: &image::Rgb<u8>| f64::from(p[0]) + f64::from(p[1]) + f64::from(p[2]);
+    // The ceiling (top quarter) keeps the photo exactly.
+    for y in 0..32 {
+        for x in 0..256 {
+            assert_eq!(
+                empty.get_pixel(x, y),
+                staged.get_pixel(x, y),
+                "ceiling pixel ({x}, {y})"
+            );
+        }
+    }
+    // The floor just in front of the piece (rows 94-98: 0.2-0.4 m from it, towards the camera)
+    // is darker, its contact shadow; the floor across the room (azimuth −90°) is not touched.
+    let mean_luma = |img: &image::RgbImage, xs: std::ops::Range<u32>, ys: std::ops::Range<u32>| {
+        let n = (xs.len() * ys.len()) as f64;
+        let mut sum = 0.0;
+        for y in ys.clone() {
+            for x in xs.clone() {
+                sum += luma(img.get_pixel(x, y));
+            }
+        }
+        sum / n
+    };
+    let near = (
+        mean_luma(&staged, 184..200, 94..99),
+        mean_luma(&empty, 184..200, 94..99),
+    );
+    let far = (
+        mean_luma(&staged, 56..72, 94..99),
+        mean_luma(&empty, 56..72, 94..99),
+    );
+    eprintln!(
+        "floor by the piece {:.1} -> {:.1}, across the room {:.1} -> {:.1}",
+        near.1, near.0, far.1, far.0
+    );
+    assert!(
+        near.0 < 0.95 * near.1,
+        "the floor by the piece darkens: {near:?}"
+    );
+    assert!(
+        (far.0 - far.1).abs() < 0.002 * far.1,
+        "the floor across the room stays: {far:?}"
+    );
+    for view in ["camera", "top", "front", "side"] {
         let out = dir.path(&format!("{view}.png"));
         let run = vispi(&[
-            "render", &staged, "--view", view, "--size", "160x90", "-o", &out,
+            "render",
+            &staged_scene,
+            "--view",
+            view,
+            "--size",
+            "160x90",
+            "-o",
+            &out,
         ]);
         assert_eq!(run.code, 0, "{view}: {}{}", run.stdout, run.stderr);
         assert_eq!(read_rgb(&out).dimensions(), (160, 90));

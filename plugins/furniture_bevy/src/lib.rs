@@ -5,7 +5,7 @@
 //! `furniture` crate on Bevy's `AsyncComputeTaskPool` (once per file, however many pieces show
 //! it; the frame never waits), turns it into meshes, textures and [`SgMaterial`]s, and gives the
 //! entity one child a part. The entity then carries [`FurnitureBounds`] (the model's box, for
-//! collision and placement) and a [`FurnitureReady`] message is written; a file that cannot be
+//! collision and placement) and an [`SgOccluder`] of that box (its contact shadow) and a [`FurnitureReady`] message is written; a file that cannot be
 //! read gives [`FurnitureFailed`] with the reason and a [`FurnitureMissing`] marker, and the
 //! entity stays (a scene keeps the piece).
 //!
@@ -19,7 +19,7 @@
 //! | schedule | `Update` |
 //! | sets | [`FurnitureSystems::Load`] then [`FurnitureSystems::Dress`] |
 //! | reads | `FurnitureAsset` (added or changed), the `SgLightBuffer` resource |
-//! | writes | child entities (`Mesh3d`, `MeshMaterial3d<SgMaterial>`, `FurniturePart`), `FurnitureBounds`, `FurnitureMissing`, `FurnitureReady` / `FurnitureFailed` messages, `Mesh`, `Image` and `SgMaterial` assets |
+//! | writes | child entities (`Mesh3d`, `MeshMaterial3d<SgMaterial>`, `FurniturePart`), `FurnitureBounds`, `SgOccluder`, `FurnitureMissing`, `FurnitureReady` / `FurnitureFailed` messages, `Mesh`, `Image` and `SgMaterial` assets |
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -32,7 +32,7 @@ use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use furniture::{FurnitureError, Model, Surface};
 use scene::MaterialOverride;
-use sg_material::{SgLightBuffer, SgMaterial, SgSurface};
+use sg_material::{SgLightBuffer, SgMaterial, SgOccluder, SgSurface};
 use wgpu_types::{Extent3d, TextureDimension, TextureFormat};
 
 /// Adds the furniture library, its messages and systems.
@@ -245,7 +245,14 @@ fn dress(
         commands
             .entity(entity)
             .remove::<FurnitureMissing>()
-            .insert((loaded.bounds, Dressed(piece.clone())))
+            .insert((
+                loaded.bounds,
+                SgOccluder {
+                    centre: (loaded.bounds.min + loaded.bounds.max) / 2.0,
+                    half_extents: (loaded.bounds.max - loaded.bounds.min) / 2.0,
+                },
+                Dressed(piece.clone()),
+            ))
             .with_children(|c| {
                 for (mesh, surface) in &loaded.parts {
                     c.spawn((

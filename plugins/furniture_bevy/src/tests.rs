@@ -14,6 +14,7 @@ fn app() -> App {
         .insert_resource(SgLightBuffer {
             buffer: Handle::default(),
             count: 0,
+            occluders: Handle::default(),
         })
         .add_plugins(FurniturePlugin);
     app

@@ -20,7 +20,13 @@
 //!   light at its light's position. Furniture is shadowed light by light; the photographed room,
 //!   which casts no shadows itself (its light is already in the photo), is darkened by the ratio
 //!   of its SG shading with and without those shadows, so a chair darkens the floor under it
-//!   without repainting the floor.
+//!   without repainting the floor. Soft contact shadows: the room's ambient term is also
+//!   occluded by an ellipsoid around the box of every [`SgOccluder`] (the analytic occlusion of a
+//!   sphere, cos θ · (r/d)², in the ellipsoid's unit-sphere frame, faded out at two radii), so
+//!   furniture stands on the photographed floor instead of floating over it. On the room, the
+//!   lights' shadows fade out three radii from any piece: fitted lights sit where the fit to the
+//!   photo's shading put them, not where the lamps are, and the long shadows they would throw
+//!   across the room land where the photo shows none.
 //! * The background: [`panorama_cubemap`] turns the panorama into a cube map on load (Bevy has
 //!   no equirectangular skybox) and [`photo_skybox`] shows it at the photograph's own colours.
 //!
@@ -28,8 +34,8 @@
 //! |---|---|
 //! | schedule | `PostUpdate`, after transform propagation |
 //! | sets | [`SgMaterialSystems::Upload`] |
-//! | reads | `SgLight` + `GlobalTransform`, `SgAmbient`, `SgShadows`, `RoomSurface` (added) |
-//! | writes | the `SgLightBuffer` storage buffer, `SgMaterial` assets (light count), the lights' `PointLight` (shadow maps only), the room's `MeshMaterial3d<SgMaterial>` and `NotShadowCaster` |
+//! | reads | `SgLight` + `GlobalTransform`, `SgOccluder` + `GlobalTransform`, `SgAmbient`, `SgShadows`, `RoomSurface` (added) |
+//! | writes | the `SgLightBuffer` storage buffers, `SgMaterial` assets (light count), the lights' `PointLight` (shadow maps only), the room's `MeshMaterial3d<SgMaterial>` and `NotShadowCaster` |
 
 use bevy::asset::{RenderAssetUsages, uuid_handle};
 use bevy::light::{NotShadowCaster, PointLightShadowMap};
@@ -50,7 +56,10 @@ mod environment;
 mod pack;
 
 pub use environment::{panorama_cubemap, photo_skybox};
-pub use pack::{GPU_HEADER_BYTES, GPU_LIGHT_BYTES, GpuLight, pack_lights};
+pub use pack::{
+    GPU_HEADER_BYTES, GPU_LIGHT_BYTES, GPU_OCCLUDER_BYTES, GPU_OCCLUDER_HEADER_BYTES, GpuLight,
+    OCCLUDER_INFLATION, pack_lights, pack_occluders,
+};
 
 /// The model's functions (`#import vispi::sg_lighting`).
 pub const SG_LIGHTING_SHADER: Handle<Shader> = uuid_handle!("6f0e7f5c-2d1b-4c8e-9a51-1f3b7c0d9e21");
@@ -75,6 +84,17 @@ pub struct SgLightBuffer {
     pub buffer: Handle<ShaderBuffer>,
     /// Lights in the buffer (the enabled `SgLight` entities).
     pub count: u32,
+    /// The contact-shadow ellipsoids of the [`SgOccluder`]s (`pack::pack_occluders` layout).
+    pub occluders: Handle<ShaderBuffer>,
+}
+
+/// A box that darkens the photographed room's ambient light around it (a soft contact shadow):
+/// its centre and half extents in the entity's frame. The furniture plugin gives every piece
+/// its model's box.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct SgOccluder {
+    pub centre: Vec3,
+    pub half_extents: Vec3,
 }
 
 /// Whether the lights cast shadows (on by default), and the resolution of their cube maps.
@@ -128,6 +148,8 @@ pub struct SgMaterial {
     pub texture: Option<Handle<Image>>,
     #[storage(3, read_only)]
     pub lights: Handle<ShaderBuffer>,
+    #[storage(4, read_only)]
+    pub occluders: Handle<ShaderBuffer>,
     /// GGX specular on top of the diffuse term.
     pub specular: bool,
     /// Shows the texture (times `base_colour`) as it is: the photographed room.
@@ -168,6 +190,7 @@ impl SgMaterial {
             surface,
             texture: None,
             lights: lights.buffer.clone(),
+            occluders: lights.occluders.clone(),
             specular,
             unlit: false,
             shadows: true,
@@ -184,6 +207,7 @@ impl SgMaterial {
             },
             texture: Some(texture),
             lights: lights.buffer.clone(),
+            occluders: lights.occluders.clone(),
             specular: false,
             unlit: true,
             shadows: true,
@@ -254,21 +278,25 @@ impl Plugin for SgMaterialPlugin {
             // Inserting under a fixed id cannot fail for a live `Assets` (the id is a UUID).
             let _ = shaders.insert(handle.id(), Shader::from_wgsl(source, path));
         }
-        let bytes = pack_lights(&[], &Ambient::Constant([0.0; 3]));
-        let buffer = app
-            .world_mut()
-            .resource_mut::<Assets<ShaderBuffer>>()
-            .add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
-        app.insert_resource(SgLightBuffer { buffer, count: 0 })
-            .init_resource::<SgAmbient>()
-            .init_resource::<SgShadows>()
-            .add_plugins(MaterialPlugin::<SgMaterial>::default())
-            .add_systems(
-                PostUpdate,
-                (upload_lights, texture_rooms, shadow_maps)
-                    .in_set(SgMaterialSystems::Upload)
-                    .after(TransformSystems::Propagate),
-            );
+        let mut buffers = app.world_mut().resource_mut::<Assets<ShaderBuffer>>();
+        let mut add =
+            |bytes: Vec<u8>| buffers.add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
+        let buffer = add(pack_lights(&[], &Ambient::Constant([0.0; 3])));
+        let occluders = add(pack_occluders(&[]));
+        app.insert_resource(SgLightBuffer {
+            buffer,
+            count: 0,
+            occluders,
+        })
+        .init_resource::<SgAmbient>()
+        .init_resource::<SgShadows>()
+        .add_plugins(MaterialPlugin::<SgMaterial>::default())
+        .add_systems(
+            PostUpdate,
+            (upload_lights, upload_occluders, texture_rooms, shadow_maps)
+                .in_set(SgMaterialSystems::Upload)
+                .after(TransformSystems::Propagate),
+        );
     }
 }
 
@@ -315,6 +343,33 @@ fn upload_lights(
                 m.light_count = count;
             }
         }
+    }
+}
+
+/// Rewrites the occluder buffer in a frame where an occluder moved, changed, came or went.
+fn upload_occluders(
+    occluders: Query<(&SgOccluder, &GlobalTransform)>,
+    changed: Query<
+        (),
+        (
+            With<SgOccluder>,
+            Or<(Changed<SgOccluder>, Changed<GlobalTransform>)>,
+        ),
+    >,
+    mut removed: RemovedComponents<SgOccluder>,
+    state: Res<SgLightBuffer>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+) {
+    let removed = removed.read().count() > 0;
+    if changed.is_empty() && !removed {
+        return;
+    }
+    let boxes: Vec<_> = occluders
+        .iter()
+        .map(|(o, at)| (at.affine(), o.centre, o.half_extents))
+        .collect();
+    if let Some(mut buffer) = buffers.get_mut(&state.occluders) {
+        buffer.data = Some(pack_occluders(&boxes));
     }
 }
 

@@ -13,7 +13,7 @@
 //! each vec3 is followed by one scalar. A runtime-sized array needs at least one element bound,
 //! so an empty scene carries one disabled light.
 
-use bevy::math::Vec3;
+use bevy::math::{Affine3A, Vec3};
 use bevy::transform::components::Transform;
 use lighting::Ambient;
 use lighting_bevy::SgLight;
@@ -87,6 +87,60 @@ pub fn pack_lights(lights: &[GpuLight], ambient: &Ambient) -> Vec<u8> {
     out
 }
 
+/// Bytes before the first occluder (the count and its padding).
+pub const GPU_OCCLUDER_HEADER_BYTES: usize = 16;
+/// Bytes per occluder: three rows of the map into the ellipsoid's unit-sphere frame, and the
+/// ellipsoid's world centre.
+pub const GPU_OCCLUDER_BYTES: usize = 64;
+
+/// How much larger than the box's inscribed ellipsoid the contact-shadow ellipsoid is, so that
+/// it reaches the box's footprint corners about as far as its sides.
+pub const OCCLUDER_INFLATION: f32 = 1.2;
+
+/// The occluder buffer (`shaders/sg_material.wgsl`'s `SgOccluders`) for boxes given as the
+/// piece's world transform and its box (centre and half extents) in the piece's frame:
+///
+/// ```text
+/// struct SgOccluders { count: u32, (12 bytes pad), boxes: array<SgOccluder> }
+/// struct SgOccluder { unit_from_world: array<vec4<f32>, 3>, centre: vec4<f32> }
+/// ```
+///
+/// A box whose transform cannot be inverted (a zero scale, a zero extent) is left out.
+pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
+    let mut out =
+        Vec::with_capacity(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES * boxes.len().max(1));
+    out.extend_from_slice(&[0; GPU_OCCLUDER_HEADER_BYTES]);
+    let mut count = 0u32;
+    for (world, centre, half) in boxes {
+        // World from the unit sphere: the piece's transform after the box's centre and scale.
+        let ellipsoid = *world
+            * Affine3A::from_scale_rotation_translation(
+                *half * OCCLUDER_INFLATION,
+                Default::default(),
+                *centre,
+            );
+        if ellipsoid.matrix3.determinant().abs() < 1e-12 || !ellipsoid.is_finite() {
+            continue;
+        }
+        let unit = ellipsoid.inverse();
+        let m = unit.matrix3.transpose();
+        for (row, t) in [
+            (m.x_axis, unit.translation.x),
+            (m.y_axis, unit.translation.y),
+            (m.z_axis, unit.translation.z),
+        ] {
+            push_vec3(&mut out, row.into(), t);
+        }
+        push_vec3(&mut out, ellipsoid.translation.into(), 0.0);
+        count += 1;
+    }
+    out[..4].copy_from_slice(&count.to_le_bytes());
+    if count == 0 {
+        out.resize(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES, 0);
+    }
+    out
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
 mod tests {
@@ -114,6 +168,38 @@ mod tests {
         let second = GPU_HEADER_BYTES + GPU_LIGHT_BYTES;
         let read: Vec<f32> = (0..12).map(|i| f32_at(&bytes, second + 4 * i)).collect();
         assert_eq!(read, [1., 2., 3., 7., 4., 5., 6., 2., 0., 1., 0., 0.]);
+    }
+
+    #[test]
+    fn occluders_map_their_ellipsoid_onto_the_unit_sphere() {
+        let world = Affine3A::from_rotation_translation(
+            bevy::math::Quat::from_rotation_y(0.7),
+            Vec3::new(1.0, -1.6, 2.0),
+        );
+        let (centre, half) = (Vec3::new(0.0, 0.4, 0.0), Vec3::new(1.0, 0.4, 0.45));
+        let bytes = pack_occluders(&[(world, centre, half), (world, centre, Vec3::ZERO)]);
+        assert_eq!(
+            u32::from_le_bytes(bytes[..4].try_into().unwrap()),
+            1,
+            "the flat box is left out"
+        );
+        assert_eq!(bytes.len(), GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES);
+        let at = |i: usize| f32_at(&bytes, GPU_OCCLUDER_HEADER_BYTES + 4 * i);
+        let unit = |p: Vec3| {
+            Vec3::new(
+                at(0) * p.x + at(1) * p.y + at(2) * p.z + at(3),
+                at(4) * p.x + at(5) * p.y + at(6) * p.z + at(7),
+                at(8) * p.x + at(9) * p.y + at(10) * p.z + at(11),
+            )
+        };
+        let world_centre = world.transform_point3(centre);
+        assert!(unit(world_centre).length() < 1e-5);
+        assert!((Vec3::new(at(12), at(13), at(14)) - world_centre).length() < 1e-5);
+        // The top of the box, inflated, is on the unit sphere.
+        let top = world.transform_point3(centre + Vec3::Y * half.y * OCCLUDER_INFLATION);
+        assert!((unit(top).length() - 1.0).abs() < 1e-5, "{}", unit(top));
+        let empty = pack_occluders(&[]);
+        assert_eq!(empty.len(), GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES);
     }
 
     #[test]

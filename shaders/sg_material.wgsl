@@ -5,6 +5,9 @@
 //   SG_LIGHTS    the number of lights in the buffer, a constant loop bound
 //   SG_SPECULAR  GGX specular of each light by the warped-SG method
 //   SG_TEXTURE   the base colour times an sRGB texture at UV 0
+//   SG_ENVIRONMENT  (with SG_SPECULAR) the photograph's cube map reflected, in place of the
+//                lights' specular lobes: a level of its mip chain by roughness, weighted by
+//                Schlick's Fresnel with the roughness-aware grazing term
 //   SG_UNLIT     the base colour (and texture) as it is: the photographed room
 //   SG_SHADOWS   each light's term times its visibility from Bevy's point-light shadow map of a
 //                light at the same position; on an unlit surface (the photo), the base colour
@@ -40,10 +43,11 @@ struct SgLights {
 }
 
 // `sg_material::pack_occluders` writes this layout: each furniture box's contact-shadow
-// ellipsoid, as the map from the world into its unit-sphere frame and its world centre.
+// ellipsoid, as its world centre with the squared radius it acts within, and the map from the
+// world into its unit-sphere frame.
 struct SgOccluder {
+    bound: vec4<f32>,
     unit_from_world: array<vec4<f32>, 3>,
-    centre: vec4<f32>,
 }
 
 struct SgOccluders {
@@ -56,6 +60,8 @@ struct SgOccluders {
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var colour_sampler: sampler;
 @group(#{MATERIAL_BIND_GROUP}) @binding(3) var<storage, read> sg_lights: SgLights;
 @group(#{MATERIAL_BIND_GROUP}) @binding(4) var<storage, read> sg_occluders: SgOccluders;
+@group(#{MATERIAL_BIND_GROUP}) @binding(5) var environment_cube: texture_cube<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(6) var environment_sampler: sampler;
 
 // The fraction of `light` that reaches `x` past the shadow casters: Bevy's shadow map of the
 // point light at the light's position (1 when there is none).
@@ -89,21 +95,42 @@ fn contact(x: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     var open = 1.0;
     var near = 0.0;
     for (var k = 0u; k < sg_occluders.count; k++) {
-        let o = sg_occluders.boxes[k];
-        let m = o.unit_from_world;
+        // The bounding sphere first (16 bytes): most pieces are far from most pixels.
+        let bound = sg_occluders.boxes[k].bound;
+        let offset = x - bound.xyz;
+        if dot(offset, offset) >= bound.w {
+            continue;
+        }
+        let m = sg_occluders.boxes[k].unit_from_world;
         let p = vec3<f32>(
             dot(m[0].xyz, x) + m[0].w,
             dot(m[1].xyz, x) + m[1].w,
             dot(m[2].xyz, x) + m[2].w,
         );
         let d2 = dot(p, p);
-        let cosine = max(dot(n, normalize(o.centre.xyz - x)), 0.0);
+        // Past three radii a piece does nothing here; most of a room is past all of them.
+        if d2 >= 9.0 {
+            continue;
+        }
+        let cosine = max(dot(n, normalize(-offset)), 0.0);
         let fade = clamp((4.0 - d2) / 3.0, 0.0, 1.0);
         let occluded = select(cosine / d2 * fade * fade, 1.0, d2 <= 1.0);
         open *= 1.0 - clamp(occluded, 0.0, 1.0);
-        near = max(near, clamp((9.0 - d2) / 8.0, 0.0, 1.0));
+        near = max(near, (9.0 - d2) / 8.0);
     }
     return vec2<f32>(open, near);
+}
+
+// What a surface of normal `n` seen from `v` reflects of the photograph. Bevy's cube lookups
+// negate z (`sg_material::panorama_cubemap`).
+fn environment_reflection(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let r = reflect(-v, n);
+    let perceptual = sqrt(clamp(surface.roughness, 0.0, 1.0));
+    let lod = perceptual * f32(textureNumLevels(environment_cube) - 1u);
+    let seen = textureSampleLevel(environment_cube, environment_sampler, vec3<f32>(r.x, r.y, -r.z), lod).rgb;
+    let grazing = pow(1.0 - clamp(dot(n, v), 0.0, 1.0), 5.0);
+    let fresnel = surface.f0 + (max(1.0 - perceptual, surface.f0) - surface.f0) * grazing;
+    return seen * fresnel;
 }
 
 @fragment
@@ -144,16 +171,25 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
         let light = sg_lights.lights[i];
         let g = light.colour * sg_light_value(light, x, n);
 #ifdef SG_UNLIT
-        let seen = mix(1.0, visibility(light, x, n, in.position.xy), around.y);
+        // Far from every piece the shadow is faded out: no shadow-map lookups there.
+        var seen = 1.0;
+        if around.y > 0.0 {
+            seen = mix(1.0, visibility(light, x, n, in.position.xy), around.y);
+        }
 #else
         let seen = visibility(light, x, n, in.position.xy);
 #endif
         irradiance += seen * g;
         unshadowed += g;
 #ifdef SG_SPECULAR
+#ifndef SG_ENVIRONMENT
         specular += seen * light.colour * sg_light_specular(light, x, n, v, surface.roughness, surface.f0);
 #endif
+#endif
     }
+#ifdef SG_ENVIRONMENT
+    specular += environment_reflection(n, v);
+#endif
 #ifdef SG_UNLIT
     // The ceiling keeps the photo: fitted lights sit where the fit put them, often below the
     // tops of furniture, and would throw shadows up onto it that no photographed room shows.

@@ -35,6 +35,9 @@ enum Command {
     /// Render a staged scene without a window: a camera view, a new 360° panorama, or an
     /// orthographic plan or elevation, as PNG or EXR
     Render(commands::render::Args),
+    /// The staging editor: open a scene, a panorama or a bundle; place furniture with gizmos and
+    /// collision; orbit, plan and walk views; undo; save as RON
+    Edit(commands::edit::Args),
     /// Check the machine: ONNX Runtime library, where it was found, its version
     Doctor,
 }
@@ -64,6 +67,7 @@ impl Cli {
             Command::FitLights(args) => commands::fit_lights::run(args),
             Command::Room(args) => commands::room::run(args),
             Command::Render(args) => commands::render::run(args),
+            Command::Edit(args) => commands::edit::run(args),
         }
     }
 }
@@ -90,6 +94,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
                 .downcast_ref::<render::RenderError>()
                 .is_some_and(render::RenderError::is_bad_input)
             || cause.is::<commands::render::BadOutput>()
+            || cause
+                .downcast_ref::<editor_bevy::app::EditError>()
+                .is_some_and(editor_bevy::app::EditError::is_bad_input)
     });
     if bad_input { 2 } else { 1 }
 }

@@ -44,6 +44,8 @@ fn help_lists_exactly_the_working_subcommands() {
             "infer",
             "fit-lights",
             "room",
+            "render",
+            "edit",
             "doctor",
             "help"
         ]

@@ -9,6 +9,7 @@ use std::process::Command;
 /// Capability crates that must build without the engine. Every crate under `plugins/` must be
 /// listed here or in `ENGINE_CRATES`, so a new crate is classified when it is added.
 const ENGINE_FREE: &[&str] = &[
+    "editor",
     "furniture",
     "inference",
     "lighting",
@@ -18,6 +19,7 @@ const ENGINE_FREE: &[&str] = &[
     "synth",
 ];
 const ENGINE_CRATES: &[&str] = &[
+    "editor_bevy",
     "furniture_bevy",
     "inference_bevy",
     "lighting_bevy",

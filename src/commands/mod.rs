@@ -3,6 +3,7 @@
 
 pub mod bundle;
 pub mod doctor;
+pub mod edit;
 pub mod fit_lights;
 pub mod import_s3d;
 pub mod infer;

@@ -15,6 +15,7 @@ fn app() -> App {
             buffer: Handle::default(),
             count: 0,
             occluders: Handle::default(),
+            environment: None,
         })
         .add_plugins(FurniturePlugin);
     app

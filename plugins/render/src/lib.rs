@@ -22,7 +22,6 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use bevy::app::PluginsState;
-use bevy::asset::RenderAssetUsages;
 use bevy::camera::primitives::MeshAabb;
 use bevy::camera::{Exposure, Hdr, RenderTarget, ScalingMode};
 use bevy::core_pipeline::tonemapping::Tonemapping;
@@ -34,7 +33,7 @@ use bevy::window::ExitCondition;
 use pano::Plane;
 use room_bevy::{RoomLayout, RoomSurface};
 use scene_bevy::{CurrentScene, OpenScene, SceneFailed, SceneReady};
-use sg_material::{panorama_cubemap, photo_skybox};
+use sg_material::{SgLightBuffer, photo_skybox};
 use wgpu_types::TextureFormat;
 
 /// What to draw.
@@ -88,6 +87,9 @@ pub fn headless_app() -> App {
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
+            .build()
+            // No window: the event loop would need a display.
+            .disable::<bevy::winit::WinitPlugin>()
             .set(WindowPlugin {
                 primary_window: None,
                 exit_condition: ExitCondition::DontExit,
@@ -118,9 +120,7 @@ pub fn headless_app() -> App {
 
 /// Opens `scene` and runs frames until it is in the world (room, lights, furniture).
 pub fn open(app: &mut App, scene: &Path, timeout: Duration) -> Result<(), RenderError> {
-    app.world_mut().write_message(OpenScene {
-        path: scene.to_path_buf(),
-    });
+    app.world_mut().write_message(OpenScene::file(scene));
     let mut ready = MessageCursor::<SceneReady>::default();
     let mut failed = MessageCursor::<SceneFailed>::default();
     let start = Instant::now();
@@ -155,6 +155,53 @@ pub fn render(
     width: u32,
     height: u32,
 ) -> Result<Plane<Vec3>, RenderError> {
+    let plan = plan(app, view, width, height)?;
+    let mut images = capture(app, &plan)?;
+    if view != View::Pano {
+        return Ok(images.remove(0));
+    }
+    let faces: [Plane<Vec3>; 6] = images
+        .try_into()
+        .map_err(|_| RenderError::Readback("six faces".into()))?;
+    pano::cube::to_equirect(&faces, width)
+        .ok_or_else(|| RenderError::Readback("the faces are not six squares".into()))
+}
+
+/// The wall time of each of `frames` frames drawing `view` at `width`×`height` (after four
+/// frames that bring meshes and textures to the GPU): what a window showing it would take.
+pub fn frame_times(
+    app: &mut App,
+    view: View,
+    width: u32,
+    height: u32,
+    frames: usize,
+) -> Result<Vec<Duration>, RenderError> {
+    let plan = plan(app, view, width, height)?;
+    let (cameras, _) = spawn_cameras(app, &plan);
+    for _ in 0..4 {
+        app.update();
+    }
+    let times = (0..frames)
+        .map(|_| {
+            let start = Instant::now();
+            app.update();
+            start.elapsed()
+        })
+        .collect();
+    for camera in cameras {
+        app.world_mut().despawn(camera);
+    }
+    Ok(times)
+}
+
+/// The cameras a view takes and the size of each one's image.
+struct Plan {
+    shots: Vec<Shot>,
+    width: u32,
+    height: u32,
+}
+
+fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, RenderError> {
     let size_error = |why| RenderError::Size { width, height, why };
     if width < 2 || height < 2 || width > 16384 || height > 16384 {
         return Err(size_error(" (each side from 2 to 16384 pixels)"));
@@ -185,12 +232,11 @@ pub fn render(
                     }
                 })
                 .collect();
-            let faces = capture(app, &shots, face, face)?;
-            let faces: [Plane<Vec3>; 6] = faces
-                .try_into()
-                .map_err(|_| RenderError::Readback("six faces".into()))?;
-            pano::cube::to_equirect(&faces, width)
-                .ok_or_else(|| RenderError::Readback("the faces are not six squares".into()))
+            Ok(Plan {
+                shots,
+                width: face,
+                height: face,
+            })
         }
         View::Camera => {
             let aspect = width as f32 / height as f32;
@@ -220,7 +266,11 @@ pub fn render(
                     mirror: false,
                     skybox: true,
                 };
-            Ok(capture(app, &[shot], width, height)?.remove(0))
+            Ok(Plan {
+                shots: vec![shot],
+                width,
+                height,
+            })
         }
         View::Top | View::Front | View::Side => {
             let (lo, hi) = room_bounds(app).ok_or(RenderError::NothingToFrame(view))?;
@@ -260,7 +310,11 @@ pub fn render(
                 mirror: false,
                 skybox: false,
             };
-            Ok(capture(app, &[shot], width, height)?.remove(0))
+            Ok(Plan {
+                shots: vec![shot],
+                width,
+                height,
+            })
         }
     }
 }
@@ -302,18 +356,10 @@ struct Shot {
 
 type Captures = Arc<Mutex<Vec<Option<Vec<u8>>>>>;
 
-/// Renders every shot at once into its own `width`×`height` target and reads them back.
-fn capture(
-    app: &mut App,
-    shots: &[Shot],
-    width: u32,
-    height: u32,
-) -> Result<Vec<Plane<Vec3>>, RenderError> {
-    let skybox = if shots.iter().any(|s| s.skybox) {
-        photo_cubemap(app)
-    } else {
-        None
-    };
+/// A camera for every shot of `plan`, each drawing into its own image.
+fn spawn_cameras(app: &mut App, plan: &Plan) -> (Vec<Entity>, Vec<Handle<Image>>) {
+    let (shots, width, height) = (&plan.shots, plan.width, plan.height);
+    let skybox = app.world().resource::<SgLightBuffer>().environment.clone();
     let world = app.world_mut();
     let mut cameras = Vec::new();
     let mut targets = Vec::new();
@@ -347,6 +393,13 @@ fn capture(
         cameras.push(camera.id());
         targets.push(target);
     }
+    (cameras, targets)
+}
+
+/// Renders every shot of `plan` at once and reads the images back.
+fn capture(app: &mut App, plan: &Plan) -> Result<Vec<Plane<Vec3>>, RenderError> {
+    let (shots, width, height) = (&plan.shots, plan.width, plan.height);
+    let (cameras, targets) = spawn_cameras(app, plan);
     // Meshes, textures and the skybox reach the GPU over the next frames.
     for _ in 0..4 {
         app.update();
@@ -390,27 +443,6 @@ fn capture(
             decode_rgba16f(&bytes, width, height, shot.mirror)
         })
         .collect()
-}
-
-/// The photograph the room is textured with as a cube map, for the skybox.
-fn photo_cubemap(app: &mut App) -> Option<Handle<Image>> {
-    let world = app.world_mut();
-    let mut rooms = world.query::<&RoomSurface>();
-    let texture = rooms.iter(world).next()?.texture.clone();
-    let image = world.resource::<Assets<Image>>().get(&texture)?;
-    let (w, h) = (image.width(), image.height());
-    let data = image.data.as_ref()?;
-    if data.len() != (w * h * 4) as usize {
-        return None;
-    }
-    let photo = Plane::from_fn(w, h, |x, y| {
-        let i = ((y * w + x) * 4) as usize;
-        [data[i], data[i + 1], data[i + 2]]
-    });
-    let size = (w / 4).clamp(16, 1024);
-    let mut cube = panorama_cubemap(&photo, size);
-    cube.asset_usage = RenderAssetUsages::default();
-    Some(world.resource_mut::<Assets<Image>>().add(cube))
 }
 
 /// Rows of RGBA16F (row padding allowed) as linear RGB, mirrored left to right if asked.
@@ -480,6 +512,13 @@ mod tests {
         assert_eq!(plain.get(0, 0), Vec3::X);
         let mirrored = decode_rgba16f(&bytes, 2, 1, true).unwrap();
         assert_eq!(mirrored.get(0, 0), Vec3::Y);
-        assert!(decode_rgba16f(&bytes[..20], 2, 1, false).is_err());
+        assert!(
+            decode_rgba16f(&bytes[..12], 2, 1, false).is_err(),
+            "a row shorter than its pixels"
+        );
+        assert!(
+            decode_rgba16f(&bytes[..23], 2, 2, false).is_err(),
+            "rows of unequal length"
+        );
     }
 }

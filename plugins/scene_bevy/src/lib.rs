@@ -34,7 +34,7 @@ use lighting::output::LightsFile;
 use lighting_bevy::{FitLights, FittedLight, LightsFitted, SgAmbient, SgLight};
 use pano_bevy::{BundleFailed, OpenBundle, SignalsReady};
 use room_bevy::{RoomBuilt, RoomConfig, RoomFailed};
-use scene::{Piece, Scene, SceneError};
+use scene::{Piece, Scene, SceneError, SceneFile};
 
 /// Adds the scene's messages, resources and systems.
 #[derive(Debug, Default)]
@@ -49,10 +49,22 @@ pub enum SceneSystems {
     Follow,
 }
 
-/// Open the scene file at `path`.
+/// Open the scene file at `path`, or a scene not saved yet that will live there.
 #[derive(Message, Debug, Clone)]
 pub struct OpenScene {
     pub path: PathBuf,
+    /// The contents of a new scene, not on disk yet; `None`: read the file at `path`.
+    pub unsaved: Option<SceneFile>,
+}
+
+impl OpenScene {
+    /// Open the scene file at `path`.
+    pub fn file(path: impl Into<PathBuf>) -> OpenScene {
+        OpenScene {
+            path: path.into(),
+            unsaved: None,
+        }
+    }
 }
 
 /// The scene is in the world: room built, lights there, every piece dressed or marked missing.
@@ -129,7 +141,7 @@ pub fn piece_transform(piece: &Piece) -> Transform {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn open_scenes(
     mut commands: Commands,
     mut requests: MessageReader<OpenScene>,
@@ -149,7 +161,11 @@ fn open_scenes(
             error: Arc::new(error),
         });
     };
-    let scene = match Scene::load(&request.path) {
+    let loaded = match &request.unsaved {
+        Some(file) => Ok(Scene::at(&request.path, file.clone())),
+        None => Scene::load(&request.path),
+    };
+    let scene = match loaded {
         Ok(scene) => scene,
         Err(err) => return fail(&mut failed, err.into()),
     };
@@ -177,24 +193,35 @@ fn open_scenes(
         spawn_lights(&mut commands, &mut ambient, lights);
         opening.lights = true;
     }
-    for (index, piece) in scene.file.furniture.iter().enumerate() {
-        commands.spawn((
-            FurnitureAsset {
-                path: scene.resolve(&piece.asset),
-                material: piece.material.clone(),
-            },
-            piece_transform(piece),
-            ScenePiece { index },
-            Name::new(
-                piece
-                    .name
-                    .clone()
-                    .unwrap_or_else(|| asset_name(&piece.asset)),
-            ),
-        ));
+    for index in 0..scene.file.furniture.len() {
+        spawn_piece(&mut commands, &scene, index);
     }
     commands.insert_resource(opening);
     commands.insert_resource(CurrentScene(scene));
+}
+
+/// Spawns piece `index` of `scene` (its asset, transform, index and name); the furniture plugin
+/// dresses it.
+pub fn spawn_piece(commands: &mut Commands, scene: &Scene, index: usize) -> Option<Entity> {
+    let piece = scene.file.furniture.get(index)?;
+    let entity = commands.spawn((
+        FurnitureAsset {
+            path: scene.resolve(&piece.asset),
+            material: piece.material.clone(),
+        },
+        piece_transform(piece),
+        ScenePiece { index },
+        Name::new(piece_name(piece)),
+    ));
+    Some(entity.id())
+}
+
+/// The name a piece shows: its own, else its asset's file name without extension.
+pub fn piece_name(piece: &Piece) -> String {
+    piece
+        .name
+        .clone()
+        .unwrap_or_else(|| asset_name(&piece.asset))
 }
 
 fn asset_name(asset: &Path) -> String {

@@ -11,7 +11,8 @@
 //!   the `lighting_bevy` [`SgLight`] entities and the [`SgAmbient`] resource and rewritten only in
 //!   a frame where one of them changed.
 //! * Shader definitions compile in only what a material uses: `SG_LIGHTS` (the number of lights,
-//!   a constant loop bound), `SG_SPECULAR`, `SG_TEXTURE`, `SG_UNLIT`.
+//!   a constant loop bound), `SG_SPECULAR`, `SG_TEXTURE`, `SG_UNLIT`, `SG_SHADOWS`,
+//!   `SG_ENVIRONMENT`.
 //! * The room: every `room_bevy` room entity gets an unlit [`SgMaterial`] with the emptied
 //!   panorama as its texture, so from the panorama's centre the room looks exactly like the photo
 //!   (with `Tonemapping::None` on the camera, which is the caller's to set).
@@ -27,8 +28,11 @@
 //!   lights' shadows fade out three radii from any piece: fitted lights sit where the fit to the
 //!   photo's shading put them, not where the lamps are, and the long shadows they would throw
 //!   across the room land where the photo shows none.
-//! * The background: [`panorama_cubemap`] turns the panorama into a cube map on load (Bevy has
-//!   no equirectangular skybox) and [`photo_skybox`] shows it at the photograph's own colours.
+//! * The environment: [`panorama_cubemap`] turns the room's panorama into a cube map with mips
+//!   when the room arrives (Bevy has no equirectangular skybox), kept in
+//!   [`SgLightBuffer::environment`]. Specular surfaces reflect it (`SG_ENVIRONMENT`, in place
+//!   of the lights' own specular lobes, which it already shows as the photo's windows and
+//!   lamps), and [`photo_skybox`] shows it behind everything at the photograph's own colours.
 //!
 //! | | |
 //! |---|---|
@@ -86,6 +90,9 @@ pub struct SgLightBuffer {
     pub count: u32,
     /// The contact-shadow ellipsoids of the [`SgOccluder`]s (`pack::pack_occluders` layout).
     pub occluders: Handle<ShaderBuffer>,
+    /// The room's photograph as a cube map with mips ([`panorama_cubemap`]), once there is a
+    /// room: the background ([`photo_skybox`]) and what specular surfaces reflect.
+    pub environment: Option<Handle<Image>>,
 }
 
 /// A box that darkens the photographed room's ambient light around it (a soft contact shadow):
@@ -150,6 +157,10 @@ pub struct SgMaterial {
     pub lights: Handle<ShaderBuffer>,
     #[storage(4, read_only)]
     pub occluders: Handle<ShaderBuffer>,
+    /// The photograph as a cube map, reflected by specular surfaces (set by the plugin).
+    #[texture(5, dimension = "cube")]
+    #[sampler(6)]
+    pub environment: Option<Handle<Image>>,
     /// GGX specular on top of the diffuse term.
     pub specular: bool,
     /// Shows the texture (times `base_colour`) as it is: the photographed room.
@@ -169,6 +180,7 @@ pub struct SgMaterialKey {
     pub textured: bool,
     pub unlit: bool,
     pub shadows: bool,
+    pub environment: bool,
 }
 
 impl From<&SgMaterial> for SgMaterialKey {
@@ -179,6 +191,7 @@ impl From<&SgMaterial> for SgMaterialKey {
             textured: m.texture.is_some(),
             unlit: m.unlit,
             shadows: m.shadows,
+            environment: m.specular && !m.unlit && m.environment.is_some(),
         }
     }
 }
@@ -191,6 +204,7 @@ impl SgMaterial {
             texture: None,
             lights: lights.buffer.clone(),
             occluders: lights.occluders.clone(),
+            environment: lights.environment.clone(),
             specular,
             unlit: false,
             shadows: true,
@@ -208,6 +222,7 @@ impl SgMaterial {
             texture: Some(texture),
             lights: lights.buffer.clone(),
             occluders: lights.occluders.clone(),
+            environment: None,
             specular: false,
             unlit: true,
             shadows: true,
@@ -223,6 +238,7 @@ impl SgMaterial {
             (key.textured, "SG_TEXTURE"),
             (key.unlit, "SG_UNLIT"),
             (key.shadows && key.light_count > 0, "SG_SHADOWS"),
+            (key.environment, "SG_ENVIRONMENT"),
         ] {
             if on {
                 defs.push(name.into());
@@ -287,6 +303,7 @@ impl Plugin for SgMaterialPlugin {
             buffer,
             count: 0,
             occluders,
+            environment: None,
         })
         .init_resource::<SgAmbient>()
         .init_resource::<SgShadows>()
@@ -347,6 +364,7 @@ fn upload_lights(
 }
 
 /// Rewrites the occluder buffer in a frame where an occluder moved, changed, came or went.
+#[allow(clippy::type_complexity)]
 fn upload_occluders(
     occluders: Query<(&SgOccluder, &GlobalTransform)>,
     changed: Query<
@@ -399,17 +417,47 @@ fn shadow_maps(
     }
 }
 
+/// The cube map of an RGBA8 panorama image, with faces a quarter of its width (16 to 1024).
+fn environment_of(photo: &Image) -> Option<Image> {
+    let (w, h) = (photo.width(), photo.height());
+    let data = photo.data.as_ref()?;
+    if data.len() != (w as usize) * (h as usize) * 4 {
+        return None;
+    }
+    let photo = pano::Plane::from_fn(w, h, |x, y| {
+        let i = ((y * w + x) * 4) as usize;
+        [data[i], data[i + 1], data[i + 2]]
+    });
+    let mut cube = panorama_cubemap(&photo, (w / 4).clamp(16, 1024));
+    cube.asset_usage = RenderAssetUsages::default();
+    Some(cube)
+}
+
 /// How far a light's shadow map reaches: past any room.
 const SHADOW_RANGE_M: f32 = 100.0;
 
-/// Gives each new room entity its unlit photograph.
+/// Gives each new room entity its unlit photograph, and makes the photograph the environment
+/// that every material reflects.
 fn texture_rooms(
     mut commands: Commands,
     rooms: Query<(Entity, &RoomSurface), Added<RoomSurface>>,
-    lights: Res<SgLightBuffer>,
+    mut lights: ResMut<SgLightBuffer>,
     mut materials: ResMut<Assets<SgMaterial>>,
+    mut images: ResMut<Assets<Image>>,
 ) {
     for (entity, surface) in &rooms {
+        if let Some(cube) = images.get(&surface.texture).and_then(environment_of) {
+            let cube = images.add(cube);
+            lights.environment = Some(cube.clone());
+            let ids: Vec<_> = materials.ids().collect();
+            for id in ids {
+                if let Some(mut m) = materials.get_mut(id)
+                    && !m.unlit
+                {
+                    m.environment = Some(cube.clone());
+                }
+            }
+        }
         let material = materials.add(SgMaterial::unlit(&lights, surface.texture.clone()));
         commands
             .entity(entity)

@@ -89,8 +89,8 @@ pub fn pack_lights(lights: &[GpuLight], ambient: &Ambient) -> Vec<u8> {
 
 /// Bytes before the first occluder (the count and its padding).
 pub const GPU_OCCLUDER_HEADER_BYTES: usize = 16;
-/// Bytes per occluder: three rows of the map into the ellipsoid's unit-sphere frame, and the
-/// ellipsoid's world centre.
+/// Bytes per occluder: the ellipsoid's world centre and the squared radius of the sphere it acts
+/// within, then three rows of the map into its unit-sphere frame.
 pub const GPU_OCCLUDER_BYTES: usize = 64;
 
 /// How much larger than the box's inscribed ellipsoid the contact-shadow ellipsoid is, so that
@@ -102,8 +102,12 @@ pub const OCCLUDER_INFLATION: f32 = 1.2;
 ///
 /// ```text
 /// struct SgOccluders { count: u32, (12 bytes pad), boxes: array<SgOccluder> }
-/// struct SgOccluder { unit_from_world: array<vec4<f32>, 3>, centre: vec4<f32> }
+/// struct SgOccluder { bound: vec4<f32>, unit_from_world: array<vec4<f32>, 3> }
 /// ```
+///
+/// `bound` is the centre and the squared radius of a sphere holding the ellipsoid scaled by
+/// three, past which it has no effect: the shader tests that first and reads the rest only for
+/// the few pieces near a pixel.
 ///
 /// A box whose transform cannot be inverted (a zero scale, a zero extent) is left out.
 pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
@@ -124,6 +128,16 @@ pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
         }
         let unit = ellipsoid.inverse();
         let m = unit.matrix3.transpose();
+        let reach = 3.0
+            * [
+                ellipsoid.matrix3.x_axis,
+                ellipsoid.matrix3.y_axis,
+                ellipsoid.matrix3.z_axis,
+            ]
+            .iter()
+            .map(|a| a.length())
+            .fold(0.0f32, f32::max);
+        push_vec3(&mut out, ellipsoid.translation.into(), reach * reach);
         for (row, t) in [
             (m.x_axis, unit.translation.x),
             (m.y_axis, unit.translation.y),
@@ -131,7 +145,6 @@ pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
         ] {
             push_vec3(&mut out, row.into(), t);
         }
-        push_vec3(&mut out, ellipsoid.translation.into(), 0.0);
         count += 1;
     }
     out[..4].copy_from_slice(&count.to_le_bytes());
@@ -184,7 +197,8 @@ mod tests {
             "the flat box is left out"
         );
         assert_eq!(bytes.len(), GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES);
-        let at = |i: usize| f32_at(&bytes, GPU_OCCLUDER_HEADER_BYTES + 4 * i);
+        let at = |i: usize| f32_at(&bytes, GPU_OCCLUDER_HEADER_BYTES + 16 + 4 * i);
+        let bound = |i: usize| f32_at(&bytes, GPU_OCCLUDER_HEADER_BYTES + 4 * i);
         let unit = |p: Vec3| {
             Vec3::new(
                 at(0) * p.x + at(1) * p.y + at(2) * p.z + at(3),
@@ -194,7 +208,9 @@ mod tests {
         };
         let world_centre = world.transform_point3(centre);
         assert!(unit(world_centre).length() < 1e-5);
-        assert!((Vec3::new(at(12), at(13), at(14)) - world_centre).length() < 1e-5);
+        assert!((Vec3::new(bound(0), bound(1), bound(2)) - world_centre).length() < 1e-5);
+        let reach = 3.0 * half.max_element() * OCCLUDER_INFLATION;
+        assert!((bound(3) - reach * reach).abs() < 1e-4, "{}", bound(3));
         // The top of the box, inflated, is on the unit sphere.
         let top = world.transform_point3(centre + Vec3::Y * half.y * OCCLUDER_INFLATION);
         assert!((unit(top).length() - 1.0).abs() < 1e-5, "{}", unit(top));

@@ -87,6 +87,9 @@ fn app_with(more: impl FnOnce(&mut App)) -> App {
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
+            .build()
+            // No window: the event loop would need a display.
+            .disable::<bevy::winit::WinitPlugin>()
             .set(WindowPlugin {
                 primary_window: None,
                 exit_condition: ExitCondition::DontExit,
@@ -248,6 +251,38 @@ fn trace(px: f64, py: f64, view: &Transform) -> Option<(u32, DVec3, DVec3)> {
     best.map(|(s, id, n)| (id, origin + s * dir, n))
 }
 
+/// Whether the box blocks the segment from just off the surface at `p` (normal `n`) to `light`.
+fn blocked(p: DVec3, n: DVec3, light: DVec3) -> bool {
+    let turn = Quat::from_rotation_y(BOX_TURN).as_dquat();
+    let o = turn.inverse() * (p + 1e-4 * n - BOX_CENTRE.as_dvec3());
+    let d = turn.inverse() * (light - p);
+    let half = f64::from(BOX_HALF);
+    let (mut near, mut far) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        if d[k].abs() < 1e-12 {
+            if o[k].abs() > half {
+                return false;
+            }
+            continue;
+        }
+        let (a, b) = ((-half - o[k]) / d[k], (half - o[k]) / d[k]);
+        near = near.max(a.min(b));
+        far = far.min(a.max(b));
+    }
+    near <= far
+}
+
+/// Whether light `light` is seen alike from every point within 3 cm of `p` on its surface: the
+/// shadow map's filter blurs its edge over about that.
+fn clear_of_shadow_edges(p: DVec3, n: DVec3, light: DVec3) -> bool {
+    let u = n.any_orthonormal_vector();
+    let v = n.cross(u);
+    let here = blocked(p, n, light);
+    [u, -u, v, -v, u + v, u - v, -u + v, -u - v]
+        .iter()
+        .all(|&t| blocked(p + 0.03 * t, n, light) == here)
+}
+
 #[test]
 fn the_gpu_draws_what_the_cpu_model_computes() {
     let mut app = app();
@@ -298,6 +333,7 @@ fn the_gpu_draws_what_the_cpu_model_computes() {
     };
     let eye = EYE.as_dvec3();
     let (mut compared, mut worst, mut worst_at) = (0, 0.0f64, (0, 0));
+    let mut shadowed = 0usize;
     let mut picture = Vec::with_capacity((W * H * 3) as usize);
     for y in 0..H {
         for x in 0..W {
@@ -325,19 +361,45 @@ fn the_gpu_draws_what_the_cpu_model_computes() {
             } else {
                 (BOX_ALBEDO, true)
             };
-            let mut cpu = lighting.radiance(p, n, albedo.as_dvec3());
+            // The CPU model with each light's visibility past the box (the GPU's shadow maps).
+            if lighting
+                .lights
+                .iter()
+                .any(|l| !clear_of_shadow_edges(p, n, l.position_m))
+            {
+                continue;
+            }
+            let seen: Vec<f64> = lighting
+                .lights
+                .iter()
+                .map(|l| {
+                    if blocked(p, n, l.position_m) {
+                        0.0
+                    } else {
+                        1.0
+                    }
+                })
+                .collect();
+            shadowed += usize::from(id == 0 && seen.contains(&0.0));
+            let mut irradiance = lighting.ambient.irradiance(n);
+            for (l, v) in lighting.lights.iter().zip(&seen) {
+                irradiance +=
+                    *v * l.colour * light_value(l.position_m, l.emission(), l.decay, p, n);
+            }
+            let mut cpu = albedo.as_dvec3() * irradiance;
             if specular {
-                for l in &lighting.lights {
-                    let s = light_specular(
-                        l.position_m,
-                        l.emission(),
-                        l.decay,
-                        p,
-                        n,
-                        (eye - p).normalize_or_zero(),
-                        f64::from(BOX_ROUGHNESS),
-                        f64::from(BOX_F0),
-                    );
+                for (l, v) in lighting.lights.iter().zip(&seen) {
+                    let s = *v
+                        * light_specular(
+                            l.position_m,
+                            l.emission(),
+                            l.decay,
+                            p,
+                            n,
+                            (eye - p).normalize_or_zero(),
+                            f64::from(BOX_ROUGHNESS),
+                            f64::from(BOX_F0),
+                        );
                     cpu += l.colour * s;
                 }
             }
@@ -354,8 +416,12 @@ fn the_gpu_draws_what_the_cpu_model_computes() {
     let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sg_material_render.png");
     image_png(&out, &picture);
     println!(
-        "{compared} pixels compared, worst relative error {worst:.2e} at {worst_at:?}; picture: {}",
+        "{compared} pixels compared ({shadowed} of the floor in the box's shadow), worst relative error {worst:.2e} at {worst_at:?}; picture: {}",
         out.display()
+    );
+    assert!(
+        shadowed > 200,
+        "the box's shadow is compared: {shadowed} pixels"
     );
     assert!(
         compared > (W * H / 2) as usize,

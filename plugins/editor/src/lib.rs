@@ -1,0 +1,29 @@
+//! # editor: the staging editor's document and its geometry, without the engine
+//!
+//! What a designer edits is a scene file ([`scene::SceneFile`]); everything on screen is drawn
+//! from it. This crate holds the parts of `vispi edit` that need no window, so they build and
+//! test in seconds:
+//!
+//! * [`Document`]: the open scene with undo and redo. Every change is one named [`Document::edit`]
+//!   that keeps a copy of the file as it was before (scene files are a few kilobytes: a copy per
+//!   entry is simpler and safer than inverse operations, and an undo restores exactly what was
+//!   there). A drag is one entry, made when the drag ends, not one per frame. The document knows
+//!   whether it differs from what was last saved, and saves atomically through `scene`.
+//! * [`pose`]: a piece's transform as translation, rotation and scale, to and from the file's
+//!   Euler angles in degrees, and the snapping of the inspector's fields.
+//! * [`placement`]: what a drag may do in the room: [`placement::sweep`] moves a piece towards
+//!   where the pointer wants it in steps shorter than the piece, resolving collisions with the
+//!   walls, floor, ceiling and other pieces at each step, so nothing passes through anything;
+//!   [`placement::drop_to_support`] lowers a piece onto the floor or onto the highest piece
+//!   under it.
+//! * [`recent`]: the list of recently opened scenes, kept in the user's config folder.
+//!
+//! Conventions are VISPI's: metres, right-handed, +Y up; the file's angles are degrees, applied
+//! yaw first (Y, then X, then Z).
+
+mod document;
+pub mod placement;
+pub mod pose;
+pub mod recent;
+
+pub use document::{Document, Edit};

@@ -1,0 +1,237 @@
+//! The editor as an application: a window, every VISPI plugin, the panels, and the scripted
+//! screenshot mode (`--screenshot OUT.png --frames N`) for checks and documentation.
+
+use std::path::{Path, PathBuf};
+
+use bevy::app::AppExit;
+use bevy::camera::CameraOutputMode;
+use bevy::camera::visibility::RenderLayers;
+use bevy::prelude::*;
+use bevy::render::render_resource::BlendState;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
+use bevy::window::{ExitCondition, WindowResolution};
+use bevy_egui::{EguiGlobalSettings, EguiPlugin, PrimaryEguiContext};
+use scene_bevy::{SceneFailed, SceneReady};
+
+use crate::commands::open_request;
+use crate::{EditorCommand, EditorLog, EditorPlugin};
+
+/// What `vispi edit` was asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EditOptions {
+    /// A scene file, a panorama or a signal bundle folder.
+    pub path: PathBuf,
+    /// Save a screenshot here after [`EditOptions::frames`] frames and exit.
+    pub screenshot: Option<PathBuf>,
+    /// Frames to run once the scene is open (or failed) before the screenshot.
+    pub frames: u32,
+    /// Window size, logical pixels.
+    pub size: UVec2,
+    /// The view the window opens in, and whether it is split with the top plan.
+    pub view: crate::views::ViewMode,
+    pub split: bool,
+    /// Select this piece (its index in the scene file) once the scene is open.
+    pub select: Option<usize>,
+    /// Place these assets, as a click in the asset browser does, once the scene is open.
+    pub place: Vec<PathBuf>,
+}
+
+/// Why the editor could not start, or a scripted run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EditError {
+    #[error("{0}")]
+    Open(String),
+    #[error("{path}: expected a .png screenshot path")]
+    ScreenshotPath { path: PathBuf },
+    #[error("the scene could not be opened: {0}")]
+    Scene(String),
+    #[error(
+        "no display to open the window on (neither DISPLAY nor WAYLAND_DISPLAY is set); on a \
+         machine without a screen run it under xvfb-run"
+    )]
+    NoDisplay,
+    #[error("the editor stopped with code {0}")]
+    Exit(u8),
+}
+
+impl EditError {
+    /// Whether the user's input is at fault (exit code 2).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            EditError::Open(_) | EditError::ScreenshotPath { .. } | EditError::Scene(_)
+        )
+    }
+}
+
+/// The scripted run: frames left, and whether it failed.
+#[derive(Resource, Debug)]
+struct Script {
+    path: PathBuf,
+    frames: u32,
+    /// Frames counted since the scene opened (or failed); `None` before.
+    counted: Option<u32>,
+    taken: bool,
+    failure: Option<String>,
+}
+
+/// The editor app for `options`, ready to run.
+pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
+    let request = open_request(&options.path).map_err(EditError::Open)?;
+    if let Some(path) = &options.screenshot
+        && !path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Err(EditError::ScreenshotPath { path: path.clone() });
+    }
+    // winit cannot open a window without one (and panics trying).
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        return Err(EditError::NoDisplay);
+    }
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title: "VISPI".into(),
+            resolution: WindowResolution::new(options.size.x, options.size.y),
+            ..default()
+        }),
+        exit_condition: ExitCondition::OnPrimaryClosed,
+        ..default()
+    }))
+    .add_plugins(EguiPlugin::default())
+    .add_plugins((
+        pano_bevy::BundlePlugin,
+        inference_bevy::InferencePlugin,
+        lighting_bevy::LightingPlugin,
+        room_bevy::RoomPlugin,
+        sg_material::SgMaterialPlugin,
+        furniture_bevy::FurniturePlugin,
+        scene_bevy::ScenePlugin,
+    ))
+    .add_plugins((
+        bevy::gizmos::transform_gizmo::TransformGizmoPlugin,
+        bevy::picking::mesh_picking::MeshPickingPlugin,
+        EditorPlugin,
+        crate::ui::EditorUiPlugin,
+    ));
+    // The panels get a camera of their own that draws nothing else: egui lays itself out in its
+    // camera's viewport, and the 3D cameras' viewports are what the panels leave.
+    app.world_mut()
+        .resource_mut::<EguiGlobalSettings>()
+        .auto_create_primary_context = false;
+    app.add_systems(Startup, spawn_panel_camera);
+    app.insert_resource(options.view)
+        .insert_resource(crate::views::SplitView(options.split));
+    let mut script: Vec<_> = options
+        .select
+        .map(|i| EditorCommand::Select(Some(i)))
+        .into_iter()
+        .collect();
+    script.extend(options.place.iter().map(|asset| EditorCommand::Place {
+        asset: asset.clone(),
+        at_m: None,
+    }));
+    if !script.is_empty() {
+        app.add_systems(Update, when_open(script).after(crate::EditorSystems::Sync));
+    }
+    app.world_mut().write_message(request);
+    if let Some(path) = &options.screenshot {
+        app.insert_resource(Script {
+            path: path.clone(),
+            frames: options.frames,
+            counted: None,
+            taken: false,
+            failure: None,
+        })
+        .add_systems(Last, scripted_screenshot);
+    }
+    Ok(app)
+}
+
+fn spawn_panel_camera(mut commands: Commands) {
+    commands.spawn((
+        PrimaryEguiContext,
+        Camera3d::default(),
+        RenderLayers::none(),
+        Msaa::Off,
+        Camera {
+            order: 10,
+            output_mode: CameraOutputMode::Write {
+                blend_state: Some(BlendState::ALPHA_BLENDING),
+                clear_color: ClearColorConfig::None,
+            },
+            clear_color: ClearColorConfig::Custom(Color::NONE),
+            ..default()
+        },
+    ));
+}
+
+/// A system that writes `script` once, when the document is there.
+fn when_open(
+    script: Vec<EditorCommand>,
+) -> impl FnMut(Res<crate::EditorDocument>, MessageWriter<EditorCommand>, Local<bool>) {
+    move |document, mut commands, mut done| {
+        if !*done && document.doc.is_some() {
+            commands.write_batch(script.iter().cloned());
+            *done = true;
+        }
+    }
+}
+
+/// Opens the window and runs until it is closed (or the scripted screenshot is saved).
+pub fn run(options: &EditOptions) -> Result<(), EditError> {
+    let mut app = editor_app(options)?;
+    let exit = app.run();
+    let failure = app
+        .world_mut()
+        .get_resource_mut::<Script>()
+        .and_then(|mut s| s.failure.take());
+    if let Some(reason) = failure {
+        return Err(EditError::Scene(reason));
+    }
+    match exit {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => Err(EditError::Exit(code.get())),
+    }
+}
+
+fn scripted_screenshot(
+    mut commands: Commands,
+    mut script: ResMut<Script>,
+    mut ready: MessageReader<SceneReady>,
+    mut failed: MessageReader<SceneFailed>,
+    mut log: ResMut<EditorLog>,
+) {
+    if ready.read().count() > 0 && script.counted.is_none() {
+        script.counted = Some(0);
+    }
+    if let Some(f) = failed.read().last() {
+        script.failure = Some(f.error.to_string());
+        script.counted.get_or_insert(0);
+    }
+    let Some(counted) = script.counted.as_mut() else {
+        return;
+    };
+    *counted += 1;
+    if *counted < script.frames || script.taken {
+        return;
+    }
+    script.taken = true;
+    let path = script.path.clone();
+    log.say(format!("screenshot {}", path.display()));
+    commands
+        .spawn(Screenshot::primary_window())
+        .observe(save_to_disk(path))
+        // After the file is written (observers run in the order they were added).
+        .observe(
+            |_: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                exit.write(AppExit::Success);
+            },
+        );
+}
+
+/// Whether `path` names something `vispi edit` can open.
+pub fn check_path(path: &Path) -> Result<(), EditError> {
+    open_request(path).map(|_| ()).map_err(EditError::Open)
+}

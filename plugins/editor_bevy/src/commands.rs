@@ -1,0 +1,532 @@
+//! Commands into edits of the document, and the world made to follow the document.
+
+use std::path::{Path, PathBuf};
+
+use bevy::gizmos::transform_gizmo::TransformGizmoFocus;
+use bevy::prelude::*;
+use editor::Document;
+use editor::placement;
+use editor::pose::Pose;
+use furniture_bevy::FurnitureBounds;
+use room::collide::{Collider, Obb};
+use room_bevy::RoomCollision;
+use scene::{Piece, Scene};
+use scene_bevy::{CurrentScene, OpenScene, SceneFailed, ScenePiece, SceneReady, spawn_piece};
+
+use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, EditorSystems, Selection};
+
+pub(crate) fn plugin(app: &mut App) {
+    app.add_systems(
+        Update,
+        (
+            (adopt_opened_scene, apply_commands)
+                .chain()
+                .in_set(EditorSystems::Apply),
+            (sync_world, settle_placed, focus_selection)
+                .chain()
+                .in_set(EditorSystems::Sync),
+        ),
+    );
+}
+
+/// A piece placed or duplicated that has not been set down yet (its size comes with its file).
+#[derive(Component, Debug, Clone, Copy)]
+pub(crate) struct Unsettled;
+
+/// The world-frame collider of a piece: its model's box under its transform.
+pub fn piece_collider(transform: &Transform, bounds: &FurnitureBounds) -> Option<Collider> {
+    Obb::from_local_aabb(
+        transform.translation,
+        transform.rotation,
+        transform.scale,
+        bounds.min,
+        bounds.max,
+    )
+    .ok()
+    .map(Collider::Box)
+}
+
+/// The colliders of every dressed piece except `except`.
+pub(crate) fn other_colliders<'a>(
+    pieces: impl Iterator<Item = (Entity, &'a Transform, &'a FurnitureBounds)>,
+    except: Entity,
+) -> Vec<Collider> {
+    pieces
+        .filter(|(e, _, _)| *e != except)
+        .filter_map(|(_, t, b)| piece_collider(t, b))
+        .collect()
+}
+
+/// A finished opening becomes the document; a failed one is reported.
+#[allow(clippy::too_many_arguments)]
+fn adopt_opened_scene(
+    mut ready: MessageReader<SceneReady>,
+    mut failed: MessageReader<SceneFailed>,
+    scene: Option<Res<CurrentScene>>,
+    mut document: ResMut<EditorDocument>,
+    mut selection: ResMut<Selection>,
+    mut log: ResMut<EditorLog>,
+    mut pending_new: Local<Option<std::path::PathBuf>>,
+    mut opens: MessageReader<OpenScene>,
+) {
+    for open in opens.read() {
+        *pending_new = open.unsaved.as_ref().map(|_| open.path.clone());
+    }
+    for f in failed.read() {
+        log.say(format!("cannot open {}: {}", f.path.display(), f.error));
+    }
+    let Some(r) = ready.read().last() else {
+        return;
+    };
+    let Some(scene) = scene else {
+        return;
+    };
+    let doc = if pending_new.as_deref() == Some(r.path.as_path()) {
+        Document::new_at(&scene.0.path, scene.0.file.clone())
+    } else {
+        Document::open(scene.0.clone())
+    };
+    *pending_new = None;
+    let missing = doc.scene().missing.len();
+    log.say(format!(
+        "{} open: {} pieces{}",
+        r.path.display(),
+        doc.file().furniture.len(),
+        if missing > 0 {
+            format!(", {missing} with missing files (kept)")
+        } else {
+            String::new()
+        }
+    ));
+    document.doc = Some(doc);
+    document.touch();
+    selection.0 = None;
+}
+
+#[allow(clippy::too_many_arguments)]
+fn apply_commands(
+    mut commands: MessageReader<EditorCommand>,
+    mut document: ResMut<EditorDocument>,
+    mut selection: ResMut<Selection>,
+    mut log: ResMut<EditorLog>,
+    mut opens: MessageWriter<OpenScene>,
+    settings: Res<EditorSettings>,
+    room: Res<RoomCollision>,
+    pieces: Query<(Entity, &Transform, &FurnitureBounds, &ScenePiece)>,
+    cameras: Query<&GlobalTransform, With<crate::views::EditorCamera>>,
+    mut recent: Local<Option<Vec<std::path::PathBuf>>>,
+) {
+    for command in commands.read() {
+        match command {
+            EditorCommand::Open(path) => match open_request(path) {
+                Ok(request) => {
+                    log.say(format!("opening {}", path.display()));
+                    opens.write(request);
+                }
+                Err(reason) => log.say(reason),
+            },
+            EditorCommand::Select(index) => selection.0 = *index,
+            _ if document.doc.is_none() => log.say("the scene is still opening"),
+            EditorCommand::Undo => {
+                match document.doc.as_mut().and_then(Document::undo) {
+                    Some(label) => log.say(format!("undid {label}")),
+                    None => log.say("nothing to undo"),
+                }
+                document.touch();
+            }
+            EditorCommand::Redo => {
+                match document.doc.as_mut().and_then(Document::redo) {
+                    Some(label) => log.say(format!("redid {label}")),
+                    None => log.say("nothing to redo"),
+                }
+                document.touch();
+            }
+            EditorCommand::Save | EditorCommand::SaveAs(_) => {
+                let Some(doc) = document.doc.as_mut() else {
+                    continue;
+                };
+                let result = match command {
+                    EditorCommand::SaveAs(path) => doc.save_as(path),
+                    _ => doc.save(),
+                };
+                match result {
+                    Ok(()) => {
+                        let path = doc.scene().path.clone();
+                        log.say(format!("saved {}", path.display()));
+                        if let Some(reason) = remember(&mut recent, &path) {
+                            log.say(reason);
+                        }
+                    }
+                    Err(err) => log.say(format!("not saved: {err}")),
+                }
+                // The paths in the file may have been rewritten for a new folder.
+                document.touch();
+            }
+            EditorCommand::Delete => {
+                let Some(index) = selection.0 else { continue };
+                let name = piece_label(&document, index);
+                if document.edit(&format!("Delete {name}"), |f| {
+                    if index < f.furniture.len() {
+                        f.furniture.remove(index);
+                    }
+                }) {
+                    selection.0 = None;
+                }
+            }
+            EditorCommand::Duplicate => {
+                let Some(index) = selection.0 else { continue };
+                let Some(mut copy) = document
+                    .doc
+                    .as_ref()
+                    .and_then(|d| d.file().furniture.get(index).cloned())
+                else {
+                    continue;
+                };
+                // Beside the original, along its right; collision settles it afterwards.
+                let pose = Pose::of(&copy);
+                let width = pieces
+                    .iter()
+                    .find(|p| p.3.index == index)
+                    .map_or(0.5, |p| (p.2.max.x - p.2.min.x) * pose.scale.x);
+                let shifted = Pose {
+                    translation: pose.translation + pose.rotation * Vec3::X * (width + 0.05),
+                    ..pose
+                };
+                shifted.write_to(&mut copy);
+                let name = piece_label(&document, index);
+                let mut new_index = 0;
+                document.edit(&format!("Duplicate {name}"), |f| {
+                    f.furniture.push(copy);
+                    new_index = f.furniture.len() - 1;
+                });
+                selection.0 = Some(new_index);
+                document.settle = Some(new_index);
+            }
+            EditorCommand::Place { asset, at_m } => {
+                let Some(doc) = document.doc.as_ref() else {
+                    continue;
+                };
+                let floor_y = room.0.as_ref().map_or(-1.6, |r| r.floor_y());
+                let camera = cameras.iter().next().copied().unwrap_or_default();
+                let at = at_m.unwrap_or_else(|| in_front_of(&camera, floor_y));
+                // Facing the camera: the piece's front (+Z) towards it, about the vertical.
+                let to_camera = (camera.translation() - at) * Vec3::new(1.0, 0.0, 1.0);
+                let yaw = if to_camera.length_squared() > 1e-6 {
+                    to_camera.x.atan2(to_camera.z)
+                } else {
+                    0.0
+                };
+                let mut piece = Piece {
+                    asset: relative_asset(doc.scene(), asset),
+                    name: None,
+                    translation_m: [0.0; 3],
+                    rotation_deg: [0.0; 3],
+                    scale: [1.0; 3],
+                    material: None,
+                };
+                Pose {
+                    translation: Vec3::new(at.x, floor_y, at.z),
+                    rotation: Quat::from_rotation_y(yaw),
+                    scale: Vec3::ONE,
+                }
+                .write_to(&mut piece);
+                let label = format!("Place {}", scene_bevy::piece_name(&piece));
+                let mut new_index = 0;
+                document.edit(&label, |f| {
+                    f.furniture.push(piece);
+                    new_index = f.furniture.len() - 1;
+                });
+                selection.0 = Some(new_index);
+                document.settle = Some(new_index);
+            }
+            EditorCommand::SetPose { index, pose, label } => {
+                let (index, pose) = (*index, *pose);
+                document.edit(label, |f| {
+                    if let Some(piece) = f.furniture.get_mut(index) {
+                        pose.write_to(piece);
+                    }
+                });
+                // A drag that ended where it began changes nothing, but the world must return.
+                document.touch();
+            }
+            EditorCommand::SnapToWall => {
+                let Some(index) = selection.0 else { continue };
+                let Some((entity, transform, bounds, _)) =
+                    pieces.iter().find(|p| p.3.index == index)
+                else {
+                    continue;
+                };
+                let Some(collider) = piece_collider(transform, bounds) else {
+                    continue;
+                };
+                let snap = match room.snap_to_wall(&collider, settings.wall_snap_m) {
+                    Some(Ok(Some(snap))) => snap,
+                    Some(Ok(None)) => {
+                        log.say(format!("no wall within {} m", settings.wall_snap_m));
+                        continue;
+                    }
+                    Some(Err(err)) => {
+                        log.say(format!("cannot snap: {err}"));
+                        continue;
+                    }
+                    None => {
+                        log.say("there is no room to snap to yet");
+                        continue;
+                    }
+                };
+                let (translation, rotation) = snap.apply(transform.translation, transform.rotation);
+                let mut pose = Pose {
+                    translation,
+                    rotation,
+                    scale: transform.scale,
+                };
+                // The neighbouring wall or a piece may still overlap (at a corner).
+                let moved = Transform {
+                    translation,
+                    rotation,
+                    scale: transform.scale,
+                };
+                if let Some(c) = piece_collider(&moved, bounds) {
+                    let others = other_colliders(pieces.iter().map(|p| (p.0, p.1, p.2)), entity);
+                    if let Some(Ok(fix)) = room.resolve(&c, &others) {
+                        pose.translation += fix.translation;
+                    }
+                }
+                let name = piece_label(&document, index);
+                document.edit(&format!("Snap {name} to wall"), |f| {
+                    if let Some(piece) = f.furniture.get_mut(index) {
+                        pose.write_to(piece);
+                    }
+                });
+            }
+            EditorCommand::Rename { index, name } => {
+                let (index, name) = (*index, name.trim().to_owned());
+                document.edit("Rename", |f| {
+                    if let Some(piece) = f.furniture.get_mut(index) {
+                        piece.name = (!name.is_empty()).then_some(name);
+                    }
+                });
+            }
+        }
+    }
+}
+
+/// The request that opens `path`: a scene file, or a new scene of a bundle folder or panorama
+/// (to be saved as `NAME.ron` beside it).
+pub fn open_request(path: &Path) -> Result<OpenScene, String> {
+    if !path.exists() {
+        return Err(format!("{}: no such file or folder", path.display()));
+    }
+    let is_scene = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    if is_scene {
+        return Ok(OpenScene::file(path));
+    }
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    let Some(name) = name else {
+        return Err(format!(
+            "{}: not a scene, bundle or panorama",
+            path.display()
+        ));
+    };
+    let scene_path = path.with_file_name(format!("{name}.ron"));
+    let source = path.file_name().map(PathBuf::from).unwrap_or_default();
+    Ok(OpenScene {
+        path: scene_path,
+        unsaved: Some(scene::SceneFile::new(source)),
+    })
+}
+
+/// Puts `path` first in the recent list; the reason when the list cannot be written.
+fn remember(recent: &mut Option<Vec<PathBuf>>, path: &Path) -> Option<String> {
+    let file = editor::recent::default_path()?;
+    let list = recent.take().unwrap_or_else(|| editor::recent::read(&file));
+    let list = editor::recent::push(list, path);
+    let failed = editor::recent::write(&file, &list)
+        .err()
+        .map(|err| format!("cannot update {}: {err}", file.display()));
+    *recent = Some(list);
+    failed
+}
+
+fn piece_label(document: &EditorDocument, index: usize) -> String {
+    document
+        .doc
+        .as_ref()
+        .and_then(|d| d.file().furniture.get(index))
+        .map_or_else(|| "piece".into(), scene_bevy::piece_name)
+}
+
+/// `asset` as the scene file stores it: relative to the scene's folder when both are on the
+/// same path tree.
+fn relative_asset(scene: &Scene, asset: &Path) -> PathBuf {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
+    let (asset, folder) = (abs(asset), abs(&scene.folder()));
+    let (a, f): (Vec<_>, Vec<_>) = (asset.components().collect(), folder.components().collect());
+    let common = a.iter().zip(&f).take_while(|(x, y)| x == y).count();
+    if common <= 1 {
+        return asset;
+    }
+    let mut out = PathBuf::new();
+    for _ in common..f.len() {
+        out.push("..");
+    }
+    for c in &a[common..] {
+        out.push(c);
+    }
+    out
+}
+
+/// Where the camera's view axis meets the floor, at most 3 m away (1.5 m ahead when it looks up).
+fn in_front_of(camera: &GlobalTransform, floor_y: f32) -> Vec3 {
+    let eye = camera.translation();
+    let forward = camera.forward().as_vec3();
+    let t = if forward.y < -1e-3 {
+        ((floor_y - eye.y) / forward.y).min(3.0)
+    } else {
+        1.5
+    };
+    let flat = (forward * Vec3::new(1.0, 0.0, 1.0)).normalize_or_zero();
+    let p = eye
+        + if forward.y < -1e-3 {
+            forward * t
+        } else {
+            flat * t
+        };
+    Vec3::new(p.x, floor_y, p.z)
+}
+
+/// Makes the pieces in the world match the document: poses always, the set of pieces when one
+/// came or went or changed its file.
+#[allow(clippy::type_complexity)]
+fn sync_world(
+    mut commands: Commands,
+    mut document: ResMut<EditorDocument>,
+    mut current: Option<ResMut<CurrentScene>>,
+    mut pieces: Query<(
+        Entity,
+        &ScenePiece,
+        &mut Transform,
+        &furniture_bevy::FurnitureAsset,
+    )>,
+) {
+    if document.synced == document.revision {
+        return;
+    }
+    document.synced = document.revision;
+    let Some(doc) = document.doc.as_ref() else {
+        return;
+    };
+    let scene = doc.scene().clone();
+    if let Some(current) = current.as_mut() {
+        current.0 = scene.clone();
+    }
+    let file = &scene.file;
+    let same_set = pieces.iter().count() == file.furniture.len()
+        && pieces.iter().all(|(_, p, _, asset)| {
+            file.furniture.get(p.index).is_some_and(|piece| {
+                asset.path == scene.resolve(&piece.asset) && asset.material == piece.material
+            })
+        });
+    if same_set {
+        for (_, p, mut transform, _) in &mut pieces {
+            if let Some(piece) = file.furniture.get(p.index) {
+                let pose = Pose::of(piece);
+                let target = Transform {
+                    translation: pose.translation,
+                    rotation: pose.rotation,
+                    scale: pose.scale,
+                };
+                if *transform != target {
+                    *transform = target;
+                }
+            }
+        }
+        return;
+    }
+    // Pieces came or went: the entities are rebuilt from the file (their models are read once
+    // per file and kept, so this is cheap).
+    for (entity, ..) in &pieces {
+        commands.entity(entity).despawn();
+    }
+    for index in 0..file.furniture.len() {
+        if let Some(entity) = spawn_piece(&mut commands, &scene, index)
+            && document.settle == Some(index)
+        {
+            commands.entity(entity).insert(Unsettled);
+        }
+    }
+    document.settle = None;
+}
+
+/// A piece placed from the browser, once its size is known, is resolved against the room and the
+/// other pieces and set down; this amends the placing edit rather than adding one.
+fn settle_placed(
+    mut commands: Commands,
+    placed: Query<(Entity, &ScenePiece, &Transform, &FurnitureBounds), With<Unsettled>>,
+    failed: Query<Entity, (With<Unsettled>, With<furniture_bevy::FurnitureMissing>)>,
+    all: Query<(Entity, &Transform, &FurnitureBounds), With<ScenePiece>>,
+    room: Res<RoomCollision>,
+    settings: Res<EditorSettings>,
+    mut document: ResMut<EditorDocument>,
+) {
+    for entity in &failed {
+        commands.entity(entity).remove::<Unsettled>();
+    }
+    for (entity, piece, transform, bounds) in &placed {
+        commands.entity(entity).remove::<Unsettled>();
+        if !settings.collide {
+            continue;
+        }
+        let Some(collider) = piece_collider(transform, bounds) else {
+            continue;
+        };
+        let others = other_colliders(all.iter(), entity);
+        let floor_y = room
+            .0
+            .as_ref()
+            .map_or(transform.translation.y, |r| r.floor_y());
+        let mut t = *transform;
+        if let Some(Ok(r)) = room.resolve(&collider, &others) {
+            t.translation += r.translation;
+        }
+        if let Some(c) = piece_collider(&t, bounds)
+            && let Ok(drop) = placement::drop_to_support(room.0.as_ref(), floor_y, &c, &others)
+        {
+            t.translation += drop;
+        }
+        if t != *transform
+            && let Some(doc) = document.doc.as_mut()
+        {
+            let index = piece.index;
+            doc.amend(|f| {
+                if let Some(p) = f.furniture.get_mut(index) {
+                    Pose {
+                        translation: t.translation,
+                        rotation: t.rotation,
+                        scale: t.scale,
+                    }
+                    .write_to(p);
+                }
+            });
+            document.touch();
+        }
+    }
+}
+
+/// The gizmo follows the selection.
+fn focus_selection(
+    mut commands: Commands,
+    selection: Res<Selection>,
+    pieces: Query<(Entity, &ScenePiece, Has<TransformGizmoFocus>)>,
+) {
+    for (entity, piece, focused) in &pieces {
+        let wanted = selection.0 == Some(piece.index);
+        if wanted && !focused {
+            commands.entity(entity).insert(TransformGizmoFocus);
+        } else if !wanted && focused {
+            commands.entity(entity).remove::<TransformGizmoFocus>();
+        }
+    }
+}

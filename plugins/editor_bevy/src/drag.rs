@@ -1,0 +1,203 @@
+//! The gizmo's drag, clamped by collision and made one edit.
+//!
+//! Bevy's gizmo writes the pose the pointer asks for into the focused piece's `Transform`
+//! (`PostUpdate`, before transform propagation), recomputed every frame from where the drag
+//! started. [`constrain_drag`] runs after the gizmo's systems and replaces that pose by where the
+//! piece can actually go from its last valid pose ([`editor::placement::sweep`] for moves; for
+//! turns and scaling, the pose pushed out of whatever it now overlaps), then brings the piece's
+//! and its parts' `GlobalTransform`s up to date itself, since propagation has already run. When
+//! the button is released the piece drops onto its support and the whole drag becomes one
+//! [`EditorCommand::SetPose`].
+
+use bevy::gizmos::transform_gizmo::{
+    TransformGizmoMode, TransformGizmoSettings, TransformGizmoState, TransformGizmoSystems,
+};
+use bevy::prelude::*;
+use editor::placement;
+use editor::pose::Pose;
+use furniture_bevy::FurnitureBounds;
+use room_bevy::RoomCollision;
+use scene_bevy::ScenePiece;
+
+use crate::commands::{other_colliders, piece_collider};
+use crate::{EditorCommand, EditorDocument, EditorSettings, EditorSystems};
+
+pub(crate) fn plugin(app: &mut App) {
+    app.init_resource::<Drag>()
+        .configure_sets(
+            PostUpdate,
+            EditorSystems::Drag
+                .after(TransformGizmoSystems)
+                .before(bevy::camera::visibility::VisibilitySystems::CheckVisibility),
+        )
+        .add_systems(
+            PostUpdate,
+            (sync_gizmo_settings, constrain_drag)
+                .chain()
+                .in_set(EditorSystems::Drag),
+        );
+}
+
+/// The drag under way, if any.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct Drag {
+    /// The dragged piece.
+    pub entity: Option<Entity>,
+    pub mode: Option<TransformGizmoMode>,
+    /// Its pose when the drag began and the last pose that collided with nothing.
+    pub start: Transform,
+    pub valid: Transform,
+}
+
+/// The editor's snapping settings are the gizmo's.
+fn sync_gizmo_settings(settings: Res<EditorSettings>, mut gizmo: ResMut<TransformGizmoSettings>) {
+    if !settings.is_changed() {
+        return;
+    }
+    gizmo.snap_translate = settings.grid_m;
+    gizmo.snap_rotate = settings.angle_deg.map(f32::to_radians);
+    gizmo.snap_scale = settings.scale_step;
+}
+
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+pub(crate) fn constrain_drag(
+    state: Res<TransformGizmoState>,
+    gizmo: Res<TransformGizmoSettings>,
+    settings: Res<EditorSettings>,
+    room: Res<RoomCollision>,
+    document: Res<EditorDocument>,
+    mut drag: ResMut<Drag>,
+    mut pieces: Query<(
+        Entity,
+        &mut Transform,
+        &mut GlobalTransform,
+        &FurnitureBounds,
+        &ScenePiece,
+        Option<&Children>,
+    )>,
+    mut parts: Query<(&Transform, &mut GlobalTransform), Without<ScenePiece>>,
+    mut commands: MessageWriter<EditorCommand>,
+) {
+    if state.active
+        && let Some(entity) = state.entity
+    {
+        if drag.entity != Some(entity) {
+            *drag = Drag {
+                entity: Some(entity),
+                mode: Some(gizmo.mode),
+                start: state.start_transform,
+                valid: state.start_transform,
+            };
+        }
+        let others = {
+            let all = pieces.iter().map(|(e, t, _, b, _, _)| (e, t, b));
+            other_colliders(all, entity)
+        };
+        let Ok((_, mut transform, mut global, bounds, _, children)) = pieces.get_mut(entity) else {
+            return;
+        };
+        let proposed = *transform;
+        let constrained = if settings.collide {
+            constrain(&room, &drag, &proposed, bounds, &others)
+        } else {
+            proposed
+        };
+        drag.valid = constrained;
+        if *transform != constrained {
+            *transform = constrained;
+        }
+        // Propagation already ran this frame: the piece is a root, its parts its children.
+        *global = GlobalTransform::from(constrained);
+        for child in children.into_iter().flatten() {
+            if let Ok((local, mut g)) = parts.get_mut(*child) {
+                *g = global.mul_transform(*local);
+            }
+        }
+        return;
+    }
+    // Released: set the piece down and make the drag one edit.
+    let Some(entity) = drag.entity.take() else {
+        return;
+    };
+    let Ok((_, _, _, bounds, piece, _)) = pieces.get(entity) else {
+        return;
+    };
+    let mut end = drag.valid;
+    if settings.drop && settings.collide && drag.mode == Some(TransformGizmoMode::Translate) {
+        let all = pieces.iter().map(|(e, t, _, b, _, _)| (e, t, b));
+        let others = other_colliders(all, entity);
+        let floor_y = room.0.as_ref().map_or(end.translation.y, |r| r.floor_y());
+        if let Some(c) = piece_collider(&end, bounds)
+            && let Ok(drop) = placement::drop_to_support(room.0.as_ref(), floor_y, &c, &others)
+        {
+            end.translation += drop;
+        }
+    }
+    let name = document
+        .doc
+        .as_ref()
+        .and_then(|d| d.file().furniture.get(piece.index))
+        .map_or_else(|| "piece".into(), scene_bevy::piece_name);
+    let verb = match drag.mode {
+        Some(TransformGizmoMode::Rotate) => "Rotate",
+        Some(TransformGizmoMode::Scale) => "Scale",
+        _ => "Move",
+    };
+    commands.write(EditorCommand::SetPose {
+        index: piece.index,
+        pose: Pose {
+            translation: end.translation,
+            rotation: end.rotation,
+            scale: end.scale,
+        },
+        label: format!("{verb} {name}"),
+    });
+}
+
+/// Where the piece may be, given the pose the gizmo proposes.
+fn constrain(
+    room: &RoomCollision,
+    drag: &Drag,
+    proposed: &Transform,
+    bounds: &FurnitureBounds,
+    others: &[room::collide::Collider],
+) -> Transform {
+    let Some(from) = piece_collider(&drag.valid, bounds) else {
+        return *proposed;
+    };
+    if proposed.rotation == drag.valid.rotation && proposed.scale == drag.valid.scale {
+        let wanted = proposed.translation - drag.valid.translation;
+        return match placement::sweep(room.0.as_ref(), &from, wanted, others) {
+            Ok(swept) => Transform {
+                translation: drag.valid.translation + swept.translation,
+                ..drag.valid
+            },
+            Err(_) => drag.valid,
+        };
+    }
+    // A turn or a scale: keep the pose, pushed out of what it now overlaps (from where the drag
+    // began, so the push does not accumulate frame after frame).
+    let posed = Transform {
+        translation: drag.start.translation,
+        ..*proposed
+    };
+    let Some(collider) = piece_collider(&posed, bounds) else {
+        return drag.valid;
+    };
+    let fix = match room.resolve(&collider, others) {
+        Some(Ok(r)) if r.resolved => r.translation,
+        Some(Ok(_)) | Some(Err(_)) => return drag.valid,
+        None => placement_without_room(&collider, others),
+    };
+    Transform {
+        translation: posed.translation + fix,
+        ..posed
+    }
+}
+
+fn placement_without_room(
+    collider: &room::collide::Collider,
+    others: &[room::collide::Collider],
+) -> Vec3 {
+    placement::sweep(None, collider, Vec3::ZERO, others).map_or(Vec3::ZERO, |s| s.translation)
+}

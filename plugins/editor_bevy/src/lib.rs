@@ -1,0 +1,212 @@
+//! # editor_bevy: `vispi edit`, the staging editor
+//!
+//! The editor is the other plugins put together, plus what a designer does with them. The scene
+//! file is the truth ([`EditorDocument`], the `editor` crate's `Document`, with undo and redo);
+//! the world is drawn from it. Input and panels never change the world directly: they write
+//! [`EditorCommand`] messages, [`EditorSystems::Apply`] turns each into one named edit of the
+//! document, and [`EditorSystems::Sync`] makes the pieces in the world match the file again
+//! (their poses, and the set of pieces when one came or went). What the gizmo moves during a drag
+//! is the world only; the drag becomes one edit when the button is released.
+//!
+//! * **Opening** (`scene_bevy`): a scene file, or a new scene of a panorama (inference, light
+//!   fitting and the room run off the frame, each stage shown as it finishes) or of a bundle.
+//! * **Gizmo**: Bevy 0.19's own `TransformGizmoPlugin` (translate, rotate, scale; world or local
+//!   axes; snapping; a constant size on screen). It is part of the engine, so it follows Bevy's
+//!   API and needs no dependency; `transform-gizmo-bevy` 0.11 would need rustc 1.96. Its systems
+//!   do not run while the pointer is over a panel, unless a drag is already under way.
+//! * **Collision while dragging** ([`drag`]): the gizmo proposes a pose every frame; the editor
+//!   sweeps the piece there through the room (`editor::placement`), so it cannot pass through a
+//!   wall, the floor, the ceiling or another piece, and on release it drops onto the floor or the
+//!   piece under it. `B` snaps its back to the nearest wall.
+//! * **Views** ([`views`]): from the panorama's centre (what the photo shows, head-look), a
+//!   free orbit, orthographic top, front and side views with the layout, a grid and dimensions in
+//!   metres, a split of top and perspective side by side, and a first-person walk at eye height
+//!   that collides with walls and furniture.
+//! * **Panels** ([`ui`], egui): file, pipeline, asset browser, outliner, inspector (exact fields
+//!   in metres and degrees), lights, views, history.
+//! * **Shortcuts**: Ctrl+Z, Ctrl+Shift+Z (and Ctrl+Y), Ctrl+S, Ctrl+Shift+S, Delete, Ctrl+D, F,
+//!   G/R/S or W/E/R for the gizmo modes, L for local/world axes, B back to wall, Esc.
+//!
+//! | | |
+//! |---|---|
+//! | schedule | `Update`; the drag constraint in `PostUpdate` after the gizmo |
+//! | sets | [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] in `PostUpdate` |
+//! | reads | `SceneReady` / `SceneFailed`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `TransformGizmoState`, keyboard and mouse |
+//! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, piece entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`] messages |
+
+use std::path::PathBuf;
+
+use bevy::prelude::*;
+use editor::Document;
+use editor::pose::Pose;
+
+pub mod app;
+mod commands;
+pub mod drag;
+mod shortcuts;
+pub mod ui;
+pub mod views;
+
+pub use app::{EditOptions, run};
+
+/// The editor's systems and resources (the other VISPI plugins and egui are added by
+/// [`app::editor_app`]).
+#[derive(Debug, Default)]
+pub struct EditorPlugin;
+
+/// The editor's systems, for others to order against.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum EditorSystems {
+    /// Keyboard shortcuts and clicks in the view become commands.
+    Input,
+    /// Commands become edits of the document.
+    Apply,
+    /// The world follows the document.
+    Sync,
+    /// The gizmo's proposed pose is clamped by collision (`PostUpdate`).
+    Drag,
+}
+
+/// The scene being edited; `None` while the first scene is still opening.
+#[derive(Resource, Debug, Default)]
+pub struct EditorDocument {
+    pub doc: Option<Document>,
+    /// Bumped by every change of the document; the world is in sync with `synced`.
+    revision: u64,
+    synced: u64,
+    /// A piece just placed or duplicated, to be set down once its size is known.
+    settle: Option<usize>,
+}
+
+impl EditorDocument {
+    /// Applies `change` as one undoable edit; marks the world for sync when it changed anything.
+    pub fn edit(&mut self, label: &str, change: impl FnOnce(&mut scene::SceneFile)) -> bool {
+        let changed = self.doc.as_mut().is_some_and(|d| d.edit(label, change));
+        if changed {
+            self.revision += 1;
+        }
+        changed
+    }
+
+    /// Marks the world for sync (after undo, redo, open).
+    fn touch(&mut self) {
+        self.revision += 1;
+    }
+}
+
+/// The selected piece, by its index in the scene file.
+#[derive(Resource, Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Selection(pub Option<usize>);
+
+/// How the editor snaps and constrains.
+#[derive(Resource, Debug, Clone, PartialEq)]
+pub struct EditorSettings {
+    /// Grid step for translation, m; `None`: free.
+    pub grid_m: Option<f32>,
+    /// Angle step for rotation, degrees; `None`: free.
+    pub angle_deg: Option<f32>,
+    /// Scale step; `None`: free.
+    pub scale_step: Option<f32>,
+    /// Whether drags collide with the room and other pieces.
+    pub collide: bool,
+    /// Whether a released piece drops onto the floor or the piece under it.
+    pub drop: bool,
+    /// Back-to-wall snapping reaches walls this far away, m.
+    pub wall_snap_m: f32,
+}
+
+impl Default for EditorSettings {
+    fn default() -> Self {
+        EditorSettings {
+            grid_m: None,
+            angle_deg: Some(15.0),
+            scale_step: None,
+            collide: true,
+            drop: true,
+            wall_snap_m: 1.0,
+        }
+    }
+}
+
+/// What the user asked for. Every change of the scene goes through one of these.
+#[derive(Message, Debug, Clone, PartialEq)]
+pub enum EditorCommand {
+    Undo,
+    Redo,
+    Save,
+    SaveAs(PathBuf),
+    /// Open another scene file, panorama or bundle.
+    Open(PathBuf),
+    Select(Option<usize>),
+    /// Delete the selected piece.
+    Delete,
+    /// Duplicate the selected piece, beside it.
+    Duplicate,
+    /// Add a piece of `asset` standing at `at_m` (on the floor, facing the camera), or in front
+    /// of the camera when `None`.
+    Place {
+        asset: PathBuf,
+        at_m: Option<Vec3>,
+    },
+    /// Set piece `index` to `pose` as one edit named `label`.
+    SetPose {
+        index: usize,
+        pose: Pose,
+        label: String,
+    },
+    /// Turn the selected piece's back to the nearest wall.
+    SnapToWall,
+    /// Rename piece `index`.
+    Rename {
+        index: usize,
+        name: String,
+    },
+}
+
+/// A line in the status bar (the newest last), with how long the session had run.
+#[derive(Resource, Debug, Default)]
+pub struct EditorLog {
+    pub lines: Vec<String>,
+}
+
+impl EditorLog {
+    pub fn say(&mut self, line: impl Into<String>) {
+        self.lines.push(line.into());
+        if self.lines.len() > 200 {
+            self.lines.remove(0);
+        }
+    }
+
+    pub fn last(&self) -> &str {
+        self.lines.last().map(String::as_str).unwrap_or("")
+    }
+}
+
+impl Plugin for EditorPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_message::<EditorCommand>()
+            .init_resource::<EditorDocument>()
+            .init_resource::<Selection>()
+            .init_resource::<EditorSettings>()
+            .init_resource::<EditorLog>()
+            .configure_sets(
+                Update,
+                (
+                    EditorSystems::Input,
+                    EditorSystems::Apply,
+                    EditorSystems::Sync,
+                )
+                    .chain()
+                    .after(scene_bevy::SceneSystems::Follow),
+            )
+            .add_plugins((
+                commands::plugin,
+                shortcuts::plugin,
+                drag::plugin,
+                views::plugin,
+            ));
+    }
+}
+
+#[cfg(test)]
+mod tests;

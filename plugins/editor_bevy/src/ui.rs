@@ -1,0 +1,764 @@
+//! The panels (egui): file and edit menus, pipeline, asset browser, outliner, inspector, lights,
+//! views, history, status. They read the world and the document and write [`EditorCommand`]s;
+//! the only state they change directly is their own (view, split, snapping settings).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use bevy::ecs::system::SystemParam;
+use bevy::gizmos::transform_gizmo::{
+    TransformGizmoMode, TransformGizmoSettings, TransformGizmoSpace,
+};
+use bevy::prelude::*;
+use bevy::window::PrimaryWindow;
+use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
+use editor::pose::Pose;
+use furniture_bevy::{FurnitureBounds, FurnitureMissing};
+use inference_bevy::InferenceDone;
+use lighting_bevy::{LightsFitted, SgLight};
+use pano_bevy::SignalsReady;
+use room_bevy::{RoomBuilt, RoomLayout};
+use scene_bevy::{OpenScene, ScenePiece};
+
+use crate::views::{EditorCamera, PlanCamera, SplitView, ViewMode, wall_labels};
+use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, Selection};
+
+/// Adds the panels (needs `EguiPlugin`).
+#[derive(Debug, Default)]
+pub struct EditorUiPlugin;
+
+impl Plugin for EditorUiPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Pipeline>()
+            .init_resource::<Browser>()
+            .init_resource::<Prompt>()
+            .add_systems(Update, follow_pipeline)
+            .add_systems(EguiPrimaryContextPass, panels);
+    }
+}
+
+/// What the panels leave of the window for the 3D view, logical pixels.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
+pub struct ViewArea {
+    pub min: Vec2,
+    pub max: Vec2,
+}
+
+/// The stages of opening the current scene, as they finished.
+#[derive(Resource, Debug)]
+pub struct Pipeline {
+    pub started: Instant,
+    pub stages: Vec<(String, String)>,
+}
+
+impl Default for Pipeline {
+    fn default() -> Self {
+        Pipeline {
+            started: Instant::now(),
+            stages: Vec::new(),
+        }
+    }
+}
+
+/// The asset browser's folders and their GLB/glTF files.
+#[derive(Resource, Debug)]
+struct Browser {
+    folders: Vec<PathBuf>,
+    files: Vec<PathBuf>,
+    new_folder: String,
+    scanned: bool,
+    /// An asset being dragged out of the browser.
+    dragging: Option<PathBuf>,
+}
+
+impl Default for Browser {
+    fn default() -> Self {
+        Browser {
+            folders: vec![PathBuf::from("assets/furniture")],
+            files: Vec::new(),
+            new_folder: String::new(),
+            scanned: false,
+            dragging: None,
+        }
+    }
+}
+
+impl Browser {
+    fn scan(&mut self) {
+        self.files.clear();
+        for folder in &self.folders {
+            let Ok(entries) = std::fs::read_dir(folder) else {
+                continue;
+            };
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.extension().is_some_and(|e| {
+                        e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf")
+                    })
+                })
+                .collect();
+            found.sort();
+            self.files.extend(found);
+        }
+        self.scanned = true;
+    }
+}
+
+/// A path typed for Open or Save as.
+#[derive(Resource, Debug, Default)]
+struct Prompt {
+    open: Option<(PromptKind, String)>,
+    recent: Option<Vec<PathBuf>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PromptKind {
+    Open,
+    SaveAs,
+}
+
+fn follow_pipeline(
+    mut pipeline: ResMut<Pipeline>,
+    mut opens: MessageReader<OpenScene>,
+    mut signals: MessageReader<SignalsReady>,
+    mut inferred: MessageReader<InferenceDone>,
+    mut built: MessageReader<RoomBuilt>,
+    mut fitted: MessageReader<LightsFitted>,
+) {
+    let at = |p: &Pipeline| format!("{:.1} s", p.started.elapsed().as_secs_f32());
+    for open in opens.read() {
+        *pipeline = Pipeline::default();
+        let what = if open.unsaved.is_some() {
+            "new scene"
+        } else {
+            "scene"
+        };
+        pipeline
+            .stages
+            .push((format!("{what} {}", open.path.display()), "opening".into()));
+    }
+    for done in inferred.read() {
+        let total: f32 = done.timings.iter().map(|(_, d)| d.as_secs_f32()).sum();
+        let line = format!("inference ({}) {total:.2} s", done.provider);
+        let when = at(&pipeline);
+        pipeline.stages.push((line, when));
+    }
+    for s in signals.read() {
+        let when = at(&pipeline);
+        pipeline
+            .stages
+            .push((format!("signals {}", s.dir.display()), when));
+    }
+    for f in fitted.read() {
+        let line = match &f.result {
+            Ok(fit) => {
+                let stage = &fit.stages[fit.chosen.min(fit.stages.len().saturating_sub(1))];
+                let secs: f64 = fit.stages.iter().map(|s| s.seconds).sum();
+                format!(
+                    "light fit: {} lights, RMSE {:.4}, {secs:.2} s",
+                    stage.lights, stage.sample_rmse
+                )
+            }
+            Err(err) => format!("light fit failed: {err}"),
+        };
+        let when = at(&pipeline);
+        pipeline.stages.push((line, when));
+    }
+    for b in built.read() {
+        let r = &b.report;
+        let line = format!(
+            "room: {} walls, {} triangles, depth error {:.3} m, {:.2} s",
+            r.walls.len(),
+            r.triangles,
+            r.depth_error_m,
+            r.seconds
+        );
+        let when = at(&pipeline);
+        pipeline.stages.push((line, when));
+    }
+}
+
+/// What the panels change besides the document: view, snapping, their own state.
+#[derive(SystemParam)]
+struct PanelState<'w> {
+    settings: ResMut<'w, EditorSettings>,
+    gizmo: ResMut<'w, TransformGizmoSettings>,
+    view: ResMut<'w, ViewMode>,
+    split: ResMut<'w, SplitView>,
+    browser: ResMut<'w, Browser>,
+    prompt: ResMut<'w, Prompt>,
+    area: Option<ResMut<'w, ViewArea>>,
+}
+
+/// What the panels read of the world.
+#[derive(SystemParam)]
+#[allow(clippy::type_complexity)]
+struct PanelWorld<'w, 's> {
+    document: Res<'w, EditorDocument>,
+    selection: Res<'w, Selection>,
+    log: Res<'w, EditorLog>,
+    pipeline: Res<'w, Pipeline>,
+    pieces: Query<
+        'w,
+        's,
+        (
+            &'static ScenePiece,
+            &'static mut Transform,
+            Has<FurnitureBounds>,
+            Option<&'static FurnitureMissing>,
+        ),
+    >,
+    lights: Query<'w, 's, (&'static SgLight, &'static Transform), Without<ScenePiece>>,
+    layouts: Query<'w, 's, &'static RoomLayout>,
+    cameras: Query<
+        'w,
+        's,
+        (&'static Camera, &'static GlobalTransform, Has<PlanCamera>),
+        Or<(With<EditorCamera>, With<PlanCamera>)>,
+    >,
+    window: Single<'w, 's, &'static Window, With<PrimaryWindow>>,
+    mouse: Res<'w, ButtonInput<MouseButton>>,
+}
+
+fn panels(
+    mut contexts: EguiContexts,
+    mut commands: MessageWriter<EditorCommand>,
+    mut bevy_commands: Commands,
+    state: PanelState,
+    world: PanelWorld,
+) -> Result {
+    let PanelState {
+        mut settings,
+        mut gizmo,
+        mut view,
+        mut split,
+        mut browser,
+        mut prompt,
+        area: mut area_res,
+    } = state;
+    let PanelWorld {
+        document,
+        selection,
+        log,
+        pipeline,
+        mut pieces,
+        lights,
+        layouts,
+        cameras,
+        window,
+        mouse,
+    } = world;
+    let ctx = contexts.ctx_mut()?.clone();
+    if !browser.scanned {
+        browser.scan();
+    }
+    let mut root = egui::Ui::new(
+        ctx.clone(),
+        "vispi-editor".into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(ctx.viewport_rect()),
+    );
+    let doc = document.doc.as_ref();
+    let title = doc.map_or_else(
+        || "opening…".to_owned(),
+        |d| {
+            let dirty = if d.is_dirty() { " •" } else { "" };
+            format!("{}{dirty}", d.scene().path.display())
+        },
+    );
+
+    // Menu bar.
+    egui::Panel::top("menu").show(&mut root, |ui| {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                if ui.button("Open…").clicked() {
+                    prompt.open = Some((PromptKind::Open, String::new()));
+                }
+                if ui
+                    .add_enabled(doc.is_some(), egui::Button::new("Save  Ctrl+S"))
+                    .clicked()
+                {
+                    commands.write(EditorCommand::Save);
+                }
+                if ui
+                    .add_enabled(doc.is_some(), egui::Button::new("Save as…"))
+                    .clicked()
+                {
+                    let current = doc
+                        .map(|d| d.scene().path.display().to_string())
+                        .unwrap_or_default();
+                    prompt.open = Some((PromptKind::SaveAs, current));
+                }
+                ui.separator();
+                ui.label("Recent");
+                let file = editor::recent::default_path();
+                let recent = prompt
+                    .recent
+                    .get_or_insert_with(|| {
+                        file.as_deref()
+                            .map(editor::recent::read)
+                            .unwrap_or_default()
+                    })
+                    .clone();
+                for path in recent {
+                    if ui.button(path.display().to_string()).clicked() {
+                        commands.write(EditorCommand::Open(path));
+                    }
+                }
+            });
+            ui.menu_button("Edit", |ui| {
+                let undo = doc.and_then(|d| d.undo_labels().next().map(str::to_owned));
+                let redo = doc.and_then(|d| d.redo_labels().next().map(str::to_owned));
+                let label = |verb: &str, what: &Option<String>, keys: &str| match what {
+                    Some(w) => format!("{verb} {w}  {keys}"),
+                    None => format!("{verb}  {keys}"),
+                };
+                if ui
+                    .add_enabled(
+                        undo.is_some(),
+                        egui::Button::new(label("Undo", &undo, "Ctrl+Z")),
+                    )
+                    .clicked()
+                {
+                    commands.write(EditorCommand::Undo);
+                }
+                if ui
+                    .add_enabled(
+                        redo.is_some(),
+                        egui::Button::new(label("Redo", &redo, "Ctrl+Shift+Z")),
+                    )
+                    .clicked()
+                {
+                    commands.write(EditorCommand::Redo);
+                }
+                ui.separator();
+                let some = selection.0.is_some();
+                if ui
+                    .add_enabled(some, egui::Button::new("Duplicate  Ctrl+D"))
+                    .clicked()
+                {
+                    commands.write(EditorCommand::Duplicate);
+                }
+                if ui
+                    .add_enabled(some, egui::Button::new("Delete  Del"))
+                    .clicked()
+                {
+                    commands.write(EditorCommand::Delete);
+                }
+                if ui
+                    .add_enabled(some, egui::Button::new("Back to wall  B"))
+                    .clicked()
+                {
+                    commands.write(EditorCommand::SnapToWall);
+                }
+            });
+            ui.menu_button("View", |ui| {
+                for mode in ViewMode::ALL {
+                    ui.radio_value(&mut *view, mode, mode.label());
+                }
+                ui.separator();
+                ui.checkbox(&mut split.0, "Split: top plan beside the view");
+            });
+            ui.separator();
+            ui.label(title.clone());
+        });
+    });
+
+    // Status bar.
+    egui::Panel::bottom("status").show(&mut root, |ui| {
+        ui.horizontal(|ui| {
+            ui.label(log.last());
+        });
+    });
+
+    // Left: outliner and assets.
+    egui::Panel::left("left")
+        .resizable(true)
+        .default_size(220.0)
+        .show(&mut root, |ui| {
+            egui::ScrollArea::vertical()
+                .id_salt("left-scroll")
+                .show(ui, |ui| {
+                    ui.heading("Outliner");
+                    if let Some(d) = doc {
+                        if d.file().furniture.is_empty() {
+                            ui.label("No furniture yet: pick an asset below.");
+                        }
+                        for (index, piece) in d.file().furniture.iter().enumerate() {
+                            let missing = d.scene().missing.contains(&index);
+                            let name = scene_bevy::piece_name(piece);
+                            let text = if missing {
+                                format!("⚠ {name} (file missing)")
+                            } else {
+                                name
+                            };
+                            let selected = selection.0 == Some(index);
+                            if ui.selectable_label(selected, text).clicked() {
+                                commands.write(EditorCommand::Select(Some(index)));
+                            }
+                        }
+                    }
+                    ui.separator();
+                    ui.heading("Assets");
+                    ui.label("Click to place in front of the camera, or drag onto the floor.");
+                    let files = browser.files.clone();
+                    for file in files {
+                        let name = file
+                            .file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        let r =
+                            ui.add(egui::Button::new(name).sense(egui::Sense::click_and_drag()));
+                        if r.clicked() {
+                            commands.write(EditorCommand::Place {
+                                asset: file.clone(),
+                                at_m: None,
+                            });
+                        }
+                        if r.drag_started() {
+                            browser.dragging = Some(file.clone());
+                        }
+                    }
+                    ui.horizontal(|ui| {
+                        ui.text_edit_singleline(&mut browser.new_folder);
+                        if ui.button("Add folder").clicked()
+                            && !browser.new_folder.trim().is_empty()
+                        {
+                            let folder = PathBuf::from(browser.new_folder.trim());
+                            browser.folders.push(folder);
+                            browser.new_folder.clear();
+                            browser.scan();
+                        }
+                    });
+                });
+        });
+
+    // Right: inspector, lights, views, pipeline, history.
+    egui::Panel::right("right")
+        .resizable(true)
+        .default_size(280.0)
+        .show(&mut root, |ui| {
+            egui::ScrollArea::vertical()
+                .id_salt("right-scroll")
+                .show(ui, |ui| {
+                    ui.heading("Inspector");
+                    match (doc, selection.0) {
+                        (Some(d), Some(index)) if index < d.file().furniture.len() => {
+                            inspector(ui, d, index, &mut pieces, &mut commands);
+                        }
+                        _ => {
+                            ui.label("Select a piece (click it, or pick it in the outliner).");
+                        }
+                    }
+                    ui.separator();
+                    ui.heading("Gizmo");
+                    ui.horizontal(|ui| {
+                        ui.selectable_value(
+                            &mut gizmo.mode,
+                            TransformGizmoMode::Translate,
+                            "Move G",
+                        );
+                        ui.selectable_value(
+                            &mut gizmo.mode,
+                            TransformGizmoMode::Rotate,
+                            "Rotate R",
+                        );
+                        ui.selectable_value(&mut gizmo.mode, TransformGizmoMode::Scale, "Scale S");
+                    });
+                    ui.horizontal(|ui| {
+                        ui.selectable_value(&mut gizmo.space, TransformGizmoSpace::World, "World");
+                        ui.selectable_value(
+                            &mut gizmo.space,
+                            TransformGizmoSpace::Local,
+                            "Local  L",
+                        );
+                    });
+                    let mut s = settings.clone();
+                    snap_row(ui, "Grid", &mut s.grid_m, 0.1, " m");
+                    snap_row(ui, "Angle", &mut s.angle_deg, 15.0, "°");
+                    snap_row(ui, "Scale", &mut s.scale_step, 0.1, "");
+                    ui.checkbox(&mut s.collide, "Collide with room and furniture");
+                    ui.checkbox(&mut s.drop, "Drop onto the floor on release");
+                    if s != *settings {
+                        *settings = s;
+                    }
+                    ui.separator();
+                    ui.heading("View");
+                    ui.horizontal_wrapped(|ui| {
+                        for mode in ViewMode::ALL {
+                            ui.selectable_value(&mut *view, mode, mode.label());
+                        }
+                    });
+                    ui.checkbox(&mut split.0, "Split with the top plan");
+                    ui.separator();
+                    ui.heading("Lights");
+                    let mut n = 0;
+                    for (light, t) in &lights {
+                        n += 1;
+                        let c = light.colour;
+                        ui.label(format!(
+                    "{n}. ({:.2}, {:.2}, {:.2}) m  colour ({:.2}, {:.2}, {:.2})  sharpness {:.1}{}",
+                    t.translation.x,
+                    t.translation.y,
+                    t.translation.z,
+                    c.x,
+                    c.y,
+                    c.z,
+                    light.sharpness,
+                    if light.enabled { "" } else { "  (off)" }
+                ));
+                    }
+                    if n == 0 {
+                        ui.label("No lights yet.");
+                    }
+                    ui.separator();
+                    ui.heading("Pipeline");
+                    for (stage, when) in &pipeline.stages {
+                        ui.label(format!("{when}  {stage}"));
+                    }
+                    ui.separator();
+                    ui.heading("History");
+                    if let Some(d) = doc {
+                        for label in d.redo_labels().collect::<Vec<_>>().into_iter().rev() {
+                            ui.weak(format!("  {label}"));
+                        }
+                        for (i, label) in d.undo_labels().enumerate() {
+                            if i == 0 {
+                                ui.strong(format!("▶ {label}"));
+                            } else {
+                                ui.label(format!("  {label}"));
+                            }
+                        }
+                    }
+                });
+        });
+
+    // What is left is the 3D view.
+    let rect = root.available_rect_before_wrap();
+    let area = ViewArea {
+        min: Vec2::new(rect.min.x, rect.min.y),
+        max: Vec2::new(rect.max.x, rect.max.y),
+    };
+    match area_res.as_mut() {
+        Some(a) if **a == area => {}
+        Some(a) => **a = area,
+        None => bevy_commands.insert_resource(area),
+    }
+
+    // While opening: what is happening.
+    if doc.is_none() {
+        egui::Window::new("Opening")
+            .collapsible(false)
+            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+            .show(&ctx, |ui| {
+                for (stage, when) in &pipeline.stages {
+                    ui.label(format!("{when}  {stage}"));
+                }
+                ui.label(format!("{:.1} s", pipeline.started.elapsed().as_secs_f32()));
+                ui.label(log.last());
+                ui.spinner();
+            });
+    }
+
+    // The path prompt.
+    if let Some((kind, mut text)) = prompt.open.take() {
+        let mut keep = true;
+        let title = match kind {
+            PromptKind::Open => "Open a scene (.ron), a panorama or a bundle folder",
+            PromptKind::SaveAs => "Save the scene as",
+        };
+        egui::Window::new(title)
+            .collapsible(false)
+            .show(&ctx, |ui| {
+                let field = ui.text_edit_singleline(&mut text);
+                let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                ui.horizontal(|ui| {
+                    if (ui.button("OK").clicked() || enter) && !text.trim().is_empty() {
+                        let path = PathBuf::from(text.trim());
+                        commands.write(match kind {
+                            PromptKind::Open => EditorCommand::Open(path),
+                            PromptKind::SaveAs => EditorCommand::SaveAs(path),
+                        });
+                        keep = false;
+                    }
+                    if ui.button("Cancel").clicked() {
+                        keep = false;
+                    }
+                });
+            });
+        if keep {
+            prompt.open = Some((kind, text));
+        } else {
+            prompt.recent = None;
+        }
+    }
+
+    // Wall lengths in the plans.
+    let plan_visible = view.is_plan() || split.0;
+    if plan_visible && let Some(layout) = layouts.iter().next() {
+        let painter = ctx.layer_painter(egui::LayerId::new(egui::Order::Background, "dims".into()));
+        for (camera, transform, is_plan) in &cameras {
+            let shows_plan = if is_plan { split.0 } else { view.is_plan() };
+            if !shows_plan || !camera.is_active {
+                continue;
+            }
+            let Some(rect) = camera.logical_viewport_rect() else {
+                continue;
+            };
+            for (at, text) in wall_labels(&layout.0) {
+                if let Ok(p) = camera.world_to_viewport(transform, at)
+                    && rect.contains(p + rect.min)
+                {
+                    let p = p + rect.min;
+                    painter.text(
+                        egui::pos2(p.x, p.y),
+                        egui::Align2::CENTER_CENTER,
+                        text,
+                        egui::FontId::proportional(14.0),
+                        egui::Color32::from_rgb(255, 220, 60),
+                    );
+                }
+            }
+        }
+    }
+
+    // An asset dragged out of the browser lands on the floor under the pointer.
+    if browser.dragging.is_some() && !mouse.pressed(MouseButton::Left) {
+        let asset = browser.dragging.take();
+        let over_panel = ctx.is_pointer_over_egui();
+        if let (Some(asset), false) = (asset, over_panel) {
+            let floor_y = layouts.iter().next().map_or(-1.6, |l| l.0.floor_y);
+            let rays = cameras.iter().map(|(c, t, _)| (c, t));
+            let at = crate::views::cursor_ray(&window, rays).and_then(|ray| {
+                let t = (floor_y - ray.origin.y) / ray.direction.y;
+                (t.is_finite() && t > 0.0).then(|| ray.origin + ray.direction * t)
+            });
+            commands.write(EditorCommand::Place { asset, at_m: at });
+        }
+    }
+    if let Some(asset) = &browser.dragging {
+        egui::Tooltip::always_open(
+            ctx.clone(),
+            egui::LayerId::background(),
+            "drag-asset".into(),
+            egui::PopupAnchor::Pointer,
+        )
+        .show(|ui| ui.label(format!("place {}", file_name(asset))));
+    }
+    Ok(())
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// A snapping toggle with its step.
+fn snap_row(ui: &mut egui::Ui, label: &str, step: &mut Option<f32>, default: f32, unit: &str) {
+    ui.horizontal(|ui| {
+        let mut on = step.is_some();
+        ui.checkbox(&mut on, format!("{label} snap"));
+        match (on, step.as_mut()) {
+            (true, Some(v)) => {
+                ui.add(
+                    egui::DragValue::new(v)
+                        .speed(0.01)
+                        .range(0.001..=360.0)
+                        .suffix(unit),
+                );
+            }
+            (true, None) => *step = Some(default),
+            (false, _) => *step = None,
+        }
+    });
+}
+
+/// The selected piece's name and exact transform. Dragging a field moves the piece live; the
+/// edit is made when the field is let go (one entry per drag, not per frame).
+#[allow(clippy::type_complexity)]
+fn inspector(
+    ui: &mut egui::Ui,
+    doc: &editor::Document,
+    index: usize,
+    pieces: &mut Query<(
+        &ScenePiece,
+        &mut Transform,
+        Has<FurnitureBounds>,
+        Option<&FurnitureMissing>,
+    )>,
+    commands: &mut MessageWriter<EditorCommand>,
+) {
+    let piece = &doc.file().furniture[index];
+    let mut name = scene_bevy::piece_name(piece);
+    ui.horizontal(|ui| {
+        ui.label("Name");
+        let r = ui.text_edit_singleline(&mut name);
+        if r.lost_focus() && name != scene_bevy::piece_name(piece) {
+            commands.write(EditorCommand::Rename {
+                index,
+                name: name.clone(),
+            });
+        }
+    });
+    ui.label(format!("Asset: {}", piece.asset.display()));
+    let Some((_, mut transform, dressed, missing)) = pieces.iter_mut().find(|p| p.0.index == index)
+    else {
+        return;
+    };
+    if let Some(missing) = missing {
+        ui.colored_label(
+            egui::Color32::from_rgb(255, 160, 60),
+            format!("missing: {}", missing.reason),
+        );
+    } else if !dressed {
+        ui.label("reading the model…");
+    }
+    // The fields show the world's pose (live during a drag), in the file's units.
+    let mut shown = piece.clone();
+    Pose {
+        translation: transform.translation,
+        rotation: transform.rotation,
+        scale: transform.scale,
+    }
+    .write_to(&mut shown);
+    let mut edited = shown.clone();
+    let mut commit = false;
+    egui::Grid::new("transform").num_columns(4).show(ui, |ui| {
+        let mut row = |ui: &mut egui::Ui, label: &str, v: &mut [f32; 3], speed: f64, unit: &str| {
+            ui.label(label);
+            for x in v.iter_mut() {
+                let r = ui.add(
+                    egui::DragValue::new(x)
+                        .speed(speed)
+                        .suffix(unit)
+                        .max_decimals(4),
+                );
+                commit |= r.drag_stopped() || r.lost_focus();
+            }
+            ui.end_row();
+        };
+        row(ui, "Position", &mut edited.translation_m, 0.01, " m");
+        row(ui, "Rotation", &mut edited.rotation_deg, 0.5, "°");
+        row(ui, "Scale", &mut edited.scale, 0.01, "");
+    });
+    let pose = Pose::of(&edited);
+    if edited != shown {
+        // Live: the world only.
+        *transform = Transform {
+            translation: pose.translation,
+            rotation: pose.rotation,
+            scale: pose.scale,
+        };
+    }
+    let in_file = Pose::of(piece);
+    if commit && pose != in_file {
+        commands.write(EditorCommand::SetPose {
+            index,
+            pose,
+            label: format!("Edit {}", scene_bevy::piece_name(piece)),
+        });
+    }
+}

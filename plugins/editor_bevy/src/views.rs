@@ -1,0 +1,679 @@
+//! The views: the panorama's centre, an orbit, top/front/side plans, a walk; and a split.
+//!
+//! One [`EditorCamera`] shows the chosen [`ViewMode`]; with [`SplitView`] on, it takes the left
+//! half of the view and a second camera ([`PlanCamera`]) shows the top plan in the right half.
+//! Mouse: right button drag looks (centre, walk) or orbits (orbit) or pans (plans); the middle
+//! button pans; the wheel zooms (field of view at the centre, distance in the orbit, scale in
+//! the plans). The walk keeps the eye 1.6 m above the floor, moves with W/A/S/D (Shift: faster)
+//! and collides with walls and furniture as a body 40 cm wide.
+//!
+//! The plans (and the split's plan) draw the layout: walls at floor and ceiling, openings, a
+//! 50 cm grid on the floor, and each wall's length in metres ([`wall_labels`], drawn by the UI).
+
+use bevy::camera::visibility::RenderLayers;
+use bevy::camera::{ScalingMode, Viewport};
+use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::gizmos::transform_gizmo::TransformGizmoCamera;
+use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
+use bevy::prelude::*;
+use bevy::window::PrimaryWindow;
+use furniture_bevy::FurnitureBounds;
+use room_bevy::{RoomCollision, RoomLayout};
+use scene_bevy::ScenePiece;
+use sg_material::{SgLightBuffer, photo_skybox};
+
+use crate::commands::piece_collider;
+use crate::shortcuts::{keyboard_free, pointer_free};
+use crate::{EditorSystems, Selection};
+
+/// Eye height above the floor in the walk, m (the usual camera height of layout datasets).
+pub const EYE_HEIGHT_M: f32 = 1.6;
+/// Walking speed, m/s (Shift: three times that).
+pub const WALK_SPEED_M_S: f32 = 1.4;
+/// Half the walker's width, m.
+pub const BODY_HALF_WIDTH_M: f32 = 0.2;
+
+pub(crate) fn plugin(app: &mut App) {
+    app.init_resource::<ViewMode>()
+        .init_resource::<SplitView>()
+        .init_resource::<Rig>()
+        .add_systems(Startup, spawn_cameras)
+        .add_systems(Update, match_gizmo_overlay)
+        .add_systems(
+            Update,
+            (
+                (
+                    mouse_controls.run_if(pointer_free),
+                    walk.run_if(keyboard_free),
+                ),
+                (
+                    frame_room,
+                    focus_key.run_if(keyboard_free),
+                    place_cameras,
+                    skybox,
+                    draw_layout,
+                )
+                    .chain(),
+            )
+                .chain()
+                .after(EditorSystems::Sync),
+        );
+}
+
+/// The main view's camera.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct EditorCamera;
+
+/// The top plan of the split view.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct PlanCamera;
+
+/// What the main camera shows.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ViewMode {
+    /// From the panorama's centre, looking around: what the photograph shows.
+    #[default]
+    Centre,
+    /// Around a point, from anywhere.
+    Orbit,
+    /// Orthographic from above, north (−Z) up.
+    Top,
+    /// Orthographic along −Z.
+    Front,
+    /// Orthographic from +X, looking along −X.
+    Side,
+    /// First person at eye height, colliding.
+    Walk,
+}
+
+impl ViewMode {
+    pub const ALL: [ViewMode; 6] = [
+        ViewMode::Centre,
+        ViewMode::Orbit,
+        ViewMode::Top,
+        ViewMode::Front,
+        ViewMode::Side,
+        ViewMode::Walk,
+    ];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            ViewMode::Centre => "Centre",
+            ViewMode::Orbit => "Orbit",
+            ViewMode::Top => "Top",
+            ViewMode::Front => "Front",
+            ViewMode::Side => "Side",
+            ViewMode::Walk => "Walk",
+        }
+    }
+
+    pub fn is_plan(self) -> bool {
+        matches!(self, ViewMode::Top | ViewMode::Front | ViewMode::Side)
+    }
+}
+
+/// Whether the view is split: the main view left, the top plan right.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SplitView(pub bool);
+
+/// Where each view's camera is; kept across switches so a view comes back as it was left.
+#[derive(Resource, Debug, Clone, PartialEq)]
+pub struct Rig {
+    /// Heading and elevation at the centre and in the walk, radians (0, 0: along −Z).
+    pub yaw: f32,
+    pub pitch: f32,
+    pub fov_deg: f32,
+    pub orbit_target: Vec3,
+    pub orbit_distance_m: f32,
+    pub orbit_yaw: f32,
+    pub orbit_pitch: f32,
+    /// The plans' centre (in the plan's own axes, m) and zoom (1: the room fits the view).
+    pub plan_centre: Vec2,
+    pub plan_zoom: f32,
+    pub walker: Vec3,
+    /// The room the rig was last framed for (its corner count and floor), to frame a new one.
+    framed: Option<(usize, i32)>,
+}
+
+impl Default for Rig {
+    fn default() -> Self {
+        Rig {
+            yaw: 0.0,
+            pitch: 0.0,
+            fov_deg: 75.0,
+            orbit_target: Vec3::new(0.0, -1.0, 0.0),
+            orbit_distance_m: 5.0,
+            orbit_yaw: 0.6,
+            orbit_pitch: -0.6,
+            plan_centre: Vec2::ZERO,
+            plan_zoom: 1.0,
+            walker: Vec3::ZERO,
+            framed: None,
+        }
+    }
+}
+
+fn spawn_cameras(mut commands: Commands) {
+    commands.spawn((
+        Camera3d::default(),
+        Camera {
+            clear_color: ClearColorConfig::Custom(Color::linear_rgb(0.18, 0.18, 0.18)),
+            ..default()
+        },
+        Tonemapping::None,
+        Msaa::Off,
+        EditorCamera,
+        TransformGizmoCamera,
+        Transform::default(),
+    ));
+    commands.spawn((
+        Camera3d::default(),
+        Camera {
+            order: 2,
+            is_active: false,
+            clear_color: ClearColorConfig::Custom(Color::linear_rgb(0.18, 0.18, 0.18)),
+            ..default()
+        },
+        Tonemapping::None,
+        Msaa::Off,
+        PlanCamera,
+        Transform::default(),
+    ));
+}
+
+/// The gizmo's overlay camera (Bevy's, order 1, its own render layer) draws into the same
+/// texture as the main camera only when their settings match; otherwise it clears its own and
+/// covers the view. The views are plain (not HDR: the photo's 8-bit pixels pass unchanged either
+/// way), without MSAA and tone mapping, and so is it.
+#[allow(clippy::type_complexity)]
+fn match_gizmo_overlay(
+    mut commands: Commands,
+    mut overlays: Query<
+        (Entity, &Msaa, &mut Camera),
+        (
+            With<Camera3d>,
+            With<RenderLayers>,
+            Without<EditorCamera>,
+            Without<PlanCamera>,
+            Without<bevy_egui::PrimaryEguiContext>,
+        ),
+    >,
+) {
+    for (entity, msaa, mut camera) in &mut overlays {
+        if *msaa != Msaa::Off {
+            commands
+                .entity(entity)
+                .insert((Msaa::Off, Tonemapping::None));
+            camera.clear_color = ClearColorConfig::None;
+        }
+    }
+}
+
+/// The ray through the cursor of whichever camera's viewport holds it.
+pub fn cursor_ray<'a>(
+    window: &Window,
+    cameras: impl Iterator<Item = (&'a Camera, &'a GlobalTransform)>,
+) -> Option<Ray3d> {
+    let cursor = window.cursor_position()?;
+    for (camera, transform) in cameras {
+        if !camera.is_active {
+            continue;
+        }
+        let local = match camera.logical_viewport_rect() {
+            Some(rect) if rect.contains(cursor) => cursor - rect.min,
+            Some(_) => continue,
+            None => cursor,
+        };
+        if let Ok(ray) = camera.viewport_to_world(transform, local) {
+            return Some(ray);
+        }
+    }
+    None
+}
+
+/// The room's bounds in the plane: min and max of (x, z), and floor and ceiling heights.
+fn room_box(layout: &room::Layout) -> (Vec2, Vec2) {
+    let min = layout
+        .walls
+        .iter()
+        .fold(Vec2::splat(f32::INFINITY), |m, c| m.min(*c));
+    let max = layout
+        .walls
+        .iter()
+        .fold(Vec2::splat(f32::NEG_INFINITY), |m, c| m.max(*c));
+    (min, max)
+}
+
+/// A new room frames every view: the orbit around its middle, the plans fitting it, the walker
+/// at the panorama's centre on the floor.
+fn frame_room(layouts: Query<&RoomLayout, Changed<RoomLayout>>, mut rig: ResMut<Rig>) {
+    let Some(layout) = layouts.iter().last() else {
+        return;
+    };
+    let layout = &layout.0;
+    if layout.walls.is_empty() {
+        return;
+    }
+    let key = (layout.walls.len(), (layout.floor_y * 1000.0) as i32);
+    if rig.framed == Some(key) {
+        return;
+    }
+    rig.framed = Some(key);
+    let (min, max) = room_box(layout);
+    let mid = (min + max) / 2.0;
+    let size = max - min;
+    rig.orbit_target = Vec3::new(mid.x, layout.floor_y + 0.5, mid.y);
+    rig.orbit_distance_m = size.length().max(2.0) * 1.1;
+    rig.plan_zoom = 1.0;
+    rig.plan_centre = Vec2::ZERO;
+    rig.walker = Vec3::new(0.0, layout.floor_y + EYE_HEIGHT_M, 0.0);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn mouse_controls(
+    mouse: Res<ButtonInput<MouseButton>>,
+    motion: Res<AccumulatedMouseMotion>,
+    scroll: Res<AccumulatedMouseScroll>,
+    view: Res<ViewMode>,
+    mut rig: ResMut<Rig>,
+    window: Single<&Window, With<PrimaryWindow>>,
+) {
+    let look = mouse.pressed(MouseButton::Right);
+    let pan = mouse.pressed(MouseButton::Middle);
+    let delta = motion.delta;
+    let wheel = scroll.delta.y;
+    // Radians per pixel: a drag across the window turns about 180°.
+    let turn = std::f32::consts::PI / window.width().max(1.0);
+    match *view {
+        ViewMode::Centre | ViewMode::Walk => {
+            if look {
+                rig.yaw -= delta.x * turn;
+                rig.pitch = (rig.pitch - delta.y * turn).clamp(-1.5, 1.5);
+            }
+            if wheel != 0.0 && *view == ViewMode::Centre {
+                rig.fov_deg = (rig.fov_deg - wheel * 3.0).clamp(20.0, 120.0);
+            }
+        }
+        ViewMode::Orbit => {
+            if look {
+                rig.orbit_yaw -= delta.x * turn;
+                rig.orbit_pitch = (rig.orbit_pitch - delta.y * turn).clamp(-1.55, 1.55);
+            }
+            if pan {
+                let per_px = rig.orbit_distance_m / window.height().max(1.0);
+                let rotation = Quat::from_euler(EulerRot::YXZ, rig.orbit_yaw, rig.orbit_pitch, 0.0);
+                let shift = rotation * Vec3::new(-delta.x, delta.y, 0.0) * per_px;
+                rig.orbit_target += shift;
+            }
+            if wheel != 0.0 {
+                rig.orbit_distance_m = (rig.orbit_distance_m * 0.9f32.powf(wheel)).clamp(0.3, 60.0);
+            }
+        }
+        ViewMode::Top | ViewMode::Front | ViewMode::Side => {
+            if look || pan {
+                let per_px = 8.0 / rig.plan_zoom / window.height().max(1.0);
+                rig.plan_centre += Vec2::new(-delta.x, delta.y) * per_px;
+            }
+            if wheel != 0.0 {
+                rig.plan_zoom = (rig.plan_zoom / 0.9f32.powf(wheel)).clamp(0.1, 20.0);
+            }
+        }
+    }
+}
+
+/// W/A/S/D through the room, colliding with walls and furniture.
+fn walk(
+    keys: Res<ButtonInput<KeyCode>>,
+    time: Res<Time>,
+    view: Res<ViewMode>,
+    mut rig: ResMut<Rig>,
+    room: Res<RoomCollision>,
+    pieces: Query<(&Transform, &FurnitureBounds), With<ScenePiece>>,
+) {
+    if *view != ViewMode::Walk {
+        return;
+    }
+    let mut dir = Vec3::ZERO;
+    for (key, d) in [
+        (KeyCode::KeyW, Vec3::NEG_Z),
+        (KeyCode::KeyS, Vec3::Z),
+        (KeyCode::KeyA, Vec3::NEG_X),
+        (KeyCode::KeyD, Vec3::X),
+    ] {
+        if keys.pressed(key) {
+            dir += d;
+        }
+    }
+    let Some(dir) = dir.try_normalize() else {
+        return;
+    };
+    let fast = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    let speed = WALK_SPEED_M_S * if fast { 3.0 } else { 1.0 };
+    let wanted = Quat::from_rotation_y(rig.yaw) * dir * speed * time.delta_secs().min(0.1);
+    rig.walker = walk_step(&room, rig.walker, wanted, pieces.iter());
+}
+
+/// The walker's eye moved by `wanted`, its body swept past walls and furniture.
+pub fn walk_step<'a>(
+    room: &RoomCollision,
+    eye: Vec3,
+    wanted: Vec3,
+    pieces: impl Iterator<Item = (&'a Transform, &'a FurnitureBounds)>,
+) -> Vec3 {
+    let Some(layout_room) = room.0.as_ref() else {
+        return eye + wanted;
+    };
+    let floor = layout_room.floor_y();
+    // The body from ankle height (it steps over a rug) to just above the eye.
+    let (bottom, top) = (floor + 0.2, eye.y + 0.1);
+    let half = Vec3::new(BODY_HALF_WIDTH_M, (top - bottom) / 2.0, BODY_HALF_WIDTH_M);
+    let centre = Vec3::new(eye.x, (top + bottom) / 2.0, eye.z);
+    let Ok(body) = room::collide::Obb::new(centre, Quat::IDENTITY, half) else {
+        return eye;
+    };
+    let others: Vec<_> = pieces.filter_map(|(t, b)| piece_collider(t, b)).collect();
+    let horizontal = wanted * Vec3::new(1.0, 0.0, 1.0);
+    match editor::placement::sweep(Some(layout_room), &body.into(), horizontal, &others) {
+        Ok(s) => eye + s.translation * Vec3::new(1.0, 0.0, 1.0),
+        Err(_) => eye,
+    }
+}
+
+/// F frames the selected piece in the orbit view.
+fn focus_key(
+    keys: Res<ButtonInput<KeyCode>>,
+    selection: Res<Selection>,
+    pieces: Query<(&ScenePiece, &GlobalTransform, &FurnitureBounds)>,
+    mut view: ResMut<ViewMode>,
+    mut rig: ResMut<Rig>,
+) {
+    if !keys.just_pressed(KeyCode::KeyF) {
+        return;
+    }
+    let Some(index) = selection.0 else { return };
+    let Some((_, transform, bounds)) = pieces.iter().find(|p| p.0.index == index) else {
+        return;
+    };
+    let centre = transform.transform_point((bounds.min + bounds.max) / 2.0);
+    let size = ((bounds.max - bounds.min) * transform.scale()).length();
+    rig.orbit_target = centre;
+    rig.orbit_distance_m = (size * 2.0).max(0.8);
+    if *view != ViewMode::Orbit {
+        *view = ViewMode::Orbit;
+    }
+}
+
+/// The plan view's projection and pose: looking along `-axis` at the room's middle, scaled so
+/// the room fits a viewport of `aspect` (width / height) at zoom 1.
+fn plan_pose(
+    mode: ViewMode,
+    rig: &Rig,
+    layout: Option<&room::Layout>,
+    aspect: f32,
+) -> (Transform, Projection) {
+    let (min, max, floor, ceiling) = match layout {
+        Some(l) if !l.walls.is_empty() => {
+            let (min, max) = room_box(l);
+            (min, max, l.floor_y, l.ceiling_y)
+        }
+        _ => (Vec2::splat(-3.0), Vec2::splat(3.0), -1.6, 1.2),
+    };
+    let mid = Vec3::new(
+        (min.x + max.x) / 2.0,
+        (floor + ceiling) / 2.0,
+        (min.y + max.y) / 2.0,
+    );
+    let (across, up) = match mode {
+        ViewMode::Front => (max.x - min.x, ceiling - floor),
+        ViewMode::Side => (max.y - min.y, ceiling - floor),
+        _ => (max.x - min.x, max.y - min.y),
+    };
+    let fit = (up.max(across / aspect.max(0.1)) * 1.15).max(0.5);
+    let far = 50.0;
+    let c = rig.plan_centre;
+    let transform = match mode {
+        ViewMode::Front => Transform::from_translation(mid + Vec3::new(c.x, c.y, far))
+            .looking_to(Vec3::NEG_Z, Vec3::Y),
+        ViewMode::Side => Transform::from_translation(mid + Vec3::new(far, c.y, -c.x))
+            .looking_to(Vec3::NEG_X, Vec3::Y),
+        _ => Transform::from_translation(Vec3::new(mid.x + c.x, ceiling + far, mid.z - c.y))
+            .looking_to(Vec3::NEG_Y, Vec3::NEG_Z),
+    };
+    let projection = Projection::Orthographic(OrthographicProjection {
+        scaling_mode: ScalingMode::FixedVertical {
+            viewport_height: fit / rig.plan_zoom,
+        },
+        near: 0.0,
+        far: far * 2.0 + 20.0,
+        ..OrthographicProjection::default_3d()
+    });
+    (transform, projection)
+}
+
+/// Puts each camera where its view wants it and shares the window between them.
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
+fn place_cameras(
+    view: Res<ViewMode>,
+    split: Res<SplitView>,
+    rig: Res<Rig>,
+    layouts: Query<&RoomLayout>,
+    window: Single<&Window, With<PrimaryWindow>>,
+    area: Option<Res<crate::ui::ViewArea>>,
+    mut main: Query<
+        (&mut Camera, &mut Transform, &mut Projection),
+        (With<EditorCamera>, Without<PlanCamera>),
+    >,
+    mut plan: Query<(&mut Camera, &mut Transform, &mut Projection), With<PlanCamera>>,
+) {
+    let layout = layouts.iter().next().map(|l| &l.0);
+    // The view is what the panels leave of the window (physical pixels).
+    let scale = window.scale_factor();
+    let (min, max) = area.map_or(
+        (Vec2::ZERO, Vec2::new(window.width(), window.height())),
+        |a| (a.min, a.max),
+    );
+    let (min, max) = ((min * scale).as_uvec2(), (max * scale).as_uvec2());
+    let full = UVec2::new(window.physical_width(), window.physical_height());
+    let size = max.min(full).saturating_sub(min).max(UVec2::ONE);
+    let main_size = if split.0 {
+        UVec2::new((size.x / 2).max(1), size.y)
+    } else {
+        size
+    };
+    let plan_size = UVec2::new(size.x.saturating_sub(main_size.x).max(1), size.y);
+    let aspect = |s: UVec2| s.x as f32 / s.y.max(1) as f32;
+
+    let Ok((mut camera, mut transform, mut projection)) = main.single_mut() else {
+        return;
+    };
+    let look = Quat::from_euler(EulerRot::YXZ, rig.yaw, rig.pitch, 0.0);
+    let (t, p) = match *view {
+        ViewMode::Centre => (Transform::from_rotation(look), perspective(rig.fov_deg)),
+        ViewMode::Walk => (
+            Transform::from_translation(rig.walker).with_rotation(look),
+            perspective(75.0),
+        ),
+        ViewMode::Orbit => {
+            let rotation = Quat::from_euler(EulerRot::YXZ, rig.orbit_yaw, rig.orbit_pitch, 0.0);
+            let eye = rig.orbit_target + rotation * Vec3::Z * rig.orbit_distance_m;
+            (
+                Transform::from_translation(eye).with_rotation(rotation),
+                perspective(60.0),
+            )
+        }
+        mode => plan_pose(mode, &rig, layout, aspect(main_size)),
+    };
+    set_if_changed(&mut transform, t);
+    if !same_projection(&projection, &p) {
+        *projection = p;
+    }
+    set_viewport(&mut camera, min, main_size);
+
+    let Ok((mut plan_camera, mut plan_transform, mut plan_projection)) = plan.single_mut() else {
+        return;
+    };
+    if plan_camera.is_active != split.0 {
+        plan_camera.is_active = split.0;
+    }
+    if split.0 {
+        let (t, p) = plan_pose(ViewMode::Top, &rig, layout, aspect(plan_size));
+        set_if_changed(&mut plan_transform, t);
+        if !same_projection(&plan_projection, &p) {
+            *plan_projection = p;
+        }
+        set_viewport(
+            &mut plan_camera,
+            UVec2::new(min.x + main_size.x, min.y),
+            plan_size,
+        );
+    }
+}
+
+fn set_viewport(camera: &mut Mut<Camera>, at: UVec2, size: UVec2) {
+    let same = camera
+        .viewport
+        .as_ref()
+        .is_some_and(|v| v.physical_position == at && v.physical_size == size);
+    if !same {
+        camera.viewport = Some(Viewport {
+            physical_position: at,
+            physical_size: size,
+            ..default()
+        });
+    }
+}
+
+fn set_if_changed(transform: &mut Mut<Transform>, t: Transform) {
+    if **transform != t {
+        **transform = t;
+    }
+}
+
+fn perspective(fov_deg: f32) -> Projection {
+    Projection::Perspective(PerspectiveProjection {
+        fov: fov_deg.to_radians(),
+        near: 0.02,
+        ..default()
+    })
+}
+
+fn same_projection(a: &Projection, b: &Projection) -> bool {
+    match (a, b) {
+        (Projection::Perspective(a), Projection::Perspective(b)) => a.fov == b.fov,
+        (Projection::Orthographic(a), Projection::Orthographic(b)) => {
+            let height = |p: &OrthographicProjection| match p.scaling_mode {
+                ScalingMode::FixedVertical { viewport_height } => Some(viewport_height),
+                _ => None,
+            };
+            height(a) == height(b) && a.far == b.far
+        }
+        _ => false,
+    }
+}
+
+/// The photograph behind every view (through the mesh's holes and past its edges).
+#[allow(clippy::type_complexity)]
+fn skybox(
+    mut commands: Commands,
+    lights: Res<SgLightBuffer>,
+    cameras: Query<
+        (Entity, Option<&bevy::core_pipeline::Skybox>),
+        Or<(With<EditorCamera>, With<PlanCamera>)>,
+    >,
+) {
+    let Some(cube) = &lights.environment else {
+        return;
+    };
+    for (entity, sky) in &cameras {
+        if sky.and_then(|s| s.image.as_ref()) != Some(cube) {
+            commands.entity(entity).insert(photo_skybox(
+                cube.clone(),
+                &bevy::camera::Exposure::default(),
+            ));
+        }
+    }
+}
+
+/// Walls, openings and a grid, drawn in the plans (and in the orbit, faintly).
+fn draw_layout(
+    mut gizmos: Gizmos,
+    view: Res<ViewMode>,
+    split: Res<SplitView>,
+    layouts: Query<&RoomLayout>,
+) {
+    if !(view.is_plan() || split.0 || *view == ViewMode::Orbit) {
+        return;
+    }
+    let Some(layout) = layouts.iter().next().map(|l| &l.0) else {
+        return;
+    };
+    if layout.walls.len() < 2 {
+        return;
+    }
+    let wall = Color::srgb(1.0, 0.85, 0.2);
+    let faint = Color::srgba(1.0, 0.85, 0.2, 0.5);
+    for i in 0..layout.walls.len() {
+        let (a, b) = layout.wall(i);
+        let at = |p: Vec2, y: f32| Vec3::new(p.x, y, p.y);
+        gizmos.line(
+            at(a, layout.floor_y + 0.005),
+            at(b, layout.floor_y + 0.005),
+            wall,
+        );
+        gizmos.line(
+            at(a, layout.ceiling_y - 0.005),
+            at(b, layout.ceiling_y - 0.005),
+            faint,
+        );
+        gizmos.line(at(a, layout.floor_y), at(a, layout.ceiling_y), faint);
+    }
+    for opening in &layout.openings {
+        let (a, b) = layout.wall(opening.wall);
+        let dir = (b - a).normalize_or_zero();
+        let p0 = a + dir * opening.along_m[0];
+        let p1 = a + dir * opening.along_m[1];
+        let at = |p: Vec2, y: f32| Vec3::new(p.x, y, p.y);
+        let colour = Color::srgb(0.3, 0.8, 1.0);
+        gizmos.line(at(p0, opening.bottom_y), at(p1, opening.bottom_y), colour);
+        gizmos.line(at(p0, opening.top_y), at(p1, opening.top_y), colour);
+        gizmos.line(at(p0, opening.bottom_y), at(p0, opening.top_y), colour);
+        gizmos.line(at(p1, opening.bottom_y), at(p1, opening.top_y), colour);
+    }
+    // A 50 cm grid over the room's box, on the floor.
+    let (min, max) = room_box(layout);
+    let grid = Color::srgba(1.0, 1.0, 1.0, 0.18);
+    let step = 0.5;
+    let (x0, x1) = ((min.x / step).floor() as i32, (max.x / step).ceil() as i32);
+    let (z0, z1) = ((min.y / step).floor() as i32, (max.y / step).ceil() as i32);
+    let y = layout.floor_y + 0.002;
+    for i in x0..=x1 {
+        let x = i as f32 * step;
+        gizmos.line(
+            Vec3::new(x, y, z0 as f32 * step),
+            Vec3::new(x, y, z1 as f32 * step),
+            grid,
+        );
+    }
+    for k in z0..=z1 {
+        let z = k as f32 * step;
+        gizmos.line(
+            Vec3::new(x0 as f32 * step, y, z),
+            Vec3::new(x1 as f32 * step, y, z),
+            grid,
+        );
+    }
+}
+
+/// Each wall's length and where to write it: its middle on the floor, world frame.
+pub fn wall_labels(layout: &room::Layout) -> Vec<(Vec3, String)> {
+    (0..layout.walls.len())
+        .map(|i| {
+            let (a, b) = layout.wall(i);
+            let mid = (a + b) / 2.0;
+            (
+                Vec3::new(mid.x, layout.floor_y, mid.y),
+                format!("{:.2} m", (b - a).length()),
+            )
+        })
+        .collect()
+}

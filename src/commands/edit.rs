@@ -1,0 +1,78 @@
+use std::path::PathBuf;
+
+use editor_bevy::EditOptions;
+use editor_bevy::views::ViewMode;
+
+/// `vispi edit [SCENE.ron | PANORAMA | BUNDLE] [--screenshot OUT.png --frames N]`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A scene file, a panorama (a new scene: inference, light fit and room run first) or a
+    /// signal bundle folder [default: the bundled demo scene]
+    pub path: Option<PathBuf>,
+    /// Save a screenshot of the window here once the scene is open and --frames have run, then
+    /// exit (for checks and documentation)
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Frames to run after the scene opens, before the screenshot
+    #[arg(long, default_value_t = 10)]
+    pub frames: u32,
+    /// The view to open in
+    #[arg(long, value_enum, default_value_t = ViewArg::Centre)]
+    pub view: ViewArg,
+    /// Split the view with the top plan
+    #[arg(long)]
+    pub split: bool,
+    /// Select this piece (its position in the scene's furniture list, from 0) once open
+    #[arg(long)]
+    pub select: Option<usize>,
+    /// Place this asset (GLB or glTF) once open, as a click in the asset browser does; repeatable
+    #[arg(long)]
+    pub place: Vec<PathBuf>,
+    /// Window size, WIDTHxHEIGHT
+    #[arg(long, value_parser = super::render::parse_size, default_value = "1280x720")]
+    pub size: (u32, u32),
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let options = EditOptions {
+        path: args
+            .path
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("scenes/demo.ron")),
+        screenshot: args.screenshot.clone(),
+        frames: args.frames,
+        size: (args.size.0, args.size.1).into(),
+        view: args.view.mode(),
+        split: args.split,
+        select: args.select,
+        place: args.place.clone(),
+    };
+    editor_bevy::run(&options)?;
+    if let Some(shot) = &options.screenshot {
+        println!("wrote {}", shot.display());
+    }
+    Ok(())
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ViewArg {
+    Centre,
+    Orbit,
+    Top,
+    Front,
+    Side,
+    Walk,
+}
+
+impl ViewArg {
+    fn mode(self) -> ViewMode {
+        match self {
+            ViewArg::Centre => ViewMode::Centre,
+            ViewArg::Orbit => ViewMode::Orbit,
+            ViewArg::Top => ViewMode::Top,
+            ViewArg::Front => ViewMode::Front,
+            ViewArg::Side => ViewMode::Side,
+            ViewArg::Walk => ViewMode::Walk,
+        }
+    }
+}

@@ -608,10 +608,10 @@ fn panels(
                 continue;
             };
             for (at, text) in wall_labels(&layout.0) {
+                // In window coordinates (Bevy adds the viewport's corner).
                 if let Ok(p) = camera.world_to_viewport(transform, at)
-                    && rect.contains(p + rect.min)
+                    && rect.contains(p)
                 {
-                    let p = p + rect.min;
                     painter.text(
                         egui::pos2(p.x, p.y),
                         egui::Align2::CENTER_CENTER,

@@ -219,12 +219,14 @@ pub fn cursor_ray<'a>(
         if !camera.is_active {
             continue;
         }
-        let local = match camera.logical_viewport_rect() {
-            Some(rect) if rect.contains(cursor) => cursor - rect.min,
-            Some(_) => continue,
-            None => cursor,
-        };
-        if let Ok(ray) = camera.viewport_to_world(transform, local) {
+        // Bevy's viewport coordinates are the window's (the viewport's corner is added back).
+        if camera
+            .logical_viewport_rect()
+            .is_some_and(|r| !r.contains(cursor))
+        {
+            continue;
+        }
+        if let Ok(ray) = camera.viewport_to_world(transform, cursor) {
             return Some(ray);
         }
     }

@@ -64,8 +64,9 @@ pub fn sweep(
     })
 }
 
-/// The push that takes `piece` out of the room's boundary and `others`, and whether it is free.
-fn resolve(
+/// The push that takes `piece` out of the room's boundary and `others` (without a room, out of
+/// `others` alone), and whether it is then free.
+pub fn resolve(
     room: Option<&RoomCollider>,
     piece: &Collider,
     others: &[Collider],

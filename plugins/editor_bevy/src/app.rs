@@ -1,7 +1,7 @@
 //! The editor as an application: a window, every VISPI plugin, the panels, and the scripted
 //! screenshot mode (`--screenshot OUT.png --frames N`) for checks and documentation.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use bevy::app::AppExit;
 use bevy::camera::CameraOutputMode;
@@ -100,15 +100,7 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
         ..default()
     }))
     .add_plugins(EguiPlugin::default())
-    .add_plugins((
-        pano_bevy::BundlePlugin,
-        inference_bevy::InferencePlugin,
-        lighting_bevy::LightingPlugin,
-        room_bevy::RoomPlugin,
-        sg_material::SgMaterialPlugin,
-        furniture_bevy::FurniturePlugin,
-        scene_bevy::ScenePlugin,
-    ))
+    .add_plugins(render::VispiPlugins)
     .add_plugins((
         bevy::gizmos::transform_gizmo::TransformGizmoPlugin,
         bevy::picking::mesh_picking::MeshPickingPlugin,
@@ -229,9 +221,4 @@ fn scripted_screenshot(
                 exit.write(AppExit::Success);
             },
         );
-}
-
-/// Whether `path` names something `vispi edit` can open.
-pub fn check_path(path: &Path) -> Result<(), EditError> {
-    open_request(path).map(|_| ()).map_err(EditError::Open)
 }

@@ -10,7 +10,7 @@ use editor::pose::Pose;
 use furniture_bevy::FurnitureBounds;
 use room::collide::{Collider, Obb};
 use room_bevy::RoomCollision;
-use scene::{Piece, Scene};
+use scene::Piece;
 use scene_bevy::{CurrentScene, OpenScene, SceneFailed, ScenePiece, SceneReady, spawn_piece};
 
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, EditorSystems, Selection};
@@ -217,7 +217,7 @@ fn apply_commands(
                     0.0
                 };
                 let mut piece = Piece {
-                    asset: relative_asset(doc.scene(), asset),
+                    asset: doc.scene().relative(asset),
                     name: None,
                     translation_m: [0.0; 3],
                     rotation_deg: [0.0; 3],
@@ -356,26 +356,6 @@ fn piece_label(document: &EditorDocument, index: usize) -> String {
         .as_ref()
         .and_then(|d| d.file().furniture.get(index))
         .map_or_else(|| "piece".into(), scene_bevy::piece_name)
-}
-
-/// `asset` as the scene file stores it: relative to the scene's folder when both are on the
-/// same path tree.
-fn relative_asset(scene: &Scene, asset: &Path) -> PathBuf {
-    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
-    let (asset, folder) = (abs(asset), abs(&scene.folder()));
-    let (a, f): (Vec<_>, Vec<_>) = (asset.components().collect(), folder.components().collect());
-    let common = a.iter().zip(&f).take_while(|(x, y)| x == y).count();
-    if common <= 1 {
-        return asset;
-    }
-    let mut out = PathBuf::new();
-    for _ in common..f.len() {
-        out.push("..");
-    }
-    for c in &a[common..] {
-        out.push(c);
-    }
-    out
 }
 
 /// Where the camera's view axis meets the floor, at most 3 m away (1.5 m ahead when it looks up).

@@ -184,20 +184,13 @@ fn constrain(
     let Some(collider) = piece_collider(&posed, bounds) else {
         return drag.valid;
     };
-    let fix = match room.resolve(&collider, others) {
-        Some(Ok(r)) if r.resolved => r.translation,
-        Some(Ok(_)) | Some(Err(_)) => return drag.valid,
-        None => placement_without_room(&collider, others),
+    // With a room, only a pose that ends free of it is taken.
+    let fix = match placement::resolve(room.0.as_ref(), &collider, others) {
+        Ok((fix, resolved)) if resolved || room.0.is_none() => fix,
+        _ => return drag.valid,
     };
     Transform {
         translation: posed.translation + fix,
         ..posed
     }
-}
-
-fn placement_without_room(
-    collider: &room::collide::Collider,
-    others: &[room::collide::Collider],
-) -> Vec3 {
-    placement::sweep(None, collider, Vec3::ZERO, others).map_or(Vec3::ZERO, |s| s.translation)
 }

@@ -163,7 +163,7 @@ pub enum EditorCommand {
     },
 }
 
-/// A line in the status bar (the newest last), with how long the session had run.
+/// What the editor told the user, the newest last (the status bar shows it).
 #[derive(Resource, Debug, Default)]
 pub struct EditorLog {
     pub lines: Vec<String>,

@@ -81,6 +81,25 @@ impl RenderError {
     }
 }
 
+/// Every VISPI plugin: bundles, inference, light fitting, the room, the SG material,
+/// furniture and scenes. Needs Bevy's rendering plugins (`DefaultPlugins`) first.
+#[derive(Debug, Default)]
+pub struct VispiPlugins;
+
+impl Plugin for VispiPlugins {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((
+            pano_bevy::BundlePlugin,
+            inference_bevy::InferencePlugin,
+            lighting_bevy::LightingPlugin,
+            room_bevy::RoomPlugin,
+            sg_material::SgMaterialPlugin,
+            furniture_bevy::FurniturePlugin,
+            scene_bevy::ScenePlugin,
+        ));
+    }
+}
+
 /// Bevy without a window, with every VISPI plugin, pipelines compiled before the frame that
 /// needs them (no frame misses a mesh), ready to update.
 pub fn headless_app() -> App {
@@ -100,15 +119,7 @@ pub fn headless_app() -> App {
                 ..default()
             }),
     )
-    .add_plugins((
-        pano_bevy::BundlePlugin,
-        inference_bevy::InferencePlugin,
-        lighting_bevy::LightingPlugin,
-        room_bevy::RoomPlugin,
-        sg_material::SgMaterialPlugin,
-        furniture_bevy::FurniturePlugin,
-        scene_bevy::ScenePlugin,
-    ));
+    .add_plugins(VispiPlugins);
     // What `App::run` does first: wait for the render device, then finish the plugins.
     while app.plugins_state() == PluginsState::Adding {
         bevy::tasks::tick_global_task_pools_on_main_thread();

@@ -245,6 +245,12 @@ impl Scene {
         self.folder().join(relative)
     }
 
+    /// `path` (absolute, or relative to the working directory) as the file stores it: relative
+    /// to the scene's folder, as [`Scene::save_as`] writes paths.
+    pub fn relative(&self, path: &Path) -> PathBuf {
+        relative_to(&absolute(path), &absolute(&self.folder()))
+    }
+
     /// Saves to [`Scene::path`] atomically, keeping the previous file as `.bak`.
     pub fn save(&self) -> Result<(), SceneError> {
         write_atomic(&self.path, &self.file.to_ron())

@@ -204,3 +204,20 @@ fn paths_are_made_relative_lexically() {
     assert_eq!(r("/a/./x/../b", "/a"), PathBuf::from("b"));
     assert_eq!(r("/a/b", "/a/b"), PathBuf::from(""));
 }
+
+#[test]
+fn a_path_is_stored_relative_to_the_scene_folder() {
+    let scene = Scene::at(Path::new("/rooms/flat/scene.ron"), SceneFile::new("bundle"));
+    assert_eq!(
+        scene.relative(Path::new("/rooms/assets/chair.glb")),
+        PathBuf::from("../assets/chair.glb")
+    );
+    assert_eq!(
+        scene.relative(Path::new("/rooms/flat/./lamp.glb")),
+        PathBuf::from("lamp.glb")
+    );
+    assert_eq!(
+        scene.resolve(&scene.relative(Path::new("/x/y.glb"))),
+        PathBuf::from("/rooms/flat/../../x/y.glb")
+    );
+}

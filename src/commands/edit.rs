@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 
-use editor_bevy::EditOptions;
 use editor_bevy::views::ViewMode;
+use editor_bevy::{EditOptions, Selected};
 
 /// `vispi edit [SCENE.ron | PANORAMA | BUNDLE] [--screenshot OUT.png --frames N]`.
 #[derive(Debug, clap::Args)]
@@ -25,6 +25,9 @@ pub struct Args {
     /// Select this piece (its position in the scene's furniture list, from 0) once open
     #[arg(long)]
     pub select: Option<usize>,
+    /// Select this light (its position in the scene's lights, from 0) once open
+    #[arg(long, conflicts_with = "select")]
+    pub select_light: Option<usize>,
     /// Place this asset (GLB or glTF) once open, as a click in the asset browser does; repeatable
     #[arg(long)]
     pub place: Vec<PathBuf>,
@@ -44,7 +47,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         size: (args.size.0, args.size.1).into(),
         view: args.view.mode(),
         split: args.split,
-        select: args.select,
+        select: args
+            .select
+            .map(Selected::Piece)
+            .or(args.select_light.map(Selected::Light)),
         place: args.place.clone(),
     };
     editor_bevy::run(&options)?;

@@ -30,8 +30,8 @@ pub struct EditOptions {
     /// The view the window opens in, and whether it is split with the top plan.
     pub view: crate::views::ViewMode,
     pub split: bool,
-    /// Select this piece (its index in the scene file) once the scene is open.
-    pub select: Option<usize>,
+    /// Select this piece or light once the scene is open.
+    pub select: Option<crate::Selected>,
     /// Place these assets, as a click in the asset browser does, once the scene is open.
     pub place: Vec<PathBuf>,
 }
@@ -117,7 +117,7 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
         .insert_resource(crate::views::SplitView(options.split));
     let mut script: Vec<_> = options
         .select
-        .map(|i| EditorCommand::Select(Some(i)))
+        .map(|s| EditorCommand::Select(Some(s)))
         .into_iter()
         .collect();
     script.extend(options.place.iter().map(|asset| EditorCommand::Place {

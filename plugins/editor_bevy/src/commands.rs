@@ -11,9 +11,13 @@ use furniture_bevy::FurnitureBounds;
 use room::collide::{Collider, Obb};
 use room_bevy::RoomCollision;
 use scene::Piece;
-use scene_bevy::{CurrentScene, OpenScene, SceneFailed, ScenePiece, SceneReady, spawn_piece};
+use scene_bevy::{
+    CurrentScene, OpenScene, SceneFailed, SceneLight, ScenePiece, SceneReady, spawn_piece,
+};
 
-use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, EditorSystems, Selection};
+use crate::{
+    EditorCommand, EditorDocument, EditorLog, EditorSettings, EditorSystems, Selected, Selection,
+};
 
 pub(crate) fn plugin(app: &mut App) {
     app.add_systems(
@@ -71,9 +75,11 @@ fn adopt_opened_scene(
 ) {
     for open in opens.read() {
         *pending_new = open.unsaved.as_ref().map(|_| open.path.clone());
+        document.opening = true;
     }
     for f in failed.read() {
         log.say(format!("cannot open {}: {}", f.path.display(), f.error));
+        document.opening = false;
     }
     let Some(r) = ready.read().last() else {
         return;
@@ -99,12 +105,14 @@ fn adopt_opened_scene(
         }
     ));
     document.doc = Some(doc);
+    document.lights_base = Some(r.lights.clone());
+    document.opening = false;
     document.touch();
     selection.0 = None;
 }
 
 #[allow(clippy::too_many_arguments)]
-fn apply_commands(
+pub(crate) fn apply_commands(
     mut commands: MessageReader<EditorCommand>,
     mut document: ResMut<EditorDocument>,
     mut selection: ResMut<Selection>,
@@ -162,8 +170,22 @@ fn apply_commands(
                 // The paths in the file may have been rewritten for a new folder.
                 document.touch();
             }
+            EditorCommand::Delete if selection.light().is_some() => {
+                let Some(index) = selection.light() else {
+                    continue;
+                };
+                if document.edit_lights(&format!("Delete light {}", index + 1), |l| {
+                    if index < l.lights.len() {
+                        l.lights.remove(index);
+                    }
+                }) {
+                    selection.0 = None;
+                }
+            }
             EditorCommand::Delete => {
-                let Some(index) = selection.0 else { continue };
+                let Some(index) = selection.piece() else {
+                    continue;
+                };
                 let name = piece_label(&document, index);
                 if document.edit(&format!("Delete {name}"), |f| {
                     if index < f.furniture.len() {
@@ -174,7 +196,9 @@ fn apply_commands(
                 }
             }
             EditorCommand::Duplicate => {
-                let Some(index) = selection.0 else { continue };
+                let Some(index) = selection.piece() else {
+                    continue;
+                };
                 let Some(mut copy) = document
                     .doc
                     .as_ref()
@@ -199,7 +223,7 @@ fn apply_commands(
                     f.furniture.push(copy);
                     new_index = f.furniture.len() - 1;
                 });
-                selection.0 = Some(new_index);
+                selection.0 = Some(Selected::Piece(new_index));
                 document.settle = Some(new_index);
             }
             EditorCommand::Place { asset, at_m } => {
@@ -236,7 +260,7 @@ fn apply_commands(
                     f.furniture.push(piece);
                     new_index = f.furniture.len() - 1;
                 });
-                selection.0 = Some(new_index);
+                selection.0 = Some(Selected::Piece(new_index));
                 document.settle = Some(new_index);
             }
             EditorCommand::SetPose { index, pose, label } => {
@@ -250,7 +274,9 @@ fn apply_commands(
                 document.touch();
             }
             EditorCommand::SnapToWall => {
-                let Some(index) = selection.0 else { continue };
+                let Some(index) = selection.piece() else {
+                    continue;
+                };
                 let Some((entity, transform, bounds, _)) =
                     pieces.iter().find(|p| p.3.index == index)
                 else {
@@ -299,6 +325,10 @@ fn apply_commands(
                     }
                 });
             }
+            // The lights' commands are the lights module's.
+            EditorCommand::SetLight { .. }
+            | EditorCommand::AddLight
+            | EditorCommand::RefitLights { .. } => {}
             EditorCommand::Rename { index, name } => {
                 let (index, name) = (*index, name.trim().to_owned());
                 document.edit("Rename", |f| {
@@ -500,9 +530,16 @@ fn focus_selection(
     mut commands: Commands,
     selection: Res<Selection>,
     pieces: Query<(Entity, &ScenePiece, Has<TransformGizmoFocus>)>,
+    lights: Query<(Entity, &SceneLight, Has<TransformGizmoFocus>)>,
 ) {
-    for (entity, piece, focused) in &pieces {
-        let wanted = selection.0 == Some(piece.index);
+    let pieces = pieces
+        .iter()
+        .map(|(e, p, f)| (e, Selected::Piece(p.index), f));
+    let lights = lights
+        .iter()
+        .map(|(e, l, f)| (e, Selected::Light(l.index), f));
+    for (entity, what, focused) in pieces.chain(lights) {
+        let wanted = selection.0 == Some(what);
         if wanted && !focused {
             commands.entity(entity).insert(TransformGizmoFocus);
         } else if !wanted && focused {

@@ -39,10 +39,12 @@ use std::path::PathBuf;
 use bevy::prelude::*;
 use editor::Document;
 use editor::pose::Pose;
+use lighting::output::{LightRecord, LightsFile};
 
 pub mod app;
 mod commands;
 pub mod drag;
+mod lights;
 mod shortcuts;
 pub mod ui;
 pub mod views;
@@ -76,6 +78,11 @@ pub struct EditorDocument {
     synced: u64,
     /// A piece just placed or duplicated, to be set down once its size is known.
     settle: Option<usize>,
+    /// The lights the scene opened with (its bundle's or a fit's when the file has none): what
+    /// the first light edit starts from, and what undoing it returns to.
+    lights_base: Option<LightsFile>,
+    /// Another scene is opening: the world is not the document's until it is adopted.
+    opening: bool,
 }
 
 impl EditorDocument {
@@ -92,11 +99,50 @@ impl EditorDocument {
     fn touch(&mut self) {
         self.revision += 1;
     }
+
+    /// The scene's lights: the file's own, else those it opened with.
+    pub fn lights(&self) -> Option<&LightsFile> {
+        let doc = self.doc.as_ref()?;
+        doc.file().lights.as_ref().or(self.lights_base.as_ref())
+    }
+
+    /// Changes the lights as one edit; the file takes its own copy of them at the first change.
+    pub fn edit_lights(&mut self, label: &str, change: impl FnOnce(&mut LightsFile)) -> bool {
+        let Some(base) = self.lights().cloned() else {
+            return false;
+        };
+        self.edit(label, |f| change(f.lights.get_or_insert(base)))
+    }
 }
 
-/// The selected piece, by its index in the scene file.
+/// What can be selected, by its index in the scene file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selected {
+    Piece(usize),
+    Light(usize),
+}
+
+/// What is selected.
 #[derive(Resource, Debug, Default, Clone, Copy, PartialEq, Eq)]
-pub struct Selection(pub Option<usize>);
+pub struct Selection(pub Option<Selected>);
+
+impl Selection {
+    /// The selected piece's index.
+    pub fn piece(&self) -> Option<usize> {
+        match self.0 {
+            Some(Selected::Piece(i)) => Some(i),
+            _ => None,
+        }
+    }
+
+    /// The selected light's index.
+    pub fn light(&self) -> Option<usize> {
+        match self.0 {
+            Some(Selected::Light(i)) => Some(i),
+            _ => None,
+        }
+    }
+}
 
 /// How the editor snaps and constrains.
 #[derive(Resource, Debug, Clone, PartialEq)]
@@ -137,8 +183,8 @@ pub enum EditorCommand {
     SaveAs(PathBuf),
     /// Open another scene file, panorama or bundle.
     Open(PathBuf),
-    Select(Option<usize>),
-    /// Delete the selected piece.
+    Select(Option<Selected>),
+    /// Delete the selected piece or light.
     Delete,
     /// Duplicate the selected piece, beside it.
     Duplicate,
@@ -160,6 +206,20 @@ pub enum EditorCommand {
     Rename {
         index: usize,
         name: String,
+    },
+    /// Set light `index` to `light` as one edit named `label`; with `merge`, a run of such
+    /// commands with the same label (a colour picked by dragging) is one edit.
+    SetLight {
+        index: usize,
+        light: LightRecord,
+        label: String,
+        merge: bool,
+    },
+    /// Add a light under the ceiling above the camera.
+    AddLight,
+    /// Fit the lights to the photograph again, with at most this many lights; one edit.
+    RefitLights {
+        max_lights: usize,
     },
 }
 
@@ -203,6 +263,7 @@ impl Plugin for EditorPlugin {
                 commands::plugin,
                 shortcuts::plugin,
                 drag::plugin,
+                lights::plugin,
                 views::plugin,
             ));
     }

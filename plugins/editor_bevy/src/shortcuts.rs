@@ -8,10 +8,11 @@ use bevy::picking::mesh_picking::ray_cast::{MeshRayCast, MeshRayCastSettings};
 use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
 use bevy_egui::input::EguiWantsInput;
-use scene_bevy::ScenePiece;
+use scene_bevy::{SceneLight, ScenePiece};
 
+use crate::lights::pick_light;
 use crate::views::{EditorCamera, ViewMode, cursor_ray};
-use crate::{EditorCommand, EditorSystems};
+use crate::{EditorCommand, EditorSystems, Selected};
 
 pub(crate) fn plugin(app: &mut App) {
     app.configure_sets(PostUpdate, TransformGizmoSystems.run_if(gizmo_may_run))
@@ -109,6 +110,7 @@ fn click_to_select(
     mut ray_cast: MeshRayCast,
     parents: Query<&ChildOf>,
     pieces: Query<&ScenePiece>,
+    lights: Query<(&SceneLight, &Transform)>,
     mut commands: MessageWriter<EditorCommand>,
 ) {
     if !mouse.just_pressed(MouseButton::Left) || gizmo.active || gizmo.hovered_axis.is_some() {
@@ -117,13 +119,18 @@ fn click_to_select(
     let Some(ray) = cursor_ray(&window, cameras.iter()) else {
         return;
     };
+    let light = pick_light(ray, lights.iter());
     let hits = ray_cast.cast_ray(ray, &MeshRayCastSettings::default());
-    let Some((hit, _)) = hits.first() else {
-        commands.write(EditorCommand::Select(None));
-        return;
+    let mesh = hits.first().map(|(entity, hit)| (hit.distance, *entity));
+    let selected = match (light, mesh) {
+        (Some((at, index)), mesh) if mesh.is_none_or(|(d, _)| at <= d) => {
+            Some(Selected::Light(index))
+        }
+        (_, Some((_, hit))) => std::iter::once(hit)
+            .chain(parents.iter_ancestors(hit))
+            .find_map(|e| pieces.get(e).ok())
+            .map(|p| Selected::Piece(p.index)),
+        _ => None,
     };
-    let piece = std::iter::once(*hit)
-        .chain(parents.iter_ancestors(*hit))
-        .find_map(|e| pieces.get(e).ok());
-    commands.write(EditorCommand::Select(piece.map(|p| p.index)));
+    commands.write(EditorCommand::Select(selected));
 }

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 use bevy::gizmos::transform_gizmo::{TransformGizmoPlugin, TransformGizmoState};
 use bevy::render::storage::ShaderBuffer;
 use furniture_bevy::FurnitureBounds;
+use lighting::output::LightRecord;
 use room_bevy::RoomCollision;
 use scene_bevy::{OpenScene, ScenePiece};
 use sg_material::{SgLightBuffer, SgMaterial};
@@ -265,7 +266,7 @@ fn drag_collides_undo_restores_and_a_saved_scene_reopens_the_same() {
         (chair.translation.y - room.floor_y()).abs() < 2e-3,
         "on the floor: {chair:?}"
     );
-    command(&mut app, EditorCommand::Select(Some(7)));
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(7))));
     command(&mut app, EditorCommand::Delete);
     assert_eq!(pieces(&mut app).len(), 9);
     assert_eq!(
@@ -303,7 +304,7 @@ fn duplicate_lands_beside_and_snap_to_wall_turns_the_back_to_it() {
         .clone()
         .unwrap_or_else(|| panic!());
     // The bookshelf (piece 5) duplicated: a tenth piece clear of the first.
-    command(&mut app, EditorCommand::Select(Some(5)));
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(5))));
     command(&mut app, EditorCommand::Duplicate);
     run_until(&mut app, "the copy", |app| {
         pieces(app).len() == 10 && pieces(app).iter().all(|p| p.2.is_some())
@@ -320,7 +321,10 @@ fn duplicate_lands_beside_and_snap_to_wall_turns_the_back_to_it() {
         collider(9).penetration(&collider(5)).is_none(),
         "the copy overlaps the original"
     );
-    assert_eq!(app.world().resource::<Selection>().0, Some(9));
+    assert_eq!(
+        app.world().resource::<Selection>().0,
+        Some(Selected::Piece(9))
+    );
     // The armchair (piece 4) turned 40° and snapped: its back against the nearest wall.
     let armchair = piece_entity(&mut app, 4);
     let mut pose = editor::pose::Pose::of(&doc(&app).file().furniture[4]);
@@ -333,7 +337,7 @@ fn duplicate_lands_beside_and_snap_to_wall_turns_the_back_to_it() {
             label: "Turn".into(),
         },
     );
-    command(&mut app, EditorCommand::Select(Some(4)));
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(4))));
     command(&mut app, EditorCommand::SnapToWall);
     let t = *app
         .world()
@@ -393,4 +397,170 @@ fn a_new_scene_from_a_bundle_is_unsaved_until_saved_and_bad_paths_are_refused() 
     assert!(dir.join("new.ron").exists());
     assert!(!doc(&app).is_dirty());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The lights in the world, by index: their records.
+fn world_lights(app: &mut App) -> Vec<LightRecord> {
+    let mut q = app
+        .world_mut()
+        .query::<(&scene_bevy::SceneLight, &lighting_bevy::SgLight, &Transform)>();
+    let mut v: Vec<_> = q
+        .iter(app.world())
+        .map(|(i, l, t)| (i.index, l.to_record(t)))
+        .collect();
+    v.sort_by_key(|p| p.0);
+    v.into_iter().map(|p| p.1).collect()
+}
+
+fn light_entity(app: &mut App, index: usize) -> Entity {
+    let mut q = app.world_mut().query::<(Entity, &scene_bevy::SceneLight)>();
+    q.iter(app.world())
+        .find(|(_, l)| l.index == index)
+        .map(|(e, _)| e)
+        .unwrap_or_else(|| panic!("no light {index}"))
+}
+
+fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+/// The same lights, to the world's f32 precision.
+fn same_lights(a: &[LightRecord], b: &[LightRecord]) -> bool {
+    let tol = |x: f64| 1e-6 * x.abs().max(1.0);
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(a, b)| {
+            let near3 =
+                |x: [f64; 3], y: [f64; 3]| x.iter().zip(y).all(|(p, q)| (p - q).abs() <= tol(*p));
+            a.enabled == b.enabled
+                && near3(a.colour, b.colour)
+                && near3(a.position_m, b.position_m)
+                && near3(a.axis, b.axis)
+                && (a.sharpness - b.sharpness).abs() <= tol(a.sharpness)
+                && (a.decay - b.decay).abs() <= tol(a.decay)
+        })
+}
+
+#[test]
+fn lights_move_switch_off_undo_save_reopen_add_delete_and_refit() {
+    let path = scratch_scene("lights");
+    let mut app = app();
+    open(&mut app, &path);
+    // The demo bundle has no lights.ron: the opening fit's lights are shown, not in the file.
+    let base = world_lights(&mut app);
+    assert!(!base.is_empty());
+    assert!(doc(&app).file().lights.is_none());
+    let shown = app.world().resource::<EditorDocument>().lights().cloned();
+    assert!(shown.is_some_and(|l| same_lights(&l.lights, &base)));
+
+    // A gizmo drag moves light 1: one edit, the file takes its own copy of the lights.
+    command(&mut app, EditorCommand::Select(Some(Selected::Light(0))));
+    let entity = light_entity(&mut app, 0);
+    let from = Vec3::from_array(base[0].position_m.map(|x| x as f32));
+    drag(&mut app, entity, from + Vec3::new(0.5, -0.2, 0.0));
+    let moved = doc(&app)
+        .file()
+        .lights
+        .clone()
+        .unwrap_or_else(|| panic!("no lights"));
+    let want = [
+        base[0].position_m[0] + 0.5,
+        base[0].position_m[1] - 0.2,
+        base[0].position_m[2],
+    ];
+    assert!(close(moved.lights[0].position_m, want, 1e-5), "{moved:?}");
+    assert_eq!(doc(&app).undo_labels().next(), Some("Move light 1"));
+
+    // Switched off: kept, drawn grey, lights nothing.
+    let off = LightRecord {
+        enabled: false,
+        ..moved.lights[0].clone()
+    };
+    command(
+        &mut app,
+        EditorCommand::SetLight {
+            index: 0,
+            light: off,
+            label: "Switch off light 1".into(),
+            merge: false,
+        },
+    );
+    assert!(!world_lights(&mut app)[0].enabled);
+
+    // A colour dragged in the picker: many commands, one edit.
+    for step in 1..=5 {
+        let mut c = world_lights(&mut app)[0].clone();
+        c.colour = [0.2 * f64::from(step), 0.5, 0.5];
+        command(
+            &mut app,
+            EditorCommand::SetLight {
+                index: 0,
+                light: c,
+                label: "Colour of light 1".into(),
+                merge: true,
+            },
+        );
+    }
+    let labels: Vec<_> = doc(&app).undo_labels().take(3).map(str::to_owned).collect();
+    assert_eq!(
+        labels,
+        ["Colour of light 1", "Switch off light 1", "Move light 1"]
+    );
+    assert!(close(
+        world_lights(&mut app)[0].colour,
+        [1.0, 0.5, 0.5],
+        1e-6
+    ));
+
+    // Undone to the start: the file has no lights again and the world shows the fit's.
+    for _ in 0..3 {
+        command(&mut app, EditorCommand::Undo);
+    }
+    assert!(doc(&app).file().lights.is_none());
+    assert!(same_lights(&world_lights(&mut app), &base));
+    for _ in 0..3 {
+        command(&mut app, EditorCommand::Redo);
+    }
+    let edited = world_lights(&mut app);
+    assert!(!edited[0].enabled);
+
+    // Saved and reopened: the same lights.
+    command(&mut app, EditorCommand::Save);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(text.contains("enabled: false"), "{text}");
+    let mut again = self::app();
+    open(&mut again, &path);
+    assert!(same_lights(&world_lights(&mut again), &edited));
+
+    // Added under the ceiling and selected; deleted again.
+    let n = edited.len();
+    command(&mut again, EditorCommand::AddLight);
+    let added = world_lights(&mut again);
+    assert_eq!(added.len(), n + 1);
+    let ceiling = again
+        .world()
+        .resource::<RoomCollision>()
+        .0
+        .as_ref()
+        .map(|r| f64::from(r.ceiling_y()))
+        .unwrap_or_else(|| panic!("no room"));
+    assert!((added[n].position_m[1] - (ceiling - 0.3)).abs() < 1e-5);
+    assert_eq!(
+        again.world().resource::<Selection>().0,
+        Some(Selected::Light(n))
+    );
+    command(&mut again, EditorCommand::Delete);
+    assert!(same_lights(&world_lights(&mut again), &edited));
+
+    // Fitted again with one light: one edit, the fit's lights replace the edited ones.
+    command(&mut again, EditorCommand::RefitLights { max_lights: 1 });
+    run_until(&mut again, "the re-fit", |app| {
+        doc(app).undo_labels().next() == Some("Re-fit lights")
+    });
+    again.update();
+    let refit = world_lights(&mut again);
+    assert_eq!(refit.len(), 1);
+    assert!(refit[0].enabled);
+    let in_file = doc(&again).file().lights.clone();
+    assert!(in_file.is_some_and(|l| same_lights(&l.lights, &refit)));
+    let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
 }

@@ -18,10 +18,10 @@ use inference_bevy::InferenceDone;
 use lighting_bevy::{LightsFitted, SgLight};
 use pano_bevy::SignalsReady;
 use room_bevy::{RoomBuilt, RoomLayout};
-use scene_bevy::{OpenScene, ScenePiece};
+use scene_bevy::{OpenScene, SceneLight, ScenePiece};
 
 use crate::views::{EditorCamera, PlanCamera, SplitView, ViewMode, wall_labels};
-use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, Selection};
+use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, Selected, Selection};
 
 /// Adds the panels (needs `EguiPlugin`).
 #[derive(Debug, Default)]
@@ -32,6 +32,7 @@ impl Plugin for EditorUiPlugin {
         app.init_resource::<Pipeline>()
             .init_resource::<Browser>()
             .init_resource::<Prompt>()
+            .init_resource::<LightPanel>()
             .add_systems(Update, follow_pipeline)
             .add_systems(EguiPrimaryContextPass, panels);
     }
@@ -102,6 +103,21 @@ impl Browser {
             self.files.extend(found);
         }
         self.scanned = true;
+    }
+}
+
+/// The lights panel's own state.
+#[derive(Resource, Debug)]
+struct LightPanel {
+    /// The most lights a re-fit may use.
+    max_lights: usize,
+}
+
+impl Default for LightPanel {
+    fn default() -> Self {
+        LightPanel {
+            max_lights: lighting::FitOptions::default().max_lights,
+        }
     }
 }
 
@@ -188,6 +204,7 @@ struct PanelState<'w> {
     split: ResMut<'w, SplitView>,
     browser: ResMut<'w, Browser>,
     prompt: ResMut<'w, Prompt>,
+    light_panel: ResMut<'w, LightPanel>,
     area: Option<ResMut<'w, ViewArea>>,
 }
 
@@ -209,7 +226,16 @@ struct PanelWorld<'w, 's> {
             Option<&'static FurnitureMissing>,
         ),
     >,
-    lights: Query<'w, 's, (&'static SgLight, &'static Transform), Without<ScenePiece>>,
+    lights: Query<
+        'w,
+        's,
+        (
+            &'static SceneLight,
+            &'static mut SgLight,
+            &'static mut Transform,
+        ),
+        Without<ScenePiece>,
+    >,
     layouts: Query<'w, 's, &'static RoomLayout>,
     cameras: Query<
         'w,
@@ -235,6 +261,7 @@ fn panels(
         mut split,
         mut browser,
         mut prompt,
+        mut light_panel,
         area: mut area_res,
     } = state;
     let PanelWorld {
@@ -243,7 +270,7 @@ fn panels(
         log,
         pipeline,
         mut pieces,
-        lights,
+        mut lights,
         layouts,
         cameras,
         window,
@@ -334,7 +361,7 @@ fn panels(
                     commands.write(EditorCommand::Redo);
                 }
                 ui.separator();
-                let some = selection.0.is_some();
+                let some = selection.piece().is_some();
                 if ui
                     .add_enabled(some, egui::Button::new("Duplicate  Ctrl+D"))
                     .clicked()
@@ -342,7 +369,7 @@ fn panels(
                     commands.write(EditorCommand::Duplicate);
                 }
                 if ui
-                    .add_enabled(some, egui::Button::new("Delete  Del"))
+                    .add_enabled(selection.0.is_some(), egui::Button::new("Delete  Del"))
                     .clicked()
                 {
                     commands.write(EditorCommand::Delete);
@@ -394,9 +421,9 @@ fn panels(
                             } else {
                                 name
                             };
-                            let selected = selection.0 == Some(index);
+                            let selected = selection.piece() == Some(index);
                             if ui.selectable_label(selected, text).clicked() {
-                                commands.write(EditorCommand::Select(Some(index)));
+                                commands.write(EditorCommand::Select(Some(Selected::Piece(index))));
                             }
                         }
                     }
@@ -445,8 +472,13 @@ fn panels(
                 .show(ui, |ui| {
                     ui.heading("Inspector");
                     match (doc, selection.0) {
-                        (Some(d), Some(index)) if index < d.file().furniture.len() => {
+                        (Some(d), Some(Selected::Piece(index)))
+                            if index < d.file().furniture.len() =>
+                        {
                             inspector(ui, d, index, &mut pieces, &mut commands);
+                        }
+                        (_, Some(Selected::Light(index))) => {
+                            ui.label(format!("Light {} (see Lights below).", index + 1));
                         }
                         _ => {
                             ui.label("Select a piece (click it, or pick it in the outliner).");
@@ -494,25 +526,14 @@ fn panels(
                     ui.checkbox(&mut split.0, "Split with the top plan");
                     ui.separator();
                     ui.heading("Lights");
-                    let mut n = 0;
-                    for (light, t) in &lights {
-                        n += 1;
-                        let c = light.colour;
-                        ui.label(format!(
-                    "{n}. ({:.2}, {:.2}, {:.2}) m  colour ({:.2}, {:.2}, {:.2})  sharpness {:.1}{}",
-                    t.translation.x,
-                    t.translation.y,
-                    t.translation.z,
-                    c.x,
-                    c.y,
-                    c.z,
-                    light.sharpness,
-                    if light.enabled { "" } else { "  (off)" }
-                ));
-                    }
-                    if n == 0 {
-                        ui.label("No lights yet.");
-                    }
+                    lights_panel(
+                        ui,
+                        &document,
+                        &selection,
+                        &mut lights,
+                        &mut light_panel,
+                        &mut commands,
+                    );
                     ui.separator();
                     ui.heading("Pipeline");
                     for (stage, when) in &pipeline.stages {
@@ -759,6 +780,137 @@ fn inspector(
             index,
             pose,
             label: format!("Edit {}", scene_bevy::piece_name(piece)),
+        });
+    }
+}
+
+/// The lights: a list to pick from, the picked light's fields (live while dragged, one edit when
+/// let go), add and re-fit.
+fn lights_panel(
+    ui: &mut egui::Ui,
+    document: &EditorDocument,
+    selection: &Selection,
+    lights: &mut Query<(&SceneLight, &mut SgLight, &mut Transform), Without<ScenePiece>>,
+    panel: &mut LightPanel,
+    commands: &mut MessageWriter<EditorCommand>,
+) {
+    let Some(file) = document.lights() else {
+        ui.label("No lights yet.");
+        return;
+    };
+    for (index, record) in file.lights.iter().enumerate() {
+        let [x, y, z] = record.position_m;
+        let text = format!(
+            "Light {}  ({x:.2}, {y:.2}, {z:.2}) m{}",
+            index + 1,
+            if record.enabled { "" } else { "  (off)" }
+        );
+        let selected = selection.light() == Some(index);
+        if ui.selectable_label(selected, text).clicked() {
+            commands.write(EditorCommand::Select(Some(Selected::Light(index))));
+        }
+    }
+    ui.label(match &file.ambient {
+        lighting::Ambient::Constant(c) => {
+            format!("Ambient ({:.3}, {:.3}, {:.3})", c[0], c[1], c[2])
+        }
+        lighting::Ambient::Sh2(_) => "Ambient: 2nd-order spherical harmonics".into(),
+    });
+    ui.horizontal(|ui| {
+        if ui.button("Add light").clicked() {
+            commands.write(EditorCommand::AddLight);
+        }
+        if ui.button("Re-fit").clicked() {
+            commands.write(EditorCommand::RefitLights {
+                max_lights: panel.max_lights,
+            });
+        }
+        ui.add(
+            egui::DragValue::new(&mut panel.max_lights)
+                .range(1..=8)
+                .prefix("at most "),
+        );
+    });
+    let Some(index) = selection.light() else {
+        return;
+    };
+    let Some(in_file) = file.lights.get(index) else {
+        return;
+    };
+    let Some((_, mut light, mut transform)) = lights.iter_mut().find(|l| l.0.index == index) else {
+        return;
+    };
+    let shown = light.to_record(&transform);
+    let mut edited = shown.clone();
+    let name = format!("light {}", index + 1);
+    let mut commit: Option<(String, bool)> = None;
+    if ui.checkbox(&mut edited.enabled, "On").changed() {
+        let verb = if edited.enabled {
+            "Switch on"
+        } else {
+            "Switch off"
+        };
+        commit = Some((format!("{verb} {name}"), false));
+    }
+    // Colour as a hue picked in the picker and an intensity: the brightest channel.
+    let peak = edited.colour.iter().copied().fold(0.0, f64::max);
+    let mut hue = if peak > 0.0 {
+        edited.colour.map(|c| (c / peak) as f32)
+    } else {
+        [1.0; 3]
+    };
+    let mut intensity = peak;
+    let mut field_done = false;
+    egui::Grid::new("light").num_columns(4).show(ui, |ui| {
+        ui.label("Colour");
+        if egui::color_picker::color_edit_button_rgb(ui, &mut hue).changed() {
+            commit = Some((format!("Colour of {name}"), true));
+        }
+        ui.end_row();
+        let mut field = |ui: &mut egui::Ui, v: &mut f64, speed: f64, range, unit: &str| {
+            let r = ui.add(
+                egui::DragValue::new(v)
+                    .speed(speed)
+                    .range(range)
+                    .suffix(unit)
+                    .max_decimals(4),
+            );
+            field_done |= r.drag_stopped() || r.lost_focus();
+        };
+        ui.label("Intensity");
+        field(ui, &mut intensity, 0.01, 0.0..=1e4, "");
+        ui.end_row();
+        ui.label("Position");
+        for x in edited.position_m.iter_mut() {
+            field(ui, x, 0.01, -1e3..=1e3, " m");
+        }
+        ui.end_row();
+        ui.label("Sharpness");
+        field(ui, &mut edited.sharpness, 0.05, 0.0..=1e4, "");
+        ui.end_row();
+        ui.label("Decay");
+        field(ui, &mut edited.decay, 0.01, 0.0..=4.0, "");
+        ui.end_row();
+    });
+    edited.colour = hue.map(|c| f64::from(c) * intensity);
+    if edited != shown {
+        // Live: the world only, until the field is let go.
+        let (l, t) = SgLight::from_record(&edited);
+        *light = l;
+        *transform = t;
+    }
+    if field_done && commit.is_none() {
+        commit = Some((format!("Edit {name}"), false));
+    }
+    // The world holds lights in f32: the file's light differs when it differs there.
+    if let Some((label, merge)) = commit
+        && SgLight::from_record(&edited) != SgLight::from_record(in_file)
+    {
+        commands.write(EditorCommand::SetLight {
+            index,
+            light: edited,
+            label,
+            merge,
         });
     }
 }

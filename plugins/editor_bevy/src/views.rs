@@ -19,12 +19,12 @@ use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
 use furniture_bevy::FurnitureBounds;
 use room_bevy::{RoomCollision, RoomLayout};
-use scene_bevy::ScenePiece;
+use scene_bevy::{SceneLight, ScenePiece};
 use sg_material::{SgLightBuffer, photo_skybox};
 
 use crate::commands::piece_collider;
 use crate::shortcuts::{keyboard_free, pointer_free};
-use crate::{EditorSystems, Selection};
+use crate::{EditorSystems, Selected, Selection};
 
 /// Eye height above the floor in the walk, m (the usual camera height of layout datasets).
 pub const EYE_HEIGHT_M: f32 = 1.6;
@@ -386,20 +386,35 @@ fn focus_key(
     keys: Res<ButtonInput<KeyCode>>,
     selection: Res<Selection>,
     pieces: Query<(&ScenePiece, &GlobalTransform, &FurnitureBounds)>,
+    lights: Query<(&SceneLight, &Transform)>,
     mut view: ResMut<ViewMode>,
     mut rig: ResMut<Rig>,
 ) {
     if !keys.just_pressed(KeyCode::KeyF) {
         return;
     }
-    let Some(index) = selection.0 else { return };
-    let Some((_, transform, bounds)) = pieces.iter().find(|p| p.0.index == index) else {
+    let framed = match selection.0 {
+        Some(Selected::Piece(index)) => {
+            pieces
+                .iter()
+                .find(|p| p.0.index == index)
+                .map(|(_, transform, bounds)| {
+                    let centre = transform.transform_point((bounds.min + bounds.max) / 2.0);
+                    let size = ((bounds.max - bounds.min) * transform.scale()).length();
+                    (centre, (size * 2.0).max(0.8))
+                })
+        }
+        Some(Selected::Light(index)) => lights
+            .iter()
+            .find(|l| l.0.index == index)
+            .map(|(_, t)| (t.translation, 1.5)),
+        None => None,
+    };
+    let Some((centre, distance)) = framed else {
         return;
     };
-    let centre = transform.transform_point((bounds.min + bounds.max) / 2.0);
-    let size = ((bounds.max - bounds.min) * transform.scale()).length();
     rig.orbit_target = centre;
-    rig.orbit_distance_m = (size * 2.0).max(0.8);
+    rig.orbit_distance_m = distance;
     if *view != ViewMode::Orbit {
         *view = ViewMode::Orbit;
     }

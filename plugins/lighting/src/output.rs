@@ -763,39 +763,60 @@ pub struct LightRecord {
     pub axis: [f64; 3],
     pub sharpness: f64,
     pub decay: f64,
+    /// A light switched off by the user is kept, but lights nothing; written only when off.
+    #[serde(default = "switched_on", skip_serializing_if = "is_on")]
+    pub enabled: bool,
+}
+
+fn switched_on() -> bool {
+    true
+}
+
+fn is_on(enabled: &bool) -> bool {
+    *enabled
+}
+
+impl LightRecord {
+    /// The model of this light (whether or not it is on).
+    pub fn model(&self) -> SgLight {
+        SgLight {
+            colour: DVec3::from_array(self.colour),
+            position_m: DVec3::from_array(self.position_m),
+            axis: DVec3::from_array(self.axis),
+            sharpness: self.sharpness,
+            decay: self.decay,
+        }
+    }
+
+    pub fn of(light: &SgLight) -> LightRecord {
+        LightRecord {
+            colour: light.colour.to_array(),
+            position_m: light.position_m.to_array(),
+            axis: light.axis.to_array(),
+            sharpness: light.sharpness,
+            decay: light.decay,
+            enabled: true,
+        }
+    }
 }
 
 impl LightsFile {
     pub fn of(lighting: &Lighting) -> LightsFile {
         LightsFile {
             light_radius_m: crate::model::LIGHT_RADIUS_M,
-            lights: lighting
-                .lights
-                .iter()
-                .map(|l| LightRecord {
-                    colour: l.colour.to_array(),
-                    position_m: l.position_m.to_array(),
-                    axis: l.axis.to_array(),
-                    sharpness: l.sharpness,
-                    decay: l.decay,
-                })
-                .collect(),
+            lights: lighting.lights.iter().map(LightRecord::of).collect(),
             ambient: lighting.ambient.clone(),
         }
     }
 
+    /// The lighting these records make: the lights that are on, and the ambient term.
     pub fn lighting(&self) -> Lighting {
         Lighting {
             lights: self
                 .lights
                 .iter()
-                .map(|l| SgLight {
-                    colour: DVec3::from_array(l.colour),
-                    position_m: DVec3::from_array(l.position_m),
-                    axis: DVec3::from_array(l.axis),
-                    sharpness: l.sharpness,
-                    decay: l.decay,
-                })
+                .filter(|l| l.enabled)
+                .map(LightRecord::model)
                 .collect(),
             ambient: self.ambient.clone(),
         }
@@ -1054,6 +1075,27 @@ mod tests {
         let file = LightsFile::of(&lighting);
         let back = LightsFile::from_ron(Path::new("x"), &file.to_ron()).unwrap();
         assert_eq!(back.lighting(), lighting);
+        assert!(!file.to_ron().contains("enabled"), "on is the default");
         assert!(LightsFile::from_ron(Path::new("bad.ron"), "(nonsense").is_err());
+    }
+
+    #[test]
+    fn a_light_switched_off_is_kept_but_lights_nothing() {
+        let mut file = LightsFile::of(&Lighting {
+            lights: vec![SgLight {
+                colour: DVec3::ONE,
+                position_m: DVec3::Y,
+                axis: DVec3::ZERO,
+                sharpness: 0.0,
+                decay: 2.0,
+            }],
+            ambient: Ambient::Constant([0.1; 3]),
+        });
+        file.lights[0].enabled = false;
+        let text = file.to_ron();
+        assert!(text.contains("enabled: false"), "{text}");
+        let back = LightsFile::from_ron(Path::new("x"), &text).unwrap();
+        assert_eq!(back, file);
+        assert!(back.lighting().lights.is_empty());
     }
 }

@@ -94,6 +94,21 @@ impl SgLight {
         )
     }
 
+    /// A light of a lights file, on or off as it says.
+    pub fn from_record(record: &lighting::output::LightRecord) -> (SgLight, Transform) {
+        let (mut light, transform) = SgLight::from_model(&record.model());
+        light.enabled = record.enabled;
+        (light, transform)
+    }
+
+    /// This light at `transform`'s translation, as a lights file keeps it.
+    pub fn to_record(&self, transform: &Transform) -> lighting::output::LightRecord {
+        lighting::output::LightRecord {
+            enabled: self.enabled,
+            ..lighting::output::LightRecord::of(&self.to_model(transform))
+        }
+    }
+
     /// The CPU model of this light at `transform`'s translation.
     pub fn to_model(&self, transform: &Transform) -> lighting::SgLight {
         lighting::SgLight {

@@ -71,6 +71,8 @@ impl OpenScene {
 #[derive(Message, Debug, Clone)]
 pub struct SceneReady {
     pub path: PathBuf,
+    /// The lights it opened with: the scene's own, its bundle's or a fit's.
+    pub lights: LightsFile,
 }
 
 /// Why a scene could not be opened.
@@ -103,15 +105,19 @@ pub struct ScenePiece {
     pub index: usize,
 }
 
-/// A light the current scene brought (its own, or its bundle's `lights.ron`).
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct SceneLight;
+/// A light the current scene brought (its own, or its bundle's `lights.ron`): its index in the
+/// lights file.
+#[derive(Component, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SceneLight {
+    pub index: usize,
+}
 
 /// What an opening scene still waits for.
 #[derive(Resource, Debug, Default)]
 struct Opening {
     path: PathBuf,
-    lights: bool,
+    /// The lights, once known.
+    lights: Option<LightsFile>,
     room: bool,
 }
 
@@ -191,7 +197,7 @@ fn open_scenes(
     };
     if let Some(lights) = &scene.file.lights {
         spawn_lights(&mut commands, &mut ambient, lights);
-        opening.lights = true;
+        opening.lights = Some(lights.clone());
     }
     for index in 0..scene.file.furniture.len() {
         spawn_piece(&mut commands, &scene, index);
@@ -231,13 +237,16 @@ fn asset_name(asset: &Path) -> String {
         .unwrap_or_else(|| "piece".into())
 }
 
-fn spawn_lights(commands: &mut Commands, ambient: &mut SgAmbient, lights: &LightsFile) {
-    let lighting = lights.lighting();
-    for light in &lighting.lights {
-        let (light, transform) = SgLight::from_model(light);
-        commands.spawn((light, transform, SceneLight));
+/// Spawns the lights of `lights` (those switched off too, as disabled `SgLight`s) and sets the
+/// ambient term.
+pub fn spawn_lights(commands: &mut Commands, ambient: &mut SgAmbient, lights: &LightsFile) {
+    for (index, record) in lights.lights.iter().enumerate() {
+        let (light, transform) = SgLight::from_record(record);
+        commands.spawn((light, transform, SceneLight { index }));
     }
-    ambient.0 = lighting.ambient;
+    if ambient.0 != lights.ambient {
+        ambient.0 = lights.ambient.clone();
+    }
 }
 
 /// Once the signals are there, the bundle's `lights.ron`, or a fit.
@@ -256,7 +265,7 @@ fn light_from_signals(
     let Some(ready) = signals.read().last() else {
         return;
     };
-    if opening.lights {
+    if opening.lights.is_some() {
         return;
     }
     let path = ready.dir.join("lights.ron");
@@ -267,7 +276,7 @@ fn light_from_signals(
         match read {
             Ok(lights) => {
                 spawn_lights(&mut commands, &mut ambient, &lights);
-                opening.lights = true;
+                opening.lights = Some(lights);
             }
             Err(reason) => {
                 failed.write(SceneFailed {
@@ -322,7 +331,7 @@ fn follow(
     }
     for f in fitted.read() {
         match &f.result {
-            Ok(_) => opening.lights = true,
+            Ok(fit) => opening.lights = Some(LightsFile::of(&fit.chosen_lighting())),
             Err(err) => failure = Some(("the light fit", err.to_string())),
         }
     }
@@ -335,9 +344,13 @@ fn follow(
         return;
     }
     let dressed = pieces.iter().all(|(bounds, missing)| bounds || missing);
-    if opening.room && opening.lights && dressed {
+    if opening.room
+        && dressed
+        && let Some(lights) = opening.lights.take()
+    {
         ready.write(SceneReady {
             path: opening.path.clone(),
+            lights,
         });
         commands.remove_resource::<Opening>();
     }

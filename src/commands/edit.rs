@@ -31,6 +31,13 @@ pub struct Args {
     /// Place this asset (GLB or glTF) once open, as a click in the asset browser does; repeatable
     #[arg(long)]
     pub place: Vec<PathBuf>,
+    /// Place this furniture group (a file saved by Edit > Save pieces as a group) once open,
+    /// against the wall ahead of the camera, or wall --wall N (from 0)
+    #[arg(long)]
+    pub place_group: Option<PathBuf>,
+    /// The wall --place-group places against
+    #[arg(long, requires = "place_group")]
+    pub wall: Option<usize>,
     /// Window size, WIDTHxHEIGHT
     #[arg(long, value_parser = super::render::parse_size, default_value = "1280x720")]
     pub size: (u32, u32),
@@ -52,6 +59,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .map(Selected::Piece)
             .or(args.select_light.map(Selected::Light)),
         place: args.place.clone(),
+        place_group: args.place_group.clone().map(|path| (path, args.wall)),
     };
     editor_bevy::run(&options)?;
     if let Some(shot) = &options.screenshot {

@@ -16,12 +16,15 @@
 //!   walls, floor, ceiling and other pieces at each step, so nothing passes through anything;
 //!   [`placement::drop_to_support`] lowers a piece onto the floor or onto the highest piece
 //!   under it.
+//! * [`group`]: furniture groups (`scene::group`) taken from the wall behind them and laid on a
+//!   wall of another room.
 //! * [`recent`]: the list of recently opened scenes, kept in the user's config folder.
 //!
 //! Conventions are VISPI's: metres, right-handed, +Y up; the file's angles are degrees, applied
 //! yaw first (Y, then X, then Z).
 
 mod document;
+pub mod group;
 pub mod placement;
 pub mod pose;
 pub mod recent;

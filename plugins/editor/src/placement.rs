@@ -87,6 +87,70 @@ pub fn resolve(
     Ok((total, false))
 }
 
+/// How far a piece may still be pushed and count as clear, m.
+pub const CLEAR_M: f32 = 1e-3;
+/// How far a piece may be lifted and count as clear (onto a rug), m.
+pub const STEP_UP_M: f32 = 0.05;
+
+/// Where a group may slide to find room: along its wall, and out of it into the room.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slide {
+    /// Along the wall (either way), unit or zero.
+    pub along: Vec3,
+    /// Out of the wall into the room, unit or zero.
+    pub out: Vec3,
+    pub step_m: f32,
+    pub reach_along_m: f32,
+    pub reach_out_m: f32,
+}
+
+/// The nearest slide of `pieces` together (along the wall first: a step out of it counts as
+/// three along) after which each is clear of the room and of `others`, or needs at most a lift of
+/// [`STEP_UP_M`] (onto a rug). The pieces' own arrangement is kept: they may touch or overlap
+/// each other, as a table on a rug does. `None` when no slide within reach clears them all.
+pub fn slide_clear(
+    room: Option<&RoomCollider>,
+    pieces: &[Collider],
+    others: &[Collider],
+    slide: &Slide,
+) -> Result<Option<Vec3>, CollideError> {
+    for piece in pieces {
+        piece.validate()?;
+    }
+    let steps = |reach: f32, dir: Vec3| {
+        if dir == Vec3::ZERO || !(slide.step_m > 0.0) || !reach.is_finite() {
+            0
+        } else {
+            ((reach.max(0.0) / slide.step_m) as i32).min(4 * MAX_STEPS as i32)
+        }
+    };
+    let (along, out) = (
+        steps(slide.reach_along_m, slide.along),
+        steps(slide.reach_out_m, slide.out),
+    );
+    let mut candidates: Vec<(i32, i32)> = (0..=out)
+        .flat_map(|o| (-along..=along).map(move |a| (a, o)))
+        .collect();
+    candidates.sort_by_key(|&(a, o)| (a.abs() + 3 * o, a < 0));
+    let clear = |shift: Vec3| -> Result<bool, CollideError> {
+        for piece in pieces {
+            let (fix, resolved) = resolve(room, &piece.translated(shift), others)?;
+            let sideways = fix.x.hypot(fix.z);
+            if !resolved || sideways > CLEAR_M || !(-CLEAR_M..=STEP_UP_M).contains(&fix.y) {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    };
+    for (a, o) in candidates {
+        let shift = (slide.along * a as f32 + slide.out * o as f32) * slide.step_m;
+        if clear(shift)? {
+            return Ok(Some(shift));
+        }
+    }
+    Ok(None)
+}
+
 /// The vertical move that sets `piece` down on the floor or on the highest other piece below
 /// its bottom (within [`CONTACT_TOLERANCE_M`]); it never moves a piece up, except out of the
 /// floor. Without a room the floor is `floor_y`.
@@ -146,6 +210,52 @@ mod tests {
             guessed_walls: Vec::new(),
         };
         RoomCollider::new(&layout).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn a_group_slides_along_the_wall_to_the_nearest_clear_stretch() {
+        let room = room();
+        // A cabinet against the wall z = −1.5 at x ∈ [−0.5, 0.5]; a pair (a rug under a table)
+        // placed right on it.
+        let cabinet = cube(Vec3::new(0.0, -1.1, -1.2), Vec3::new(0.5, 0.5, 0.3));
+        let rug = cube(Vec3::new(0.3, -1.595, -1.0), Vec3::new(0.6, 0.005, 0.4));
+        let table = cube(Vec3::new(0.3, -1.3, -1.0), Vec3::new(0.4, 0.3, 0.3));
+        let pair = [rug, table];
+        let slide = Slide {
+            along: Vec3::X,
+            out: Vec3::Z,
+            step_m: 0.05,
+            reach_along_m: 3.0,
+            reach_out_m: 0.0,
+        };
+        let others = [cabinet.clone()];
+        let shift = slide_clear(Some(&room), &pair, &others, &slide)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|| panic!("no clear stretch"));
+        // The rug's left edge must clear the cabinet's right (x = 0.5): 0.3 − 0.6 + s ≥ 0.5.
+        assert!((shift.x - 0.8).abs() < 0.051, "{shift}");
+        assert!(shift.y == 0.0 && shift.z == 0.0);
+        // Too short a reach along the wall: out of it instead, past the cabinet's front.
+        let short = Slide {
+            reach_along_m: 0.3,
+            reach_out_m: 1.0,
+            ..slide
+        };
+        let out = slide_clear(Some(&room), &pair, &others, &short)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|| panic!("no way out"));
+        assert!(out.z > 0.0 && out.x.abs() <= 0.3 + 1e-6, "{out}");
+        let none = Slide {
+            reach_out_m: 0.0,
+            ..short
+        };
+        assert_eq!(
+            slide_clear(Some(&room), &pair, &others, &none).ok(),
+            Some(None)
+        );
+        // Already clear needs no slide.
+        let free = slide_clear(Some(&room), &pair, &[], &none);
+        assert_eq!(free.ok(), Some(Some(Vec3::ZERO)));
     }
 
     #[test]

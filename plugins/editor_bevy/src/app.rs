@@ -34,6 +34,8 @@ pub struct EditOptions {
     pub select: Option<crate::Selected>,
     /// Place these assets, as a click in the asset browser does, once the scene is open.
     pub place: Vec<PathBuf>,
+    /// Place this group file, against this wall (`None`: the wall ahead of the camera).
+    pub place_group: Option<(PathBuf, Option<usize>)>,
 }
 
 /// Why the editor could not start, or a scripted run failed.
@@ -124,6 +126,15 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
         asset: asset.clone(),
         at_m: None,
     }));
+    script.extend(
+        options
+            .place_group
+            .iter()
+            .map(|(path, wall)| EditorCommand::PlaceGroup {
+                path: path.clone(),
+                wall: *wall,
+            }),
+    );
     if !script.is_empty() {
         app.add_systems(Update, when_open(script).after(crate::EditorSystems::Sync));
     }

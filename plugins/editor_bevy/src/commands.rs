@@ -224,7 +224,7 @@ pub(crate) fn apply_commands(
                     new_index = f.furniture.len() - 1;
                 });
                 selection.0 = Some(Selected::Piece(new_index));
-                document.settle = Some(new_index);
+                document.settle = vec![new_index];
             }
             EditorCommand::Place { asset, at_m } => {
                 let Some(doc) = document.doc.as_ref() else {
@@ -261,7 +261,7 @@ pub(crate) fn apply_commands(
                     new_index = f.furniture.len() - 1;
                 });
                 selection.0 = Some(Selected::Piece(new_index));
-                document.settle = Some(new_index);
+                document.settle = vec![new_index];
             }
             EditorCommand::SetPose { index, pose, label } => {
                 let (index, pose) = (*index, *pose);
@@ -325,10 +325,12 @@ pub(crate) fn apply_commands(
                     }
                 });
             }
-            // The lights' commands are the lights module's.
+            // The lights' and groups' commands are their modules'.
             EditorCommand::SetLight { .. }
             | EditorCommand::AddLight
-            | EditorCommand::RefitLights { .. } => {}
+            | EditorCommand::RefitLights { .. }
+            | EditorCommand::SaveGroup { .. }
+            | EditorCommand::PlaceGroup { .. } => {}
             EditorCommand::Rename { index, name } => {
                 let (index, name) = (*index, name.trim().to_owned());
                 document.edit("Rename", |f| {
@@ -462,43 +464,110 @@ fn sync_world(
     }
     for index in 0..file.furniture.len() {
         if let Some(entity) = spawn_piece(&mut commands, &scene, index)
-            && document.settle == Some(index)
+            && document.settle.contains(&index)
         {
             commands.entity(entity).insert(Unsettled);
         }
     }
-    document.settle = None;
+    document.settle.clear();
 }
 
 /// A piece placed from the browser, once its size is known, is resolved against the room and the
-/// other pieces and set down; this amends the placing edit rather than adding one.
+/// other pieces and set down; this amends the placing edit rather than adding one. A group waits
+/// for all its pieces, then slides along its wall to the nearest stretch where none of them
+/// collides, and is set down there as it was arranged; where there is no such stretch, its
+/// pieces are resolved one after the other in file order, each against those before.
 fn settle_placed(
     mut commands: Commands,
     placed: Query<(Entity, &ScenePiece, &Transform, &FurnitureBounds), With<Unsettled>>,
     failed: Query<Entity, (With<Unsettled>, With<furniture_bevy::FurnitureMissing>)>,
+    waiting_for_size: Query<
+        (),
+        (
+            With<Unsettled>,
+            Without<FurnitureBounds>,
+            Without<furniture_bevy::FurnitureMissing>,
+        ),
+    >,
     all: Query<(Entity, &Transform, &FurnitureBounds), With<ScenePiece>>,
     room: Res<RoomCollision>,
     settings: Res<EditorSettings>,
     mut document: ResMut<EditorDocument>,
+    mut log: ResMut<EditorLog>,
 ) {
     for entity in &failed {
         commands.entity(entity).remove::<Unsettled>();
     }
-    for (entity, piece, transform, bounds) in &placed {
+    // A group waits for all its pieces' sizes, then slides along its wall as one.
+    let slide = document.settle_slide;
+    if placed.is_empty() || slide.is_some() && !waiting_for_size.is_empty() {
+        return;
+    }
+    document.settle_slide = None;
+    let mut placed: Vec<_> = placed.iter().collect();
+    placed.sort_by_key(|p| p.1.index);
+    let waiting: Vec<Entity> = placed.iter().map(|p| p.0).collect();
+    let mut others: Vec<Collider> = all
+        .iter()
+        .filter(|(e, ..)| !waiting.contains(e))
+        .filter_map(|(_, t, b)| piece_collider(t, b))
+        .collect();
+    let group: Vec<Collider> = placed
+        .iter()
+        .filter_map(|(_, _, t, b)| piece_collider(t, b))
+        .collect();
+    let slide = slide.map(|(along, out)| placement::Slide {
+        along,
+        out,
+        step_m: 0.05,
+        reach_along_m: 8.0,
+        reach_out_m: 3.0,
+    });
+    let shift = slide.filter(|_| settings.collide).and_then(|slide| {
+        placement::slide_clear(room.0.as_ref(), &group, &others, &slide)
+            .ok()
+            .flatten()
+    });
+    let fixed = others.len();
+    if slide.is_some() && shift.is_none() && settings.collide {
+        log.say("no clear stretch by that wall for the whole group: its pieces were set down one by one");
+    }
+    for (entity, piece, transform, bounds) in placed {
         commands.entity(entity).remove::<Unsettled>();
         if !settings.collide {
             continue;
         }
-        let Some(collider) = piece_collider(transform, bounds) else {
-            continue;
-        };
-        let others = other_colliders(all.iter(), entity);
         let floor_y = room
             .0
             .as_ref()
             .map_or(transform.translation.y, |r| r.floor_y());
         let mut t = *transform;
-        if let Some(Ok(r)) = room.resolve(&collider, &others) {
+        // A group clear along its wall keeps its arrangement: each piece is lifted at most onto
+        // what it stands on, ignoring the others of the group.
+        t.translation += shift.unwrap_or(Vec3::ZERO);
+        let against = if shift.is_some() {
+            &others[..fixed]
+        } else {
+            &others[..]
+        };
+        let Some(collider) = piece_collider(&t, bounds) else {
+            continue;
+        };
+        // A group with no clear place as a whole: each piece to the nearest clear spot on the
+        // floor, else pushed out of what it overlaps.
+        let alone = match (shift, slide) {
+            (None, Some(slide)) => {
+                placement::slide_clear(room.0.as_ref(), &[collider.clone()], against, &slide)
+                    .ok()
+                    .flatten()
+            }
+            _ => None,
+        };
+        if let Some(alone) = alone {
+            t.translation += alone;
+        }
+        let collider = collider.translated(alone.unwrap_or(Vec3::ZERO));
+        if let Some(Ok(r)) = room.resolve(&collider, against) {
             t.translation += r.translation;
         }
         if let Some(c) = piece_collider(&t, bounds)
@@ -506,6 +575,7 @@ fn settle_placed(
         {
             t.translation += drop;
         }
+        others.extend(piece_collider(&t, bounds));
         if t != *transform
             && let Some(doc) = document.doc.as_mut()
         {

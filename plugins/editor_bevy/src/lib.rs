@@ -44,6 +44,7 @@ use lighting::output::{LightRecord, LightsFile};
 pub mod app;
 mod commands;
 pub mod drag;
+mod groups;
 mod lights;
 mod shortcuts;
 pub mod ui;
@@ -76,8 +77,12 @@ pub struct EditorDocument {
     /// Bumped by every change of the document; the world is in sync with `synced`.
     revision: u64,
     synced: u64,
-    /// A piece just placed or duplicated, to be set down once its size is known.
-    settle: Option<usize>,
+    /// Pieces just placed or duplicated, to be set down once their sizes are known.
+    settle: Vec<usize>,
+    /// Pieces placed as a group slide together along their wall (the first direction) or out
+    /// of it (the second) to where they are clear, keeping their arrangement, before they are
+    /// set down.
+    settle_slide: Option<(Vec3, Vec3)>,
     /// The lights the scene opened with (its bundle's or a fit's when the file has none): what
     /// the first light edit starts from, and what undoing it returns to.
     lights_base: Option<LightsFile>,
@@ -221,6 +226,17 @@ pub enum EditorCommand {
     RefitLights {
         max_lights: usize,
     },
+    /// Save these pieces as a furniture group file, anchored on the wall behind them.
+    SaveGroup {
+        pieces: Vec<usize>,
+        path: PathBuf,
+    },
+    /// Place the group file at `path` against wall `wall` (at its middle), or where the camera
+    /// looks at a wall when `None`; one edit.
+    PlaceGroup {
+        path: PathBuf,
+        wall: Option<usize>,
+    },
 }
 
 /// What the editor told the user, the newest last (the status bar shows it).
@@ -264,6 +280,7 @@ impl Plugin for EditorPlugin {
                 shortcuts::plugin,
                 drag::plugin,
                 lights::plugin,
+                groups::plugin,
                 views::plugin,
             ));
     }

@@ -564,3 +564,91 @@ fn lights_move_switch_off_undo_save_reopen_add_delete_and_refit() {
     assert!(in_file.is_some_and(|l| same_lights(&l.lights, &refit)));
     let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
 }
+
+#[test]
+fn a_group_saved_against_one_wall_lands_against_another_on_the_floor_clear_of_all() {
+    let path = scratch_scene("group");
+    let mut app = app();
+    open(&mut app, &path);
+    // The sofa (3) and the side table (8), backs to the far wall (−Z).
+    let group = path.with_file_name("sofa-corner.ron");
+    command(
+        &mut app,
+        EditorCommand::SaveGroup {
+            pieces: vec![3, 8],
+            path: group.clone(),
+        },
+    );
+    let file = scene::group::GroupFile::load(&group).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(file.pieces.len(), 2);
+    for piece in &file.pieces {
+        let asset = group.with_file_name("").join(&piece.asset);
+        assert!(asset.exists(), "{}", asset.display());
+        // Backs to the wall: no turn in the anchor frame, on the floor.
+        assert!(piece.rotation_deg[1].abs() < 1e-3, "{piece:?}");
+        assert!(piece.translation_m[1].abs() < 0.01, "{piece:?}");
+    }
+
+    // Placed against the opposite wall (+Z): they face −Z now.
+    let layout = {
+        let mut q = app.world_mut().query::<&room_bevy::RoomLayout>();
+        q.iter(app.world()).next().map(|l| l.0.clone())
+    }
+    .unwrap_or_else(|| panic!("no layout"));
+    let wall = (0..layout.walls.len())
+        .min_by(|&a, &b| {
+            let n = |i| layout.wall_inward_normal(i).y;
+            n(a).total_cmp(&n(b))
+        })
+        .unwrap_or_else(|| panic!("no walls"));
+    let before = doc(&app).file().furniture.len();
+    command(
+        &mut app,
+        EditorCommand::PlaceGroup {
+            path: group.clone(),
+            wall: Some(wall),
+        },
+    );
+    run_until(&mut app, "the group set down", |app| {
+        let mut q = app
+            .world_mut()
+            .query_filtered::<(), With<crate::commands::Unsettled>>();
+        q.iter(app.world()).next().is_none() && pieces(app).iter().all(|p| p.2.is_some())
+    });
+    app.update();
+    assert_eq!(doc(&app).file().furniture.len(), before + 2);
+    assert_eq!(
+        doc(&app).undo_labels().next(),
+        Some("Place group sofa-corner")
+    );
+    let all = pieces(&mut app);
+    let colliders: Vec<_> = all
+        .iter()
+        .map(|(_, t, b)| {
+            let b = b.unwrap_or_else(|| panic!("undressed"));
+            crate::commands::piece_collider(t, &b).unwrap_or_else(|| panic!("no collider"))
+        })
+        .collect();
+    let room = app.world().resource::<RoomCollision>();
+    for i in before..before + 2 {
+        let (_, t, _) = all[i];
+        let front = t.rotation * Vec3::Z;
+        assert!(front.z < -0.99, "piece {i} faces {front}");
+        let others: Vec<_> = (0..all.len())
+            .filter(|&j| j != i)
+            .map(|j| colliders[j].clone())
+            .collect();
+        let fix = room
+            .resolve(&colliders[i], &others)
+            .unwrap_or_else(|| panic!("no room"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            fix.translation.length() < 2e-3,
+            "piece {i} overlaps: {fix:?} {all:?}"
+        );
+        assert!((t.translation.y - layout.floor_y).abs() < 0.02, "{t:?}");
+    }
+    command(&mut app, EditorCommand::Undo);
+    assert_eq!(doc(&app).file().furniture.len(), before);
+    let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
+}

@@ -121,11 +121,22 @@ impl Default for LightPanel {
     }
 }
 
-/// A path typed for Open or Save as.
+/// A path typed for Open or Save as; the group window.
 #[derive(Resource, Debug, Default)]
 struct Prompt {
     open: Option<(PromptKind, String)>,
     recent: Option<Vec<PathBuf>>,
+    group: Option<GroupPrompt>,
+}
+
+/// Saving pieces as a group (which ones, where) or placing one (which file, which wall).
+#[derive(Debug, Clone)]
+struct GroupPrompt {
+    save: bool,
+    picked: Vec<bool>,
+    path: String,
+    /// `None`: the wall ahead of the camera.
+    wall: Option<usize>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -380,6 +391,30 @@ fn panels(
                 {
                     commands.write(EditorCommand::SnapToWall);
                 }
+                ui.separator();
+                if let Some(d) = doc {
+                    let path = d.scene().folder().join("group.ron");
+                    let path = path.display().to_string();
+                    if ui.button("Save pieces as a group…").clicked() {
+                        let picked = (0..d.file().furniture.len())
+                            .map(|i| selection.piece() == Some(i))
+                            .collect();
+                        prompt.group = Some(GroupPrompt {
+                            save: true,
+                            picked,
+                            path: path.clone(),
+                            wall: None,
+                        });
+                    }
+                    if ui.button("Place a group…").clicked() {
+                        prompt.group = Some(GroupPrompt {
+                            save: false,
+                            picked: Vec::new(),
+                            path,
+                            wall: None,
+                        });
+                    }
+                }
             });
             ui.menu_button("View", |ui| {
                 for mode in ViewMode::ALL {
@@ -613,6 +648,13 @@ fn panels(
             prompt.open = Some((kind, text));
         } else {
             prompt.recent = None;
+        }
+    }
+
+    if let Some(mut group) = prompt.group.take() {
+        let layout = layouts.iter().next().map(|l| &l.0);
+        if !group_window(&ctx, &mut group, doc, layout, &mut commands) {
+            prompt.group = Some(group);
         }
     }
 
@@ -913,4 +955,72 @@ fn lights_panel(
             merge,
         });
     }
+}
+
+/// The group window; whether it is done (saved, placed or cancelled).
+fn group_window(
+    ctx: &egui::Context,
+    group: &mut GroupPrompt,
+    doc: Option<&editor::Document>,
+    layout: Option<&room::Layout>,
+    commands: &mut MessageWriter<EditorCommand>,
+) -> bool {
+    let mut done = false;
+    let title = if group.save {
+        "Save pieces as a group"
+    } else {
+        "Place a group"
+    };
+    egui::Window::new(title).collapsible(false).show(ctx, |ui| {
+        if group.save {
+            let pieces = doc.map(|d| d.file().furniture.as_slice()).unwrap_or(&[]);
+            for (piece, picked) in pieces.iter().zip(group.picked.iter_mut()) {
+                ui.checkbox(picked, scene_bevy::piece_name(piece));
+            }
+            ui.label("Positions are kept from the wall nearest to the pieces, and the floor.");
+        } else {
+            let ahead = "the wall ahead of the camera";
+            let name = |i: usize| {
+                let length = layout.map_or(0.0, |l| {
+                    let (a, b) = l.wall(i);
+                    a.distance(b)
+                });
+                format!("wall {} ({length:.2} m)", i + 1)
+            };
+            egui::ComboBox::from_label("against")
+                .selected_text(group.wall.map_or(ahead.to_owned(), name))
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut group.wall, None, ahead);
+                    for i in 0..layout.map_or(0, |l| l.walls.len()) {
+                        ui.selectable_value(&mut group.wall, Some(i), name(i));
+                    }
+                });
+        }
+        ui.horizontal(|ui| {
+            ui.label("File");
+            ui.text_edit_singleline(&mut group.path);
+        });
+        ui.horizontal(|ui| {
+            let verb = if group.save { "Save" } else { "Place" };
+            if ui.button(verb).clicked() && !group.path.trim().is_empty() {
+                let path = PathBuf::from(group.path.trim());
+                commands.write(if group.save {
+                    let pieces = (0..group.picked.len())
+                        .filter(|&i| group.picked[i])
+                        .collect();
+                    EditorCommand::SaveGroup { pieces, path }
+                } else {
+                    EditorCommand::PlaceGroup {
+                        path,
+                        wall: group.wall,
+                    }
+                });
+                done = true;
+            }
+            if ui.button("Cancel").clicked() {
+                done = true;
+            }
+        });
+    });
+    done
 }

@@ -148,52 +148,77 @@ impl SceneFile {
 
     /// The RON text of this scene, at [`SCENE_VERSION`].
     pub fn to_ron(&self) -> String {
-        let file = SceneFile {
+        to_ron(&SceneFile {
             version: SCENE_VERSION,
             ..self.clone()
-        };
-        let config = ron::ser::PrettyConfig::default()
-            .struct_names(false)
-            .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
-        // Every field is a plain number, string, list or option: encoding cannot fail.
-        ron::ser::to_string_pretty(&file, config).unwrap_or_default() + "\n"
+        })
     }
 
     /// Parses `text` (the contents of `path`, for messages).
     pub fn from_ron(path: &Path, text: &str) -> Result<SceneFile, SceneError> {
-        #[derive(Deserialize)]
-        struct Version {
-            version: Option<u32>,
+        match read_version(path, text, SCENE_VERSION)? {
+            1 => parse(path, text),
+            found => Err(SceneError::UnknownVersion {
+                path: path.to_owned(),
+                found,
+                known: SCENE_VERSION,
+            }),
         }
-        let parse_error = |e: ron::error::SpannedError| SceneError::Parse {
+    }
+}
+
+/// `value` as VISPI writes its RON files: pretty, optional fields bare.
+fn to_ron(value: &impl Serialize) -> String {
+    let config = ron::ser::PrettyConfig::default()
+        .struct_names(false)
+        .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+    // Every field is a plain number, string, list or option: encoding cannot fail.
+    ron::ser::to_string_pretty(value, config).unwrap_or_default() + "\n"
+}
+
+/// Optional fields are written bare (`camera_height_m: 1.6`, not `Some(1.6)`).
+fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+}
+
+fn parse<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, SceneError> {
+    ron_options()
+        .from_str::<T>(text)
+        .map_err(|e| SceneError::Parse {
             path: path.to_owned(),
             line: e.span.start.line,
             column: e.span.start.col,
             message: e.code.to_string(),
-        };
-        // Optional fields are written bare (`camera_height_m: 1.6`, not `Some(1.6)`).
-        let ron = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
-        let version = ron
-            .from_str::<Version>(text)
-            .map_err(parse_error)?
-            .version
-            .ok_or_else(|| SceneError::NoVersion {
-                path: path.to_owned(),
-            })?;
-        match version {
-            1 => ron.from_str::<SceneFile>(text).map_err(parse_error),
-            v if v > SCENE_VERSION => Err(SceneError::TooNew {
-                path: path.to_owned(),
-                found: v,
-                known: SCENE_VERSION,
-            }),
-            v => Err(SceneError::UnknownVersion {
-                path: path.to_owned(),
-                found: v,
-            }),
-        }
+        })
+}
+
+/// The `version` field of a versioned file, read first; one newer than `known` is refused.
+fn read_version(path: &Path, text: &str, known: u32) -> Result<u32, SceneError> {
+    #[derive(Deserialize)]
+    struct Version {
+        version: Option<u32>,
     }
+    let found = parse::<Version>(path, text)?
+        .version
+        .ok_or_else(|| SceneError::NoVersion {
+            path: path.to_owned(),
+        })?;
+    if found > known {
+        return Err(SceneError::TooNew {
+            path: path.to_owned(),
+            found,
+            known,
+        });
+    }
+    Ok(found)
+}
+
+/// Reads the file at `path` as text.
+fn read_text(path: &Path) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// A scene file opened from disk: its contents, where it lives, and what of it is missing there.
@@ -212,11 +237,7 @@ pub struct Scene {
 impl Scene {
     /// Reads and checks `path`. Missing assets are not an error (see [`Scene::missing`]).
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        let file = SceneFile::from_ron(path, &text)?;
+        let file = SceneFile::from_ron(path, &read_text(path)?)?;
         Ok(Scene::at(path, file))
     }
 
@@ -248,7 +269,7 @@ impl Scene {
     /// `path` (absolute, or relative to the working directory) as the file stores it: relative
     /// to the scene's folder, as [`Scene::save_as`] writes paths.
     pub fn relative(&self, path: &Path) -> PathBuf {
-        relative_to(&absolute(path), &absolute(&self.folder()))
+        relative_path(path, &self.folder())
     }
 
     /// Saves to [`Scene::path`] atomically, keeping the previous file as `.bak`.
@@ -272,7 +293,14 @@ impl Scene {
     }
 }
 
-fn folder_of(path: &Path) -> PathBuf {
+/// `path` (absolute, or relative to the working directory) as seen from `folder`: `../x/y` and
+/// the like, or absolute when they share nothing but the root.
+pub fn relative_path(path: &Path, folder: &Path) -> PathBuf {
+    relative_to(&absolute(path), &absolute(folder))
+}
+
+/// The folder a file at `path` lives in (`.` for a bare name).
+pub fn folder_of(path: &Path) -> PathBuf {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
@@ -319,7 +347,7 @@ fn relative_to(target: &Path, base: &Path) -> PathBuf {
 
 /// Writes `text` to `path` through a temporary file in the same folder, keeping the previous
 /// file as `path.bak`. The previous file stays in place until the new one replaces it.
-fn write_atomic(path: &Path, text: &str) -> Result<(), SceneError> {
+pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), SceneError> {
     let fail = |source| SceneError::Write {
         path: path.to_owned(),
         source,
@@ -357,7 +385,7 @@ pub fn bak_path(path: &Path) -> PathBuf {
 /// Why a scene could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("{path}: cannot read the scene: {source}")]
+    #[error("{path}: cannot read: {source}")]
     Read {
         path: PathBuf,
         source: std::io::Error,
@@ -369,27 +397,30 @@ pub enum SceneError {
         column: usize,
         message: String,
     },
-    #[error("{path}: expected a scene with a `version` field, found none")]
+    #[error("{path}: expected a `version` field, found none")]
     NoVersion { path: PathBuf },
     #[error(
-        "{path}: the scene is format version {found}, written by a newer VISPI; this one reads versions up to {known}"
+        "{path}: format version {found}, written by a newer VISPI; this one reads versions up to {known}"
     )]
     TooNew {
         path: PathBuf,
         found: u32,
         known: u32,
     },
-    #[error(
-        "{path}: expected scene format version 1 to {}, found {found}",
-        SCENE_VERSION
-    )]
-    UnknownVersion { path: PathBuf, found: u32 },
-    #[error("{path}: cannot save the scene: {source}")]
+    #[error("{path}: expected format version 1 to {known}, found {found}")]
+    UnknownVersion {
+        path: PathBuf,
+        found: u32,
+        known: u32,
+    },
+    #[error("{path}: cannot save: {source}")]
     Write {
         path: PathBuf,
         source: std::io::Error,
     },
 }
+
+pub mod group;
 
 #[cfg(test)]
 mod tests;

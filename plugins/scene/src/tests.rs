@@ -221,3 +221,32 @@ fn a_path_is_stored_relative_to_the_scene_folder() {
         PathBuf::from("/rooms/flat/../../x/y.glb")
     );
 }
+
+#[test]
+fn a_group_round_trips_and_is_versioned() {
+    use crate::group::GroupFile;
+    let dir = scratch("group");
+    let group = GroupFile::new(vec![Piece {
+        asset: "sofa.glb".into(),
+        name: Some("sofa".into()),
+        translation_m: [0.0, 0.0, 0.45],
+        rotation_deg: [0.0; 3],
+        scale: [1.0; 3],
+        material: None,
+    }]);
+    let path = dir.join("corner.ron");
+    group.save(&path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        !text.contains("rotation_deg"),
+        "defaults are omitted: {text}"
+    );
+    assert_eq!(GroupFile::load(&path).unwrap(), group);
+    let err = GroupFile::from_ron(&path, "(version: 2, pieces: [])").unwrap_err();
+    assert!(matches!(err, SceneError::TooNew { found: 2, .. }), "{err}");
+    let err = GroupFile::from_ron(&path, "(version: 1, pieces: [(asset: \"a\", colour: 1)])")
+        .unwrap_err();
+    assert!(matches!(err, SceneError::Parse { line: 1, .. }), "{err}");
+    let err = GroupFile::load(&dir.join("none.ron")).unwrap_err();
+    assert!(err.to_string().contains("none.ron"), "{err}");
+}

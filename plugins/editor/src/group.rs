@@ -30,7 +30,7 @@ impl Anchor {
         let (a, b) = layout.wall(wall);
         let length = a.distance(b);
         let normal = layout.wall_inward_normal(wall);
-        if !(length > 0.0) || normal == Vec2::ZERO || !along_m.is_finite() {
+        if length.is_nan() || length <= 0.0 || normal == Vec2::ZERO || !along_m.is_finite() {
             return None;
         }
         let at = a + (b - a) / length * along_m.clamp(0.0, length);

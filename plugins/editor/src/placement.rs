@@ -118,7 +118,7 @@ pub fn slide_clear(
         piece.validate()?;
     }
     let steps = |reach: f32, dir: Vec3| {
-        if dir == Vec3::ZERO || !(slide.step_m > 0.0) || !reach.is_finite() {
+        if dir == Vec3::ZERO || slide.step_m.is_nan() || slide.step_m <= 0.0 || !reach.is_finite() {
             0
         } else {
             ((reach.max(0.0) / slide.step_m) as i32).min(4 * MAX_STEPS as i32)

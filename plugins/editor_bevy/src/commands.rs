@@ -331,6 +331,19 @@ pub(crate) fn apply_commands(
             | EditorCommand::RefitLights { .. }
             | EditorCommand::SaveGroup { .. }
             | EditorCommand::PlaceGroup { .. } => {}
+            EditorCommand::SetMaterial {
+                index,
+                material,
+                label,
+                merge,
+            } => {
+                let index = *index;
+                document.edit_merging(label, *merge, |f| {
+                    if let Some(piece) = f.furniture.get_mut(index) {
+                        piece.material = material.clone();
+                    }
+                });
+            }
             EditorCommand::Rename { index, name } => {
                 let (index, name) = (*index, name.trim().to_owned());
                 document.edit("Rename", |f| {
@@ -477,6 +490,7 @@ fn sync_world(
 /// for all its pieces, then slides along its wall to the nearest stretch where none of them
 /// collides, and is set down there as it was arranged; where there is no such stretch, its
 /// pieces are resolved one after the other in file order, each against those before.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn settle_placed(
     mut commands: Commands,
     placed: Query<(Entity, &ScenePiece, &Transform, &FurnitureBounds), With<Unsettled>>,
@@ -556,11 +570,14 @@ fn settle_placed(
         // A group with no clear place as a whole: each piece to the nearest clear spot on the
         // floor, else pushed out of what it overlaps.
         let alone = match (shift, slide) {
-            (None, Some(slide)) => {
-                placement::slide_clear(room.0.as_ref(), &[collider.clone()], against, &slide)
-                    .ok()
-                    .flatten()
-            }
+            (None, Some(slide)) => placement::slide_clear(
+                room.0.as_ref(),
+                std::slice::from_ref(&collider),
+                against,
+                &slide,
+            )
+            .ok()
+            .flatten(),
             _ => None,
         };
         if let Some(alone) = alone {

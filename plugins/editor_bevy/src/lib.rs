@@ -22,8 +22,13 @@
 //!   free orbit, orthographic top, front and side views with the layout, a grid and dimensions in
 //!   metres, a split of top and perspective side by side, and a first-person walk at eye height
 //!   that collides with walls and furniture.
+//! * **Lights** (`lights`): markers picked by a click, moved and turned by the gizmo, edited in
+//!   the lights panel, added, deleted, switched off and fitted again, each one edit of the
+//!   document's lights; the file takes its own copy of the lights it opened with at the first.
+//! * **Groups** (`groups`): pieces saved as a `scene::group` file posed from the wall behind
+//!   them, placed against a wall of another room and slid to where they are clear.
 //! * **Panels** ([`ui`], egui): file, pipeline, asset browser, outliner, inspector (exact fields
-//!   in metres and degrees), lights, views, history.
+//!   in metres and degrees, material overrides), lights, views, history.
 //! * **Shortcuts**: Ctrl+Z, Ctrl+Shift+Z (and Ctrl+Y), Ctrl+S, Ctrl+Shift+S, Delete, Ctrl+D, F,
 //!   G/R/S or W/E/R for the gizmo modes, L for local/world axes, B back to wall, Esc.
 //!
@@ -31,15 +36,17 @@
 //! |---|---|
 //! | schedule | `Update`; the drag constraint in `PostUpdate` after the gizmo |
 //! | sets | [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] in `PostUpdate` |
-//! | reads | `SceneReady` / `SceneFailed`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `TransformGizmoState`, keyboard and mouse |
-//! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, piece entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`] messages |
+//! | reads | `SceneReady` / `SceneFailed`, `SignalsReady`, `LightsFitted`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `TransformGizmoState`, keyboard and mouse |
+//! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`] and `FitLights` messages |
 
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
 use editor::Document;
 use editor::pose::Pose;
 use lighting::output::{LightRecord, LightsFile};
+use scene::MaterialOverride;
 
 pub mod app;
 mod commands;
@@ -88,7 +95,12 @@ pub struct EditorDocument {
     lights_base: Option<LightsFile>,
     /// Another scene is opening: the world is not the document's until it is adopted.
     opening: bool,
+    /// The label of the last mergeable edit, and when it came.
+    merging: Option<(String, Instant)>,
 }
+
+/// A colour picked by dragging is one edit while its changes come closer than this.
+pub const MERGE_WINDOW: Duration = Duration::from_millis(1500);
 
 impl EditorDocument {
     /// Applies `change` as one undoable edit; marks the world for sync when it changed anything.
@@ -98,6 +110,30 @@ impl EditorDocument {
             self.revision += 1;
         }
         changed
+    }
+
+    /// [`EditorDocument::edit`], but with `merge` a run of edits of the same label, each within
+    /// [`MERGE_WINDOW`] of the one before, is one undo entry (a colour picked by dragging).
+    pub fn edit_merging(
+        &mut self,
+        label: &str,
+        merge: bool,
+        change: impl FnOnce(&mut scene::SceneFile),
+    ) -> bool {
+        let on_top = self.doc.as_ref().and_then(|d| d.undo_labels().next()) == Some(label);
+        let recent = self
+            .merging
+            .as_ref()
+            .is_some_and(|(l, at)| l == label && at.elapsed() < MERGE_WINDOW);
+        self.merging = merge.then(|| (label.to_owned(), Instant::now()));
+        match self.doc.as_mut() {
+            Some(doc) if merge && on_top && recent => {
+                doc.amend(change);
+                self.revision += 1;
+                true
+            }
+            _ => self.edit(label, change),
+        }
     }
 
     /// Marks the world for sync (after undo, redo, open).
@@ -225,6 +261,14 @@ pub enum EditorCommand {
     /// Fit the lights to the photograph again, with at most this many lights; one edit.
     RefitLights {
         max_lights: usize,
+    },
+    /// Replace piece `index`'s material override (`None`: the asset's own material); `merge` as
+    /// for [`EditorCommand::SetLight`].
+    SetMaterial {
+        index: usize,
+        material: Option<MaterialOverride>,
+        label: String,
+        merge: bool,
     },
     /// Save these pieces as a furniture group file, anchored on the wall behind them.
     SaveGroup {

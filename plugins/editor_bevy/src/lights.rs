@@ -4,7 +4,6 @@
 //! bundle's or the opening fit's) at the first change, and undoing that returns to them.
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
 
 use bevy::gizmos::transform_gizmo::{
     TransformGizmoMode, TransformGizmoSettings, TransformGizmoState,
@@ -21,9 +20,6 @@ use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems, Selected, S
 
 /// The radius of a light's marker, and of the sphere a click picks it by, m.
 pub const MARKER_M: f32 = 0.1;
-
-/// A colour picked by dragging is one edit while its commands come closer than this.
-const MERGE_WINDOW: Duration = Duration::from_millis(1500);
 
 pub(crate) fn plugin(app: &mut App) {
     app.init_resource::<Refit>()
@@ -64,7 +60,6 @@ fn apply_light_commands(
     room: Res<RoomCollision>,
     cameras: Query<&GlobalTransform, With<EditorCamera>>,
     mut bundle: Local<Option<Arc<pano::Bundle>>>,
-    mut merging: Local<Option<(String, Instant)>>,
 ) {
     if let Some(ready) = signals.read().last() {
         *bundle = Some(ready.bundle.clone());
@@ -83,20 +78,9 @@ fn apply_light_commands(
                         *slot = light.clone();
                     }
                 };
-                let on_top = document.doc.as_ref().and_then(|d| d.undo_labels().next())
-                    == Some(label.as_str());
-                let recent = merging
-                    .as_ref()
-                    .is_some_and(|(l, at)| l == label && at.elapsed() < MERGE_WINDOW);
-                match document.doc.as_mut() {
-                    Some(doc) if *merge && on_top && recent => {
-                        doc.amend(|f| f.lights.as_mut().into_iter().for_each(set));
-                    }
-                    _ => {
-                        document.edit_lights(label, set);
-                    }
+                if let Some(base) = document.lights().cloned() {
+                    document.edit_merging(label, *merge, |f| set(f.lights.get_or_insert(base)));
                 }
-                *merging = merge.then(|| (label.clone(), Instant::now()));
                 // A drag that ended where it began changes nothing, but the world must return.
                 document.touch();
             }
@@ -169,7 +153,7 @@ fn collect_refit(
         refit.pending = false;
         match &done.result {
             Ok(fit) => {
-                let lights = LightsFile::of(&fit.chosen_lighting());
+                let lights = LightsFile::of(fit.chosen_lighting());
                 let n = lights.lights.len();
                 document.edit("Re-fit lights", |f| f.lights = Some(lights));
                 if selection.light().is_some_and(|i| i >= n) {
@@ -249,9 +233,9 @@ fn draw_lights(
         };
         gizmos.sphere(Isometry3d::from_translation(at), MARKER_M, colour);
         gizmos.sphere(Isometry3d::from_translation(at), MARKER_M * 0.5, colour);
-        let axis = transform.rotation * light.axis;
-        if axis.length_squared() > 1e-12 {
-            gizmos.arrow(at, at + axis.normalize() * 3.5 * MARKER_M, colour);
+        let axis = (transform.rotation * light.axis).normalize_or_zero();
+        if axis != Vec3::ZERO {
+            gizmos.arrow(at, at + axis * 3.5 * MARKER_M, colour);
         }
     }
 }

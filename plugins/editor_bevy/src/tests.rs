@@ -652,3 +652,36 @@ fn a_group_saved_against_one_wall_lands_against_another_on_the_floor_clear_of_al
     assert_eq!(doc(&app).file().furniture.len(), before);
     let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
 }
+
+#[test]
+fn a_material_dragged_in_the_picker_is_one_edit_and_reaches_the_piece() {
+    let path = scratch_scene("material");
+    let mut app = app();
+    open(&mut app, &path);
+    for red in [0.5, 0.7, 0.9] {
+        command(
+            &mut app,
+            EditorCommand::SetMaterial {
+                index: 3,
+                material: Some(scene::MaterialOverride {
+                    base_colour: Some([red, 0.1, 0.1, 1.0]),
+                    ..default()
+                }),
+                label: "Material of sofa".into(),
+                merge: true,
+            },
+        );
+    }
+    let labels: Vec<_> = doc(&app).undo_labels().collect();
+    assert_eq!(labels, ["Material of sofa"]);
+    let entity = piece_entity(&mut app, 3);
+    let asset = app.world().get::<furniture_bevy::FurnitureAsset>(entity);
+    let colour = asset.and_then(|a| a.material.as_ref()?.base_colour);
+    assert_eq!(colour, Some([0.9, 0.1, 0.1, 1.0]));
+    command(&mut app, EditorCommand::Undo);
+    assert!(doc(&app).file().furniture[3].material.is_none());
+    let entity = piece_entity(&mut app, 3);
+    let asset = app.world().get::<furniture_bevy::FurnitureAsset>(entity);
+    assert!(asset.is_some_and(|a| a.material.is_none()));
+    let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
+}

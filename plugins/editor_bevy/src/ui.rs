@@ -721,22 +721,81 @@ fn file_name(path: &Path) -> String {
 
 /// A snapping toggle with its step.
 fn snap_row(ui: &mut egui::Ui, label: &str, step: &mut Option<f32>, default: f32, unit: &str) {
+    optional_row(
+        ui,
+        &format!("{label} snap"),
+        step,
+        default,
+        0.001..=360.0,
+        unit,
+    );
+}
+
+/// A value that may be unset: a checkbox, and the value when set; whether it changed.
+fn optional_row(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut Option<f32>,
+    default: f32,
+    range: std::ops::RangeInclusive<f32>,
+    unit: &str,
+) -> bool {
+    let before = *value;
     ui.horizontal(|ui| {
-        let mut on = step.is_some();
-        ui.checkbox(&mut on, format!("{label} snap"));
-        match (on, step.as_mut()) {
+        let mut on = value.is_some();
+        ui.checkbox(&mut on, label);
+        match (on, value.as_mut()) {
             (true, Some(v)) => {
                 ui.add(
                     egui::DragValue::new(v)
                         .speed(0.01)
-                        .range(0.001..=360.0)
+                        .range(range)
                         .suffix(unit),
                 );
             }
-            (true, None) => *step = Some(default),
-            (false, _) => *step = None,
+            (true, None) => *value = Some(default),
+            (false, _) => *value = None,
         }
     });
+    *value != before
+}
+
+/// The selected piece's material override: colour, roughness and F0, each the asset's own until
+/// set. A drag in a field or the colour picker is one edit.
+fn material_fields(
+    ui: &mut egui::Ui,
+    index: usize,
+    piece: &scene::Piece,
+    commands: &mut MessageWriter<EditorCommand>,
+) {
+    let mut m = piece.material.clone().unwrap_or_default();
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let mut on = m.base_colour.is_some();
+        changed |= ui.checkbox(&mut on, "Colour").changed();
+        match (on, m.base_colour.as_mut()) {
+            (true, Some(c)) => {
+                let mut rgb = [c[0], c[1], c[2]];
+                if egui::color_picker::color_edit_button_rgb(ui, &mut rgb).changed() {
+                    c[..3].copy_from_slice(&rgb);
+                    changed = true;
+                }
+            }
+            (true, None) => m.base_colour = Some([0.8, 0.8, 0.8, 1.0]),
+            (false, _) => m.base_colour = None,
+        }
+    });
+    changed |= optional_row(ui, "Roughness", &mut m.roughness, 0.5, 0.0..=1.0, "");
+    changed |= optional_row(ui, "F0", &mut m.f0, 0.04, 0.0..=1.0, "");
+    let material = (m != scene::MaterialOverride::default()).then_some(m);
+    if changed && material != piece.material {
+        commands.write(EditorCommand::SetMaterial {
+            index,
+            material,
+            label: format!("Material of {}", scene_bevy::piece_name(piece)),
+            merge: true,
+        });
+    }
 }
 
 /// The selected piece's name and exact transform. Dragging a field moves the piece live; the
@@ -816,6 +875,8 @@ fn inspector(
             scale: pose.scale,
         };
     }
+    ui.label("Material");
+    material_fields(ui, index, piece, commands);
     let in_file = Pose::of(piece);
     if commit && pose != in_file {
         commands.write(EditorCommand::SetPose {

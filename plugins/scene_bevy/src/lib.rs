@@ -331,7 +331,7 @@ fn follow(
     }
     for f in fitted.read() {
         match &f.result {
-            Ok(fit) => opening.lights = Some(LightsFile::of(&fit.chosen_lighting())),
+            Ok(fit) => opening.lights = Some(LightsFile::of(fit.chosen_lighting())),
             Err(err) => failure = Some(("the light fit", err.to_string())),
         }
     }

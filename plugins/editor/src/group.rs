@@ -139,19 +139,7 @@ mod tests {
 
     /// A 4 m × 3 m room, floor at −1.5 m.
     fn room() -> Layout {
-        Layout {
-            floor_y: -1.5,
-            ceiling_y: 1.1,
-            walls: vec![
-                Vec2::new(-2.0, -1.5),
-                Vec2::new(2.0, -1.5),
-                Vec2::new(2.0, 1.5),
-                Vec2::new(-2.0, 1.5),
-            ],
-            openings: Vec::new(),
-            manhattan: true,
-            guessed_walls: Vec::new(),
-        }
+        crate::test_room(-1.5, 1.1)
     }
 
     fn piece(at: [f32; 3], yaw_deg: f32) -> Piece {

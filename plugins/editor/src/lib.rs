@@ -30,3 +30,21 @@ pub mod pose;
 pub mod recent;
 
 pub use document::{Document, Edit};
+
+/// A 4 × 3 m room for tests: walls at x = ±2, z = ±1.5.
+#[cfg(test)]
+fn test_room(floor_y: f32, ceiling_y: f32) -> room::Layout {
+    room::Layout {
+        floor_y,
+        ceiling_y,
+        walls: vec![
+            glam::Vec2::new(-2.0, -1.5),
+            glam::Vec2::new(2.0, -1.5),
+            glam::Vec2::new(2.0, 1.5),
+            glam::Vec2::new(-2.0, 1.5),
+        ],
+        openings: Vec::new(),
+        manhattan: true,
+        guessed_walls: Vec::new(),
+    }
+}

@@ -185,7 +185,7 @@ pub fn drop_to_support(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::{Quat, Vec2};
+    use glam::Quat;
     use room::collide::Obb;
 
     fn cube(centre: Vec3, half: Vec3) -> Collider {
@@ -196,20 +196,7 @@ mod tests {
 
     /// A 4 × 3 m room, floor at −1.6, ceiling at 1.2, walls at x = ±2, z = ±1.5.
     fn room() -> RoomCollider {
-        let layout = room::Layout {
-            floor_y: -1.6,
-            ceiling_y: 1.2,
-            walls: vec![
-                Vec2::new(-2.0, -1.5),
-                Vec2::new(2.0, -1.5),
-                Vec2::new(2.0, 1.5),
-                Vec2::new(-2.0, 1.5),
-            ],
-            openings: Vec::new(),
-            manhattan: true,
-            guessed_walls: Vec::new(),
-        };
-        RoomCollider::new(&layout).unwrap_or_else(|e| panic!("{e}"))
+        RoomCollider::new(&crate::test_room(-1.6, 1.2)).unwrap_or_else(|e| panic!("{e}"))
     }
 
     #[test]

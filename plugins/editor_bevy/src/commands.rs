@@ -170,28 +170,26 @@ pub(crate) fn apply_commands(
                 // The paths in the file may have been rewritten for a new folder.
                 document.touch();
             }
-            EditorCommand::Delete if selection.light().is_some() => {
-                let Some(index) = selection.light() else {
-                    continue;
-                };
-                if document.edit_lights(&format!("Delete light {}", index + 1), |l| {
-                    if index < l.lights.len() {
-                        l.lights.remove(index);
-                    }
-                }) {
-                    selection.0 = None;
-                }
-            }
             EditorCommand::Delete => {
-                let Some(index) = selection.piece() else {
-                    continue;
-                };
-                let name = piece_label(&document, index);
-                if document.edit(&format!("Delete {name}"), |f| {
-                    if index < f.furniture.len() {
-                        f.furniture.remove(index);
+                let deleted = match selection.0 {
+                    Some(Selected::Light(index)) => {
+                        document.edit_lights(&format!("Delete light {}", index + 1), false, |l| {
+                            if index < l.lights.len() {
+                                l.lights.remove(index);
+                            }
+                        })
                     }
-                }) {
+                    Some(Selected::Piece(index)) => {
+                        let name = piece_label(&document, index);
+                        document.edit(&format!("Delete {name}"), |f| {
+                            if index < f.furniture.len() {
+                                f.furniture.remove(index);
+                            }
+                        })
+                    }
+                    None => false,
+                };
+                if deleted {
                     selection.0 = None;
                 }
             }
@@ -487,9 +485,11 @@ fn sync_world(
 
 /// A piece placed from the browser, once its size is known, is resolved against the room and the
 /// other pieces and set down; this amends the placing edit rather than adding one. A group waits
-/// for all its pieces, then slides along its wall to the nearest stretch where none of them
-/// collides, and is set down there as it was arranged; where there is no such stretch, its
-/// pieces are resolved one after the other in file order, each against those before.
+/// for all its pieces, then slides along its wall (or out of it) to the nearest place where none
+/// of them collides, and is set down there as it was arranged; where there is no such place, its
+/// pieces are set down one after the other in file order, each slid to the nearest clear spot on
+/// its own (else pushed out of what it overlaps), against the room, the furniture and the pieces
+/// before it.
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn settle_placed(
     mut commands: Commands,

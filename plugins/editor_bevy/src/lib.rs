@@ -147,12 +147,18 @@ impl EditorDocument {
         doc.file().lights.as_ref().or(self.lights_base.as_ref())
     }
 
-    /// Changes the lights as one edit; the file takes its own copy of them at the first change.
-    pub fn edit_lights(&mut self, label: &str, change: impl FnOnce(&mut LightsFile)) -> bool {
+    /// Changes the lights as one edit (merged as [`EditorDocument::edit_merging`] does); the
+    /// file takes its own copy of them at the first change.
+    pub fn edit_lights(
+        &mut self,
+        label: &str,
+        merge: bool,
+        change: impl FnOnce(&mut LightsFile),
+    ) -> bool {
         let Some(base) = self.lights().cloned() else {
             return false;
         };
-        self.edit(label, |f| change(f.lights.get_or_insert(base)))
+        self.edit_merging(label, merge, |f| change(f.lights.get_or_insert(base)))
     }
 }
 

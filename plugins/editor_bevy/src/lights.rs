@@ -78,9 +78,7 @@ fn apply_light_commands(
                         *slot = light.clone();
                     }
                 };
-                if let Some(base) = document.lights().cloned() {
-                    document.edit_merging(label, *merge, |f| set(f.lights.get_or_insert(base)));
-                }
+                document.edit_lights(label, *merge, set);
                 // A drag that ended where it began changes nothing, but the world must return.
                 document.touch();
             }
@@ -110,7 +108,7 @@ fn apply_light_commands(
                     enabled: true,
                 };
                 let index = lights.lights.len();
-                if document.edit_lights(&format!("Add light {}", index + 1), |l| {
+                if document.edit_lights(&format!("Add light {}", index + 1), false, |l| {
                     l.lights.push(record)
                 }) {
                     selection.0 = Some(Selected::Light(index));

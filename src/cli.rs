@@ -23,6 +23,9 @@ enum Command {
     /// Inspect a signal bundle
     #[command(subcommand)]
     Bundle(BundleCommand),
+    /// Turn a panorama upright with its walls on the axes (from its vanishing directions):
+    /// the aligned PNG and the rotation as JSON
+    Align(commands::align::Args),
     /// Infer the empty room from one panorama: a full signal bundle (depth, normals, semantics,
     /// albedo, shading, empty RGB, clutter mask) from the ONNX model
     Infer(commands::infer::Args),
@@ -63,6 +66,7 @@ impl Cli {
             Command::ImportS3d(args) => commands::import_s3d::run(args),
             Command::Doctor => commands::doctor::run(),
             Command::Synth(args) => commands::synth::run(args),
+            Command::Align(args) => commands::align::run(args),
             Command::Infer(args) => commands::infer::run(args),
             Command::FitLights(args) => commands::fit_lights::run(args),
             Command::Room(args) => commands::room::run(args),
@@ -87,6 +91,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<lighting::LightingError>()
                 .is_some_and(lighting::LightingError::is_bad_input)
+            || cause
+                .downcast_ref::<manhattan::ManhattanError>()
+                .is_some_and(manhattan::ManhattanError::is_bad_input)
             || cause
                 .downcast_ref::<room::RoomError>()
                 .is_some_and(room::RoomError::is_bad_input)

@@ -12,6 +12,7 @@ const ENGINE_FREE: &[&str] = &[
     "editor",
     "furniture",
     "inference",
+    "manhattan",
     "lighting",
     "pano",
     "room",

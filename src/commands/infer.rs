@@ -9,10 +9,12 @@ use inference::{Model, ModelOptions};
 /// The report `vispi infer` writes next to the signals.
 const REPORT_FILE: &str = "infer-report.json";
 
-/// `vispi infer PANO [-o OUT] [--model PATH] [--threads N] [--cpu]`.
+/// `vispi infer PANO [-o OUT] [--model PATH] [--threads N] [--cpu] [--geometric] [--no-align]
+/// [--camera-height M]`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The equirectangular panorama (PNG or JPEG, width = 2 × height)
+    /// The equirectangular panorama (PNG or JPEG): 2:1, or wider for a sweep that misses the
+    /// poles (padded; the missing rows are unknown pixels)
     pub panorama: PathBuf,
     /// The bundle folder to write [default: out/<panorama's file stem>]
     #[arg(short, long)]
@@ -26,6 +28,58 @@ pub struct Args {
     /// Run on the CPU even when the CUDA execution provider is available
     #[arg(long)]
     pub cpu: bool,
+    /// No network: depth, normals and semantics from the geometric layout alone (the room's
+    /// planes from the photo's lines); the bundle has no empty room, albedo or shading
+    #[arg(long)]
+    pub geometric: bool,
+    /// Take the photo as already upright with its walls on the axes
+    #[arg(long)]
+    pub no_align: bool,
+    /// The camera's height above the floor in metres, the scale of the geometric layout
+    #[arg(long, value_name = "M", default_value_t = manhattan::layout::DEFAULT_CAMERA_HEIGHT_M)]
+    pub camera_height: f64,
+}
+
+/// The aligned photo, its geometric layout (or why there is none) and what both took.
+struct Prepared {
+    padded: manhattan::Padded,
+    aligned: manhattan::Aligned,
+    layout: Result<manhattan::GeometricLayout, manhattan::ManhattanError>,
+    align_seconds: f64,
+    layout_seconds: f64,
+}
+
+fn prepare(args: &Args) -> anyhow::Result<Prepared> {
+    let (padded, aligned, align_seconds) = if args.no_align {
+        let rgb = pano::image_io::read_rgb8(&args.panorama)?;
+        let started = Instant::now();
+        let padded =
+            manhattan::pad(rgb).with_context(|| format!("reading {}", args.panorama.display()))?;
+        let aligned = manhattan::as_is(&padded);
+        (padded, aligned, started.elapsed().as_secs_f64())
+    } else {
+        super::align::read_and_align(&args.panorama)?
+    };
+    let started = Instant::now();
+    let layout = manhattan::estimate_layout(
+        &aligned.segments,
+        &manhattan::GeometricOptions {
+            camera_height_m: args.camera_height,
+        },
+    );
+    if let Err(manhattan::ManhattanError::BadCameraHeight { .. }) = layout {
+        return Err(layout
+            .err()
+            .map(anyhow::Error::from)
+            .unwrap_or_else(|| anyhow::anyhow!("")));
+    }
+    Ok(Prepared {
+        padded,
+        aligned,
+        layout,
+        align_seconds,
+        layout_seconds: started.elapsed().as_secs_f64(),
+    })
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -42,16 +96,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ProgressStyle::with_template("{bar:24} {pos}/{len} {msg}").context("progress template")?,
     );
     let mut times: Vec<(&'static str, Duration)> = Vec::new();
+    bar.set_message("aligning the panorama");
+    let prepared = prepare(args)?;
+    times.push(("align", Duration::from_secs_f64(prepared.align_seconds)));
+    times.push(("layout", Duration::from_secs_f64(prepared.layout_seconds)));
+    if args.geometric {
+        bar.finish_and_clear();
+        return run_geometric(args, &out, prepared, times);
+    }
+    let rgb = prepared.aligned.rgb.clone();
     let mut clock = Instant::now();
     let mut step = |name: &'static str, times: &mut Vec<(&'static str, Duration)>| {
         times.push((name, clock.elapsed()));
         clock = Instant::now();
         bar.inc(1);
     };
-
-    bar.set_message("reading the panorama");
-    let rgb = inference::io::read_panorama(&args.panorama)?;
-    step("read panorama", &mut times);
 
     bar.set_message("loading ONNX Runtime");
     let runtime = inference::runtime::shared()?;
@@ -87,9 +146,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     clock = Instant::now();
 
-    bar.set_message("writing the bundle");
+    bar.set_message("combining with the layout's planes");
     let mut bundle = inference.bundle;
-    inference::io::write_bundle(&out, &args.panorama, &rgb, &mut bundle)?;
+    let agreement = combine(&mut bundle, &prepared);
+    times.push(("combine", clock.elapsed()));
+    clock = Instant::now();
+
+    bar.set_message("writing the bundle");
+    write(&out, args, &prepared, &mut bundle)?;
     times.push(("write bundle", clock.elapsed()));
     bar.finish_and_clear();
 
@@ -107,6 +171,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "threads": args.threads,
         "signals": signals.iter().map(|s| s.file_name()).collect::<Vec<_>>(),
         "clutter_share": clutter,
+        "alignment": align_report(&prepared),
+        "geometric_layout": layout_report(&prepared),
+        "planes": agreement,
         "seconds": times.iter().map(|(n, t)| (n.to_string(), t.as_secs_f64().into()))
             .collect::<serde_json::Map<_, _>>(),
         "total_seconds": total.as_secs_f64(),
@@ -124,6 +191,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         model.contract.height,
         model.provider
     );
+    print_prepared(&prepared);
+    match &agreement {
+        Some(a) => println!(
+            "planes   network depth within {:.0} % of the layout's planes on {:.1} % of the \
+             pixels (those now follow the planes); median difference {:.1} %, {:.1} % where \
+             they disagree",
+            100.0 * manhattan::combine::AGREE_SHARE,
+            100.0 * a.agree_share,
+            100.0 * a.median_relative_difference,
+            100.0 * a.median_disagreement
+        ),
+        None => println!("planes   none: the network's depth is kept as it is"),
+    }
     let names: Vec<&str> = signals.iter().map(|s| s.file_name()).collect();
     println!("wrote    {}: {}", out.display(), names.join(", "));
     if let Some(share) = clutter {
@@ -134,4 +214,172 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     println!("{:<14} {:>8.1} ms", "total", total.as_secs_f64() * 1e3);
     Ok(())
+}
+
+/// The planes constrain the network's depth where they agree; padding becomes unknown.
+fn combine(
+    bundle: &mut pano::Bundle,
+    prepared: &Prepared,
+) -> Option<manhattan::combine::Agreement> {
+    let known = &prepared.aligned.known;
+    for labels in [bundle.semantic.as_mut(), bundle.mask.as_mut()]
+        .into_iter()
+        .flatten()
+    {
+        for (l, k) in labels.data_mut().iter_mut().zip(known.data()) {
+            if !k {
+                *l = 0;
+            }
+        }
+    }
+    let depth = bundle.depth_m.as_mut()?;
+    match &prepared.layout {
+        Ok(g) => {
+            let planes = room::planar::planar_signals(&g.layout, depth.width());
+            Some(manhattan::combine::constrain(
+                depth,
+                bundle.normal.as_mut(),
+                &planes,
+                known,
+            ))
+        }
+        Err(_) => {
+            for (d, k) in depth.data_mut().iter_mut().zip(known.data()) {
+                if !k {
+                    *d = 0.0;
+                }
+            }
+            None
+        }
+    }
+}
+
+/// `vispi infer --geometric`: the bundle of the layout's planes, no model.
+fn run_geometric(
+    args: &Args,
+    out: &Path,
+    prepared: Prepared,
+    mut times: Vec<(&'static str, Duration)>,
+) -> anyhow::Result<()> {
+    let layout = match &prepared.layout {
+        Ok(g) => g,
+        Err(e) => {
+            return Err(anyhow::anyhow!("{e}")).with_context(|| {
+                format!(
+                    "estimating the layout of {} from its lines",
+                    args.panorama.display()
+                )
+            });
+        }
+    };
+    let clock = Instant::now();
+    let width = prepared.aligned.rgb.width();
+    let planes = room::planar::planar_signals(&layout.layout, width);
+    let known = &prepared.aligned.known;
+    let unknown_where = |k: &bool| !*k;
+    let mut depth = planes.depth_m;
+    let mut semantic = planes.semantic;
+    for (i, k) in known.data().iter().enumerate() {
+        if unknown_where(k) {
+            depth.data_mut()[i] = 0.0;
+            semantic.data_mut()[i] = 0;
+        }
+    }
+    let mut bundle = pano::Bundle {
+        depth_m: Some(depth),
+        normal: Some(planes.normal),
+        semantic: Some(semantic),
+        ..pano::Bundle::default()
+    };
+    times.push(("planes", clock.elapsed()));
+    let clock = Instant::now();
+    write(out, args, &prepared, &mut bundle)?;
+    times.push(("write bundle", clock.elapsed()));
+    let total: Duration = times.iter().map(|(_, t)| *t).sum();
+    let report = serde_json::json!({
+        "panorama": args.panorama,
+        "size": [width, width / 2],
+        "method": "geometric",
+        "signals": bundle.signals().iter().map(|s| s.file_name()).collect::<Vec<_>>(),
+        "alignment": align_report(&prepared),
+        "geometric_layout": layout_report(&prepared),
+        "seconds": times.iter().map(|(n, t)| (n.to_string(), t.as_secs_f64().into()))
+            .collect::<serde_json::Map<_, _>>(),
+        "total_seconds": total.as_secs_f64(),
+    });
+    pano::image_io::write_text(
+        &out.join(REPORT_FILE),
+        &(serde_json::to_string_pretty(&report)? + "\n"),
+    )?;
+    print_prepared(&prepared);
+    let names: Vec<&str> = bundle.signals().iter().map(|s| s.file_name()).collect();
+    println!(
+        "wrote    {}: rgb.png, {} (no model: the room is not emptied)",
+        out.display(),
+        names.join(", ")
+    );
+    for (name, took) in &times {
+        println!("{name:<14} {:>8.1} ms", took.as_secs_f64() * 1e3);
+    }
+    println!("{:<14} {:>8.1} ms", "total", total.as_secs_f64() * 1e3);
+    Ok(())
+}
+
+/// Writes the bundle with the aligned photo as `rgb.png` (byte for byte when alignment left the
+/// photo as it was) and the geometric layout as `geometric-layout.ron`.
+fn write(
+    out: &Path,
+    args: &Args,
+    prepared: &Prepared,
+    bundle: &mut pano::Bundle,
+) -> anyhow::Result<()> {
+    let unchanged = args.no_align && prepared.padded.padded_rows == [0, 0];
+    let source = unchanged.then_some(args.panorama.as_path());
+    inference::io::write_bundle(out, source, &prepared.aligned.rgb, bundle)?;
+    if let Ok(g) = &prepared.layout {
+        pano::image_io::write_text(
+            &out.join(GEOMETRIC_LAYOUT_FILE),
+            &room::build::layout_ron(&g.layout)?,
+        )?;
+    }
+    Ok(())
+}
+
+/// The geometric layout beside the bundle's signals.
+pub const GEOMETRIC_LAYOUT_FILE: &str = "geometric-layout.ron";
+
+fn align_report(prepared: &Prepared) -> serde_json::Value {
+    serde_json::json!(manhattan::AlignReport::new(
+        &prepared.aligned,
+        prepared.padded.padded_rows
+    ))
+}
+
+fn layout_report(prepared: &Prepared) -> serde_json::Value {
+    match &prepared.layout {
+        Ok(g) => serde_json::json!({
+            "walls": g.layout.walls.len(),
+            "floor_y": g.layout.floor_y,
+            "ceiling_y": g.layout.ceiling_y,
+            "evidence": g.evidence,
+        }),
+        Err(e) => serde_json::json!({ "error": e.to_string() }),
+    }
+}
+
+fn print_prepared(prepared: &Prepared) {
+    let report = manhattan::AlignReport::new(&prepared.aligned, prepared.padded.padded_rows);
+    super::align::print_report(&report, prepared.align_seconds);
+    match &prepared.layout {
+        Ok(g) => println!(
+            "layout   {} walls from lines, floor {:.2} m, ceiling {:+.2} m ({:.0} % of the \
+             directions backed), {:.0} ms",
+            g.layout.walls.len(),
+            g.layout.floor_y,
+            g.layout.ceiling_y,
+            100.0 * g.evidence.backed_share,
+            prepared.layout_seconds * 1e3
+        ),
+        Err(e) => println!("layout   none: {e}"),
+    }
 }

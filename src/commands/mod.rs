@@ -1,6 +1,7 @@
 //! One module per subcommand: each turns parsed arguments into calls on the capability crates
 //! and prints what the user asked for.
 
+pub mod align;
 pub mod bundle;
 pub mod doctor;
 pub mod edit;

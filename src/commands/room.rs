@@ -69,9 +69,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .with_context(|| format!("building the room of {}", args.bundle.display()))?;
     let report = RoomReport::new(&room);
     let out = args.out.clone().unwrap_or_else(|| args.bundle.clone());
-    let texture = bundle.empty.as_ref().ok_or(RoomError::MissingSignal {
-        signal: pano::Signal::Empty,
-    })?;
+    let texture = match (&bundle.empty, &bundle.rgb) {
+        (Some(empty), _) => empty,
+        (None, Some(rgb)) => {
+            println!(
+                "note     {} has no empty.png: the mesh is textured with the photo, furniture \
+                 and all",
+                args.bundle.display()
+            );
+            rgb
+        }
+        (None, None) => {
+            return Err(RoomError::MissingSignal {
+                signal: pano::Signal::Empty,
+            }
+            .into());
+        }
+    };
     let before_write = Instant::now();
     write_room(&out, &room, texture, &report)?;
     if args.overlay {

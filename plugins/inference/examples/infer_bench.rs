@@ -58,7 +58,7 @@ fn main() {
         let read = start.elapsed().as_secs_f64();
         let mut inf = model.infer(&rgb, |_| {}).unwrap();
         let t = Instant::now();
-        inference::io::write_bundle(&scratch.join("out"), &panorama, &rgb, &mut inf.bundle)
+        inference::io::write_bundle(&scratch.join("out"), Some(&panorama), &rgb, &mut inf.bundle)
             .unwrap();
         let write = t.elapsed().as_secs_f64();
         let mut row = vec![read];

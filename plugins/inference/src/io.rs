@@ -14,11 +14,12 @@ pub fn read_panorama(path: &Path) -> Result<Plane<[u8; 3]>, InferenceError> {
 }
 
 /// Writes the signals of `bundle` into `out` (created when missing; each file atomically) with
-/// the photograph as `rgb.png`: an 8-bit RGB PNG is copied byte for byte, anything else
-/// re-encoded from `rgb`. `bundle` is left as it was.
+/// the photograph as `rgb.png`: when `panorama` names the file `rgb` was read from unchanged and
+/// it is an 8-bit RGB PNG, it is copied byte for byte; otherwise `rgb` is encoded. `bundle` is
+/// left as it was.
 pub fn write_bundle(
     out: &Path,
-    panorama: &Path,
+    panorama: Option<&Path>,
     rgb: &Plane<[u8; 3]>,
     bundle: &mut Bundle,
 ) -> Result<BundleDir, InferenceError> {
@@ -29,13 +30,14 @@ pub fn write_bundle(
     bundle.rgb = photo;
     saved?;
     let dst = dir.path(Signal::Rgb);
-    if is_rgb8_png(panorama) {
-        let bytes = std::fs::read(panorama).map_err(|e| pano::PanoError::io(panorama, e))?;
-        image_io::write_atomically(&dst, |tmp| {
-            std::fs::write(tmp, &bytes).map_err(|e| e.to_string())
-        })?;
-    } else {
-        image_io::write_rgb8_png(&dst, rgb, image_io::Compression::Small)?;
+    match panorama.filter(|p| is_rgb8_png(p)) {
+        Some(panorama) => {
+            let bytes = std::fs::read(panorama).map_err(|e| pano::PanoError::io(panorama, e))?;
+            image_io::write_atomically(&dst, |tmp| {
+                std::fs::write(tmp, &bytes).map_err(|e| e.to_string())
+            })?;
+        }
+        None => image_io::write_rgb8_png(&dst, rgb, image_io::Compression::Small)?,
     }
     Ok(dir)
 }

@@ -157,7 +157,7 @@ fn run(
     drop(slot);
     let dir = match &request.out {
         Some(out) => {
-            inference::io::write_bundle(out, &request.panorama, &rgb, &mut inference.bundle)?;
+            inference::io::write_bundle(out, Some(&request.panorama), &rgb, &mut inference.bundle)?;
             out.clone()
         }
         None => request

@@ -318,6 +318,20 @@ pub fn write_rgb8_png(
     )
 }
 
+/// An 8-bit sRGB colour PNG with straight alpha (0 = no data there).
+pub fn write_rgba8_png(path: &Path, plane: &Plane<[u8; 4]>) -> Result<(), PanoError> {
+    let bytes: Vec<u8> = plane.data().iter().flatten().copied().collect();
+    let (w, h) = plane.size();
+    write_png(
+        path,
+        w,
+        h,
+        &bytes,
+        image::ExtendedColorType::Rgba8,
+        Compression::Small,
+    )
+}
+
 /// An 8-bit grey PNG (labels, masks).
 pub fn write_gray8_png(path: &Path, plane: &Plane<u8>) -> Result<(), PanoError> {
     let (w, h) = plane.size();

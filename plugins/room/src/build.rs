@@ -16,11 +16,12 @@ use crate::glb::write_glb;
 use crate::layout::{Layout, LayoutFit, LayoutOptions, fit_layout};
 use crate::mesh::{MeshOptions, MeshStats, RoomMesh, build_mesh};
 
-/// The signals a room needs: depth for both parts, labels for the layout, the emptied panorama
-/// for the mesh's texture.
-pub const NEEDED: [Signal; 3] = [Signal::Depth, Signal::Semantic, Signal::Empty];
-/// Used when present: normals give wall directions and the mesh's shading normals.
-pub const WANTED: [Signal; 1] = [Signal::Normal];
+/// The signals a room needs: depth for both parts, labels for the layout.
+pub const NEEDED: [Signal; 2] = [Signal::Depth, Signal::Semantic];
+/// Used when present: normals give wall directions and the mesh's shading normals; the emptied
+/// panorama is the mesh's texture, or the photo where there is none (`vispi infer --geometric`
+/// empties nothing).
+pub const WANTED: [Signal; 3] = [Signal::Normal, Signal::Empty, Signal::Rgb];
 
 /// File names inside the output folder.
 pub const GLB_FILE: &str = "room.glb";

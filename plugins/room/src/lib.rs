@@ -22,6 +22,7 @@ pub mod glb;
 pub mod layout;
 pub mod mesh;
 pub mod overlay;
+pub mod planar;
 
 pub use build::{Room, RoomOptions, RoomReport, build_room, write_room};
 pub use error::RoomError;

@@ -1,0 +1,193 @@
+//! The signals a layout implies: the emptied room is planes, so its depth, normals and
+//! semantics follow exactly from the layout by casting each pixel's ray against the floor, the
+//! ceiling and the walls (and the openings in them).
+
+use glam::{DVec2, DVec3, Vec3};
+use pano::nyu40;
+use pano::{Equirect, Plane};
+use rayon::prelude::*;
+
+use crate::layout::{Layout, OpeningKind};
+
+/// Depth (metres along the ray), normal (unit, facing the camera) and NYU40 label of every pixel
+/// of a `width × width/2` panorama of the empty room. A ray that meets nothing (a layout that
+/// does not surround the camera) has depth NaN, a zero normal and label 0 (unknown).
+#[derive(Clone, Debug)]
+pub struct PlanarSignals {
+    pub depth_m: Plane<f32>,
+    pub normal: Plane<Vec3>,
+    pub semantic: Plane<u8>,
+}
+
+/// What a ray meets first: distance, normal, label.
+pub fn cast(layout: &Layout, dir: DVec3) -> Option<(f64, DVec3, u8)> {
+    let mut best: Option<(f64, DVec3, u8)> = None;
+    let mut keep = |t: f64, n: DVec3, label: u8| {
+        if t > 0.0 && t.is_finite() && best.is_none_or(|b| t < b.0) {
+            best = Some((t, n, label));
+        }
+    };
+    if dir.y < 0.0 {
+        keep(f64::from(layout.floor_y) / dir.y, DVec3::Y, nyu40::FLOOR);
+    } else if dir.y > 0.0 {
+        keep(
+            f64::from(layout.ceiling_y) / dir.y,
+            -DVec3::Y,
+            nyu40::CEILING,
+        );
+    }
+    let ray = DVec2::new(dir.x, dir.z);
+    for i in 0..layout.walls.len() {
+        let (a, b) = layout.wall(i);
+        let (a, b) = (a.as_dvec2(), b.as_dvec2());
+        let e = b - a;
+        let den = ray.perp_dot(e);
+        if den.abs() < 1e-12 {
+            continue;
+        }
+        // t·ray = a + s·e  ⇒  t = (a ⊥ e)/(ray ⊥ e), s = (a ⊥ ray)/(ray ⊥ e).
+        let t = a.perp_dot(e) / den;
+        let s = a.perp_dot(ray) / den;
+        if !(0.0..=1.0).contains(&s) || t <= 0.0 {
+            continue;
+        }
+        let y = t * dir.y;
+        if y < f64::from(layout.floor_y) || y > f64::from(layout.ceiling_y) {
+            continue;
+        }
+        let mut n = DVec3::new(-e.y, 0.0, e.x).normalize_or_zero();
+        if n.dot(dir) > 0.0 {
+            n = -n;
+        }
+        let along = s * e.length();
+        let label = layout
+            .openings
+            .iter()
+            .find(|o| {
+                o.wall == i
+                    && along >= f64::from(o.along_m[0])
+                    && along <= f64::from(o.along_m[1])
+                    && y >= f64::from(o.bottom_y)
+                    && y <= f64::from(o.top_y)
+            })
+            .map_or(nyu40::WALL, |o| match o.kind {
+                OpeningKind::Door => nyu40::DOOR,
+                OpeningKind::Window => nyu40::WINDOW,
+            });
+        keep(t, n, label);
+    }
+    best
+}
+
+/// The planar signals of `layout` at `width × width/2` (one ray per pixel centre).
+pub fn planar_signals(layout: &Layout, width: u32) -> PlanarSignals {
+    let eq = Equirect {
+        width,
+        height: width / 2,
+    };
+    let rows: Vec<Vec<(f32, Vec3, u8)>> = (0..eq.height)
+        .into_par_iter()
+        .map(|y| {
+            (0..width)
+                .map(|x| match cast(layout, eq.dir_from_pixel_f64(x, y)) {
+                    Some((t, n, label)) => (t as f32, n.as_vec3(), label),
+                    None => (f32::NAN, Vec3::ZERO, nyu40::UNKNOWN),
+                })
+                .collect()
+        })
+        .collect();
+    let at = |x: u32, y: u32| rows[y as usize][x as usize];
+    PlanarSignals {
+        depth_m: Plane::from_fn(width, eq.height, |x, y| at(x, y).0),
+        normal: Plane::from_fn(width, eq.height, |x, y| at(x, y).1),
+        semantic: Plane::from_fn(width, eq.height, |x, y| at(x, y).2),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layout::Opening;
+    use glam::Vec2;
+
+    fn box_layout() -> Layout {
+        Layout {
+            floor_y: -1.5,
+            ceiling_y: 1.2,
+            walls: vec![
+                Vec2::new(-2.0, -1.5),
+                Vec2::new(3.0, -1.5),
+                Vec2::new(3.0, 2.5),
+                Vec2::new(-2.0, 2.5),
+            ],
+            openings: vec![Opening {
+                kind: OpeningKind::Window,
+                wall: 0,
+                along_m: [3.0, 4.0],
+                bottom_y: -0.5,
+                top_y: 0.8,
+            }],
+            manhattan: true,
+            guessed_walls: vec![],
+        }
+    }
+
+    #[test]
+    fn rays_meet_the_planes_they_should() {
+        let layout = box_layout();
+        assert!(Layout::signed_area(&layout.walls) > 0.0);
+        let (t, n, label) = cast(&layout, -DVec3::Y).unwrap();
+        assert_eq!((label, t), (nyu40::FLOOR, 1.5));
+        assert_eq!(n, DVec3::Y);
+        let (t, _, label) = cast(&layout, DVec3::Y).unwrap();
+        assert_eq!(label, nyu40::CEILING);
+        assert!((t - 1.2).abs() < 1e-6);
+        let (t, n, label) = cast(&layout, DVec3::X).unwrap();
+        assert_eq!((label, t), (nyu40::WALL, 3.0));
+        assert!((n + DVec3::X).length() < 1e-12, "{n:?}");
+        // Wall 0 runs from (−2, −1.5) to (3, −1.5); 3.5 m along it is x = 1.5, in the window.
+        let (t, _, label) = cast(&layout, DVec3::new(1.5, 0.0, -1.5)).unwrap();
+        assert_eq!(label, nyu40::WINDOW);
+        assert!((t - 1.5 * 2f64.sqrt()).abs() < 1e-9);
+        // Through a corner: the nearer of the two walls, both at the same distance.
+        let (t, _, _) = cast(&layout, DVec3::new(3.0, 0.0, 2.5)).unwrap();
+        assert!((t - (9.0f64 + 6.25).sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn planar_signals_are_consistent() {
+        let layout = box_layout();
+        let s = planar_signals(&layout, 256);
+        let eq = Equirect::of(&s.depth_m).unwrap();
+        for y in (0..128).step_by(7) {
+            for x in (0..256).step_by(5) {
+                let d = s.depth_m.get(x, y);
+                assert!(d > 0.0 && d.is_finite());
+                let p = eq.world_from_pixel(x, y, d);
+                // The point lies on the room's boundary: on the floor, the ceiling or a wall.
+                let on = (p.y - layout.floor_y).abs() < 1e-3
+                    || (p.y - layout.ceiling_y).abs() < 1e-3
+                    || (p.x.abs() - 2.0).abs() < 1e-3 && p.x < 0.0
+                    || (p.x - 3.0).abs() < 1e-3
+                    || (p.z + 1.5).abs() < 1e-3
+                    || (p.z - 2.5).abs() < 1e-3;
+                assert!(on, "{p:?}");
+                assert!((s.normal.get(x, y).length() - 1.0).abs() < 1e-5);
+            }
+        }
+        // A layout that does not surround the camera leaves the rays that miss it unknown.
+        let outside = Layout {
+            walls: layout
+                .walls
+                .iter()
+                .map(|c| *c + Vec2::new(10.0, 0.0))
+                .collect(),
+            floor_y: 0.5,
+            ceiling_y: 1.0,
+            ..layout
+        };
+        let s = planar_signals(&outside, 64);
+        assert!(s.depth_m.data().iter().any(|d| d.is_nan()));
+        assert!(s.semantic.data().contains(&nyu40::UNKNOWN));
+    }
+}

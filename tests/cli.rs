@@ -41,6 +41,7 @@ fn help_lists_exactly_the_working_subcommands() {
             "synth",
             "import-s3d",
             "bundle",
+            "align",
             "infer",
             "fit-lights",
             "room",

@@ -208,7 +208,7 @@ fn a_model_with_fewer_outputs_writes_fewer_signals() {
         ["depth.exr", "infer-report.json", "rgb.png", "semantic.png"]
     );
     // a step that needs what the model did not give says which file is missing
-    let run = vispi(&["room", out.to_str().unwrap()]);
+    let run = vispi(&["fit-lights", out.to_str().unwrap()]);
     assert_bad_input(&run, &["empty.png"]);
 }
 

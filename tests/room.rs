@@ -115,14 +115,29 @@ fn triangle_budget_is_respected_or_refused() {
 fn bad_inputs_are_clear_errors() {
     let dir = Scratch::new("room-bad");
     box_bundle(&dir, 64);
-    for signal in [Signal::Semantic, Signal::Depth, Signal::Empty] {
+    let bundle = BundleDir::open(&*dir).unwrap();
+    for signal in [Signal::Semantic, Signal::Depth] {
         let moved = dir.join("moved");
-        let path = BundleDir::open(&*dir).unwrap().path(signal);
+        let path = bundle.path(signal);
         std::fs::rename(&path, &moved).unwrap();
         let run = vispi(&["room", &dir.path("")]);
         assert_bad_input(&run, &[signal.file_name(), "room"]);
         std::fs::rename(&moved, &path).unwrap();
     }
+    // Without empty.png the photo is the texture; without either there is none.
+    std::fs::rename(bundle.path(Signal::Empty), dir.join("moved-empty")).unwrap();
+    std::fs::rename(bundle.path(Signal::Rgb), dir.join("moved-rgb")).unwrap();
+    let run = vispi(&["room", &dir.path(""), "-o", &dir.path("no-texture")]);
+    assert_bad_input(&run, &["empty.png", "room"]);
+    std::fs::rename(dir.join("moved-rgb"), bundle.path(Signal::Rgb)).unwrap();
+    let run = vispi(&["room", &dir.path(""), "-o", &dir.path("photo-texture")]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    assert!(
+        run.stdout.contains("textured with the photo"),
+        "{}",
+        run.stdout
+    );
+    std::fs::rename(dir.join("moved-empty"), bundle.path(Signal::Empty)).unwrap();
     for height in ["0", "-1", "nan", "20"] {
         let run = vispi(&["room", &dir.path(""), "--camera-height", height]);
         assert_bad_input(&run, &["--camera-height"]);

@@ -40,6 +40,15 @@ pub struct Args {
     pub camera_height: f64,
 }
 
+fn is_no_frame(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        matches!(
+            c.downcast_ref::<manhattan::ManhattanError>(),
+            Some(manhattan::ManhattanError::NoFrame { .. })
+        )
+    })
+}
+
 /// The aligned photo, its geometric layout (or why there is none) and what both took.
 struct Prepared {
     padded: manhattan::Padded,
@@ -50,15 +59,27 @@ struct Prepared {
 }
 
 fn prepare(args: &Args) -> anyhow::Result<Prepared> {
-    let (padded, aligned, align_seconds) = if args.no_align {
+    let as_is = || -> anyhow::Result<(manhattan::Padded, manhattan::Aligned, f64)> {
         let rgb = pano::image_io::read_rgb8(&args.panorama)?;
         let started = Instant::now();
         let padded =
             manhattan::pad(rgb).with_context(|| format!("reading {}", args.panorama.display()))?;
         let aligned = manhattan::as_is(&padded);
-        (padded, aligned, started.elapsed().as_secs_f64())
+        Ok((padded, aligned, started.elapsed().as_secs_f64()))
+    };
+    let (padded, aligned, align_seconds) = if args.no_align {
+        as_is()?
     } else {
-        super::align::read_and_align(&args.panorama)?
+        match super::align::read_and_align(&args.panorama) {
+            Ok(done) => done,
+            // A photo whose lines show no room frame still goes to the network, as it is;
+            // only the geometric layout needs the frame.
+            Err(e) if !args.geometric && is_no_frame(&e) => {
+                println!("note     {e:#}; the photo is used as it is");
+                as_is()?
+            }
+            Err(e) => return Err(e),
+        }
     };
     let started = Instant::now();
     let layout = manhattan::estimate_layout(

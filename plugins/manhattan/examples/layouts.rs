@@ -3,7 +3,7 @@
 //! network's layouts of the same photos (`vispi infer` + `vispi room`), side by side.
 //!
 //! `cargo run --release -p manhattan --example layouts -- [--synthetic N] [--real DATA]
-//!  [--network-hnet LAYOUT.ron] [--network-lgt LAYOUT.ron]`
+//!  [--network-hnet LAYOUT.ron] [--network-lgt LAYOUT.ron] [--overlays DIR]`
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -19,6 +19,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .position(|a| a == flag)
             .and_then(|i| args.get(i + 1).cloned())
     };
+    let overlays = value("--overlays").map(PathBuf::from);
+    let overlay = |name: &str| overlays.as_ref().map(|d| d.join(format!("{name}.png")));
     println!("| photo | method | corners (true) | corner error px | 2D IoU | 3D IoU | ms |");
     println!("|---|---|---|---|---|---|---|");
     if let Some(n) = value("--synthetic") {
@@ -48,7 +50,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 guessed_walls: vec![],
             };
             let rgb = sample.bundle().rgb.ok_or("no rgb")?;
-            let (cmp, ms) = geometric(rgb, &truth, f64::from(sample.truth.camera_height_m));
+            let (cmp, ms) = geometric(
+                rgb,
+                &truth,
+                f64::from(sample.truth.camera_height_m),
+                overlay(&format!("synthetic-{i}")),
+            );
             print_row(
                 &format!("synthetic {i} ({})", sample.truth.room_type),
                 "geometric",
@@ -76,7 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &data.join("sunset1995+HorizonNet/assets/inferenced/demo_aligned_rgb.json"),
         )?;
         let rgb = pano::image_io::read_rgb8(&hnet_img)?;
-        let (cmp, ms) = geometric(rgb, &hnet, 1.6);
+        let (cmp, ms) = geometric(rgb, &hnet, 1.6, overlay("horizonnet"));
         print_row("HorizonNet demo (aligned)", "geometric", cmp, ms);
         if let Some(path) = value("--network-hnet") {
             let layout = room::build::read_layout(Path::new(&path))?;
@@ -94,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let lgt = lgt_truth(&data.join("zhigangjiang+LGT-Net/src/demo/demo.json"))?;
         let rgb = pano::image_io::read_rgb8(&data.join("zhigangjiang+LGT-Net/src/demo/demo.png"))?;
-        let (cmp, ms) = geometric(rgb, &lgt, 1.6);
+        let (cmp, ms) = geometric(rgb, &lgt, 1.6, overlay("lgt-net"));
         print_row("LGT-Net demo", "geometric", cmp, ms);
         if let Some(path) = value("--network-lgt") {
             let layout = room::build::read_layout(Path::new(&path))?;
@@ -125,21 +132,32 @@ fn rescaled(layout: &Layout, h: f32) -> Layout {
     }
 }
 
-fn geometric(rgb: pano::Plane<[u8; 3]>, truth: &Layout, h: f64) -> (Option<Comparison>, f64) {
+fn geometric(
+    rgb: pano::Plane<[u8; 3]>,
+    truth: &Layout,
+    h: f64,
+    overlay: Option<PathBuf>,
+) -> (Option<Comparison>, f64) {
     let width = rgb.width();
     let start = Instant::now();
     let result = manhattan::pad(rgb)
         .and_then(|p| manhattan::align(&p))
         .and_then(|a| {
-            manhattan::estimate_layout(
-                &a.segments,
-                &manhattan::GeometricOptions { camera_height_m: h },
-            )
-            .map(|g| (a.frame.pano_from_room, g))
+            let options = manhattan::GeometricOptions { camera_height_m: h };
+            manhattan::estimate_layout(&a.segments, &options).map(|g| (a, g))
         });
     let ms = start.elapsed().as_secs_f64() * 1e3;
     match result {
-        Ok((rotation, g)) => (Some(compare(&g.layout, truth, rotation, width)), ms),
+        Ok((aligned, g)) => {
+            if let Some(path) = overlay {
+                // The estimate over the aligned photo, the frame it lives in.
+                let drawn = room::overlay::draw_layout(&aligned.rgb, &g.layout);
+                let fast = pano::image_io::Compression::Fast;
+                let _ = pano::image_io::write_rgb8_png(&path, &drawn, fast);
+            }
+            let rotation = aligned.frame.pano_from_room;
+            (Some(compare(&g.layout, truth, rotation, width)), ms)
+        }
         Err(e) => {
             eprintln!("  {e}");
             (None, ms)

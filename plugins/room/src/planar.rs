@@ -19,7 +19,7 @@ pub struct PlanarSignals {
     pub semantic: Plane<u8>,
 }
 
-/// What a ray meets first: distance, normal, label.
+/// What the ray of unit direction `dir` meets first: distance, normal, label.
 pub fn cast(layout: &Layout, dir: DVec3) -> Option<(f64, DVec3, u8)> {
     let mut best: Option<(f64, DVec3, u8)> = None;
     let mut keep = |t: f64, n: DVec3, label: u8| {
@@ -146,11 +146,12 @@ mod tests {
         assert_eq!((label, t), (nyu40::WALL, 3.0));
         assert!((n + DVec3::X).length() < 1e-12, "{n:?}");
         // Wall 0 runs from (−2, −1.5) to (3, −1.5); 3.5 m along it is x = 1.5, in the window.
-        let (t, _, label) = cast(&layout, DVec3::new(1.5, 0.0, -1.5)).unwrap();
+        let (t, _, label) = cast(&layout, DVec3::new(1.0, 0.0, -1.0) / 2f64.sqrt()).unwrap();
         assert_eq!(label, nyu40::WINDOW);
         assert!((t - 1.5 * 2f64.sqrt()).abs() < 1e-9);
         // Through a corner: the nearer of the two walls, both at the same distance.
-        let (t, _, _) = cast(&layout, DVec3::new(3.0, 0.0, 2.5)).unwrap();
+        let corner = DVec3::new(3.0, 0.0, 2.5);
+        let (t, _, _) = cast(&layout, corner / corner.length()).unwrap();
         assert!((t - (9.0f64 + 6.25).sqrt()).abs() < 1e-9);
     }
 

@@ -35,6 +35,10 @@ pub struct Args {
     /// Take the photo as already upright with its walls on the axes
     #[arg(long)]
     pub no_align: bool,
+    /// Keep the network's depth and normals as they are, not snapped to the layout's planes
+    /// where they agree
+    #[arg(long, conflicts_with = "geometric")]
+    pub no_planes: bool,
     /// The camera's height above the floor in metres, the scale of the geometric layout
     #[arg(long, value_name = "M", default_value_t = manhattan::layout::DEFAULT_CAMERA_HEIGHT_M)]
     pub camera_height: f64,
@@ -169,7 +173,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     bar.set_message("combining with the layout's planes");
     let mut bundle = inference.bundle;
-    let agreement = combine(&mut bundle, &prepared);
+    let agreement = combine(&mut bundle, &prepared, args.no_planes);
     times.push(("combine", clock.elapsed()));
     clock = Instant::now();
 
@@ -237,10 +241,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The planes constrain the network's depth where they agree; padding becomes unknown.
+/// The planes constrain the network's depth where they agree (unless `no_planes`); padding
+/// becomes unknown.
 fn combine(
     bundle: &mut pano::Bundle,
     prepared: &Prepared,
+    no_planes: bool,
 ) -> Option<manhattan::combine::Agreement> {
     let known = &prepared.aligned.known;
     for labels in [bundle.semantic.as_mut(), bundle.mask.as_mut()]
@@ -255,7 +261,7 @@ fn combine(
     }
     let depth = bundle.depth_m.as_mut()?;
     match &prepared.layout {
-        Ok(g) => {
+        Ok(g) if !no_planes => {
             let planes = room::planar::planar_signals(&g.layout, depth.width());
             Some(manhattan::combine::constrain(
                 depth,
@@ -264,7 +270,7 @@ fn combine(
                 known,
             ))
         }
-        Err(_) => {
+        _ => {
             for (d, k) in depth.data_mut().iter_mut().zip(known.data()) {
                 if !k {
                     *d = 0.0;

@@ -143,8 +143,14 @@ fn geometric(
     let result = manhattan::pad(rgb)
         .and_then(|p| manhattan::align(&p))
         .and_then(|a| {
+            let aligned_ms = start.elapsed().as_secs_f64() * 1e3;
             let options = manhattan::GeometricOptions { camera_height_m: h };
-            manhattan::estimate_layout(&a.segments, &options).map(|g| (a, g))
+            let layout = manhattan::estimate_layout(&a.segments, &options);
+            eprintln!(
+                "  align {aligned_ms:.0} ms, layout {:.0} ms",
+                start.elapsed().as_secs_f64() * 1e3 - aligned_ms
+            );
+            layout.map(|g| (a, g))
         });
     let ms = start.elapsed().as_secs_f64() * 1e3;
     match result {

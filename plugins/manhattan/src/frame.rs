@@ -37,6 +37,10 @@ const COARSE_SIGMA_RAD: f64 = 4.0 * std::f64::consts::PI / 180.0;
 /// A segment is an inlier of a direction when its circle passes within this angle of it.
 pub const INLIER_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
+/// No segment votes with more than this length (15° of arc): a direction is the one many lines
+/// agree on, not the one a single long shadow or rug edge names.
+const MAX_VOTE_RAD: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
 /// At least this much segment length (radians of arc) must vote for each direction: a handful of
 /// lines is not a room.
 const MIN_SUPPORT_RAD: f64 = 0.3;
@@ -153,7 +157,7 @@ fn vote(segments: &[Segment], v: DVec3, sigma: f64) -> f64 {
         .iter()
         .map(|s| {
             let d = s.normal.dot(v);
-            s.length_rad * (1.0 - d * d / s2).max(0.0)
+            s.length_rad.min(MAX_VOTE_RAD) * (1.0 - d * d / s2).max(0.0)
         })
         .sum()
 }
@@ -192,16 +196,15 @@ fn verticals(segments: &[Segment]) -> Vec<(f64, DVec3)> {
         tilt += coarse;
     }
     grid.sort_by(|a, b| b.0.total_cmp(&a.0));
-    // Peaks at least 5° apart, then a fine search (±2° in 0.1° steps) around each.
+    // Local maxima (no better grid point within 5°: the shoulders of a strong peak are not
+    // peaks), best first, then a fine search (±2° in 0.1° steps) around each.
+    let radius = 5f64.to_radians().cos();
     let mut peaks: Vec<(f64, DVec3)> = Vec::new();
-    for &(score, v) in &grid {
-        if peaks.len() == 6 || score < MIN_SUPPORT_RAD * 0.5 {
+    for (i, &(score, v)) in grid.iter().enumerate() {
+        if peaks.len() == 8 || score < MIN_SUPPORT_RAD * 0.5 {
             break;
         }
-        if peaks
-            .iter()
-            .all(|p| p.1.angle_between(v) > 5f64.to_radians())
-        {
+        if grid[..i].iter().all(|(_, u)| u.dot(v) < radius) {
             peaks.push((score, v));
         }
     }
@@ -240,7 +243,7 @@ fn wall_direction(segments: &[Segment], up: DVec3) -> Result<DVec3, NoFrame> {
             continue;
         }
         let angle = h.dot(e2).atan2(h.dot(e1)).rem_euclid(FRAC_PI_2);
-        let w = s.length_rad * strength;
+        let w = s.length_rad.min(MAX_VOTE_RAD) * strength;
         let bin = ((angle / FRAC_PI_2) * BINS as f64) as usize % BINS;
         hist[bin] += w;
         samples.push((angle, w));

@@ -33,6 +33,8 @@ use glam::{DVec2, DVec3, Vec2};
 use room::Layout;
 use serde::Serialize;
 
+use rayon::prelude::*;
+
 use crate::ManhattanError;
 use crate::frame::INLIER_RAD;
 use crate::lines::{Segment, angle_diff, longitude};
@@ -67,8 +69,8 @@ const AGREEMENT_WEIGHT: f64 = 3.0;
 /// Walls nearer than this (camera heights, about 0.5 m) are not looked for: a camera is not held
 /// against a wall, and lines that near are the floor's own (boards, rugs).
 const MIN_WALL_DISTANCE: f64 = 0.3;
-/// The grid of ceiling ratios the path is scored at: 3 % steps, then 0.5 % around the best.
-const K_COARSE_STEP: f64 = 0.03;
+/// The grid of ceiling ratios the path is scored at: 4 % steps, then 0.5 % around the best.
+const K_COARSE_STEP: f64 = 0.04;
 const K_FINE_STEP: f64 = 0.005;
 
 /// Ceiling-over-camera ratios searched, `k = H / h`: from a camera at 0.2 of the room's height to
@@ -393,15 +395,38 @@ fn evidence(bounds: &[Boundary], walls: &[Wall], k: f64) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Vertical segments by bin: radians of segment length standing at each longitude.
-fn verticals(segments: &[Segment]) -> Vec<f64> {
-    let mut v = vec![0.0; BINS];
-    for s in segments {
-        if s.normal.y.abs() < INLIER_RAD.sin() {
-            v[bin_of(longitude(s.midpoint()))] += s.length_rad;
+/// Vertical segments by longitude bin: their bottom and top elevations and length.
+struct Verticals(Vec<Vec<(f64, f64, f64)>>);
+
+/// A vertical edge marks a room corner when it reaches the corner's ceiling or floor end to
+/// within this angle (3°): the sides of windows, doors and furniture stop short.
+const REACH_TOL_RAD: f64 = 3.0 * PI / 180.0;
+
+impl Verticals {
+    fn new(segments: &[Segment]) -> Verticals {
+        let mut bins = vec![Vec::new(); BINS];
+        for s in segments {
+            if s.normal.y.abs() < INLIER_RAD.sin() {
+                let (ea, eb) = (s.a.y.clamp(-1.0, 1.0).asin(), s.b.y.clamp(-1.0, 1.0).asin());
+                bins[bin_of(longitude(s.midpoint()))].push((ea.min(eb), ea.max(eb), s.length_rad));
+            }
         }
+        Verticals(bins)
     }
-    v
+
+    /// Length of the vertical segments near bin `j` that reach the ceiling or the floor of a
+    /// corner `r` camera heights away, with the ceiling `k` camera heights above.
+    fn reaching(&self, j: usize, r: f64, k: f64) -> f64 {
+        let (ceiling, floor) = ((k / r).atan(), -(1.0 / r).atan());
+        [j + BINS - 1, j, j + 1]
+            .iter()
+            .flat_map(|&b| &self.0[b % BINS])
+            .filter(|(lo, hi, _)| {
+                (hi - ceiling).abs() < REACH_TOL_RAD || (lo - floor).abs() < REACH_TOL_RAD
+            })
+            .map(|(_, _, len)| len)
+            .sum()
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -421,29 +446,31 @@ pub fn estimate_layout(
         return Err(ManhattanError::BadCameraHeight { value: h });
     }
     let bounds = boundaries(segments);
-    let vertical = verticals(segments);
+    let vertical = Verticals::new(segments);
     // The ratio that closes the best-backed room: floor and ceiling lines agree on the walls
     // only at the true ratio. Pairs of overlapping floor and ceiling lines say where to look
     // first; a coarse then a fine grid decide.
     let solve = |k: f64| {
         let walls = candidates(&bounds, k);
         let e = evidence(&bounds, &walls, k);
-        best_path(&walls, &e, &vertical).map(|(score, path)| (score, k, walls, e, path))
+        best_path(&walls, &e, &vertical, k).map(|(score, path)| (score, k, walls, e, path))
     };
     let better = |a: Option<Solution>, b: Option<Solution>| match (a, b) {
         (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
         (a, b) => a.or(b),
     };
-    let mut best: Option<Solution> = None;
-    let mut k = K_RANGE.0;
-    while k <= K_RANGE.1 {
-        best = better(best, solve(k));
-        k *= 1.0 + K_COARSE_STEP;
-    }
+    let best_of = |ks: Vec<f64>| ks.into_par_iter().map(solve).reduce(|| None, better);
+    let steps = ((K_RANGE.1 / K_RANGE.0).ln() / (1.0 + K_COARSE_STEP).ln()).ceil() as i32;
+    let mut best = best_of(
+        (0..=steps)
+            .map(|i| K_RANGE.0 * (1.0 + K_COARSE_STEP).powi(i))
+            .collect(),
+    );
     if let Some((_, coarse, ..)) = best {
-        for i in -6..=6 {
-            best = better(best, solve(coarse * (1.0 + K_FINE_STEP * f64::from(i))));
-        }
+        let fine = (-8..=8)
+            .map(|i| coarse * (1.0 + K_FINE_STEP * f64::from(i)))
+            .collect();
+        best = better(best, best_of(fine));
     }
     let Some((_, ratio, walls, e, path)) = best else {
         return Err(ManhattanError::NoLayout {
@@ -516,25 +543,40 @@ fn corner(a: &Wall, b: &Wall) -> Option<DVec2> {
 fn best_path(
     walls: &[Wall],
     e: &[Vec<f64>],
-    vertical: &[f64],
+    vertical: &Verticals,
+    k: f64,
 ) -> Option<(f64, Vec<(usize, Step)>)> {
     let n = walls.len();
     if n == 0 {
         return None;
     }
-    // Moves between walls: (from, to, bin of a corner or None for an occlusion).
-    let mut moves: Vec<Vec<(usize, Option<usize>)>> = vec![Vec::new(); n];
+    // The moves from bin j−1 into bin j, per j: (from, to, cost, kind). A corner is a move only
+    // at its own bin (or the next); an occlusion may be anywhere both walls are seen.
+    let mut moves: Vec<Vec<(usize, usize, f64, Step)>> = vec![Vec::new(); BINS];
     for (a, wa) in walls.iter().enumerate() {
         for (b, wb) in walls.iter().enumerate() {
             if a == b {
                 continue;
             }
             if wa.axis == wb.axis {
-                if wa.c.signum() == wb.c.signum() {
-                    moves[b].push((a, None));
+                if wa.c.signum() != wb.c.signum() {
+                    continue;
                 }
-            } else if let Some(j) = corner_bin(wa, wb) {
-                moves[b].push((a, Some(j)));
+                for (j, at) in moves.iter_mut().enumerate() {
+                    // The nearer wall's end is the occluding corner.
+                    let lon = bin_lon(j) - PI / BINS as f64;
+                    if let (Some(ta), Some(tb)) = (wa.hit(lon), wb.hit(lon)) {
+                        let reach = vertical.reaching(j, ta.min(tb), k);
+                        let cost =
+                            (OCCLUSION_COST - VERTICAL_BONUS * reach).max(MIN_OCCLUSION_COST);
+                        at.push((a, b, cost, Step::Occlusion));
+                    }
+                }
+            } else if let (Some(j), Some(p)) = (corner_bin(wa, wb), corner(wa, wb)) {
+                let cost =
+                    (CORNER_COST - VERTICAL_BONUS * vertical.reaching(j, p.length(), k)).max(0.0);
+                moves[j].push((a, b, cost, Step::Corner));
+                moves[(j + 1) % BINS].push((a, b, cost, Step::Corner));
             }
         }
     }
@@ -551,53 +593,39 @@ fn best_path(
         })
         .unwrap_or(0);
     let mut best: Option<(f64, Vec<(usize, Step)>)> = None;
-    for first in (0..n).filter(|&w| visible[w][start] && e[w][start] > 0.0) {
+    // The three best-backed walls there are enough to start from: the true one is among them.
+    let mut firsts: Vec<usize> = (0..n)
+        .filter(|&w| visible[w][start] && e[w][start] > 0.0)
+        .collect();
+    firsts.sort_by(|&a, &b| e[b][start].total_cmp(&e[a][start]));
+    firsts.truncate(3);
+    for first in firsts {
         let mut score = vec![f64::NEG_INFINITY; n];
         score[first] = e[first][start];
         let mut back: Vec<Vec<(usize, Step)>> = Vec::with_capacity(BINS);
         for step in 1..=BINS {
             let j = (start + step) % BINS;
-            let prev_j = (start + step - 1) % BINS;
             let mut next = vec![f64::NEG_INFINITY; n];
             let mut from = vec![(usize::MAX, Step::Same); n];
             for b in 0..n {
-                if !visible[b][j] {
-                    continue;
+                if visible[b][j] && score[b] > f64::NEG_INFINITY {
+                    next[b] = score[b];
+                    from[b] = (b, Step::Same);
                 }
-                let mut bestb = (score[b], b, Step::Same);
-                for &(a, at) in &moves[b] {
-                    if score[a] == f64::NEG_INFINITY {
-                        continue;
-                    }
-                    let cost = match at {
-                        Some(cj) if cj == prev_j || cj == j => {
-                            CORNER_COST - VERTICAL_BONUS * (vertical[prev_j] + vertical[j])
-                        }
-                        Some(_) => continue,
-                        None => (OCCLUSION_COST
-                            - VERTICAL_BONUS * (vertical[prev_j] + vertical[j]))
-                            .max(MIN_OCCLUSION_COST),
-                    };
-                    let s = score[a] - cost.max(0.0);
-                    if s > bestb.0 {
-                        bestb = (
-                            s,
-                            a,
-                            if at.is_some() {
-                                Step::Corner
-                            } else {
-                                Step::Occlusion
-                            },
-                        );
-                    }
+            }
+            for &(a, b, cost, how) in &moves[j] {
+                let s = score[a] - cost;
+                if visible[b][j] && s > next[b] {
+                    next[b] = s;
+                    from[b] = (a, how);
                 }
-                if bestb.0 > f64::NEG_INFINITY {
-                    // The last step returns to the start bin: only the first wall may be there.
-                    if step == BINS && b != first {
-                        continue;
-                    }
-                    next[b] = bestb.0 + if step < BINS { e[b][j] } else { 0.0 };
-                    from[b] = (bestb.1, bestb.2);
+            }
+            for b in 0..n {
+                // The last step returns to the start bin: only the first wall may be there.
+                if step == BINS && b != first {
+                    next[b] = f64::NEG_INFINITY;
+                } else if step < BINS && next[b] > f64::NEG_INFINITY {
+                    next[b] += e[b][j];
                 }
             }
             score = next;

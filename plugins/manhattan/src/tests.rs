@@ -89,3 +89,59 @@ pub fn box_room_rotated(width: u32, pano_from_room: DMat3) -> GreyPano {
         grey,
     }
 }
+
+/// Item 3 of issue 9 as a test: the geometric layout of synthetic furnished rooms (`vispi
+/// synth`, path traced, so the lines are a photo's, with noise and furniture in the way),
+/// against their true layouts. The bounds are the accuracy measured when the estimate was
+/// written (README: mean 2D IoU 0.37 over 8 rooms at 1024×512), less a margin: a change that
+/// makes the estimate worse fails here.
+#[test]
+fn synthetic_rooms_layout_accuracy() {
+    use crate::metrics::compare;
+    let options = synth::Options {
+        samples_per_pixel: 8,
+        bounces: 1,
+        ..synth::Options::new(synth::Size {
+            width: 1024,
+            height: 512,
+        })
+    };
+    let mut ious = Vec::new();
+    for i in 0..4 {
+        let sample = synth::synthesize(synth::dataset::room_seed(9, i), &options);
+        let truth = room::Layout {
+            floor_y: sample.truth.floor_y,
+            ceiling_y: sample.truth.ceiling_y,
+            walls: room::layout::polygon_from_grid(
+                &sample.truth.plan.xs,
+                &sample.truth.plan.zs,
+                &sample.truth.plan.inside,
+            )
+            .unwrap(),
+            openings: vec![],
+            manhattan: true,
+            guessed_walls: vec![],
+        };
+        let rgb = sample.bundle().rgb.unwrap();
+        let width = rgb.width();
+        let Ok(aligned) = crate::pad(rgb).and_then(|p| crate::align(&p)) else {
+            ious.push(0.0);
+            continue;
+        };
+        // The synthetic camera is upright: alignment must leave it so.
+        assert!(
+            aligned.frame.tilt_deg() < 1.0,
+            "room {i}: {:?}",
+            aligned.frame
+        );
+        let options = crate::GeometricOptions {
+            camera_height_m: f64::from(sample.truth.camera_height_m),
+        };
+        let iou = crate::estimate_layout(&aligned.segments, &options).map_or(0.0, |g| {
+            compare(&g.layout, &truth, aligned.frame.pano_from_room, width).iou_2d
+        });
+        ious.push(iou);
+    }
+    let mean = ious.iter().sum::<f64>() / ious.len() as f64;
+    assert!(mean > 0.3, "mean 2D IoU {mean:.3}: {ious:?}");
+}

@@ -147,8 +147,10 @@ fn geometric(
             let options = manhattan::GeometricOptions { camera_height_m: h };
             let layout = manhattan::estimate_layout(&a.segments, &options);
             eprintln!(
-                "  align {aligned_ms:.0} ms, layout {:.0} ms",
-                start.elapsed().as_secs_f64() * 1e3 - aligned_ms
+                "  align {aligned_ms:.0} ms, layout {:.0} ms, ratio {:.3} (true {:.3})",
+                start.elapsed().as_secs_f64() * 1e3 - aligned_ms,
+                layout.as_ref().map_or(f64::NAN, |g| g.evidence.ceiling_ratio),
+                f64::from(truth.ceiling_y / -truth.floor_y)
             );
             layout.map(|g| (a, g))
         });

@@ -65,6 +65,10 @@ const VERTICAL_BONUS: f64 = 0.2;
 const MIN_OCCLUSION_COST: f64 = 0.04;
 /// Weights of the evidence (see [`evidence`]).
 const CEILING_WEIGHT: f64 = 1.5;
+/// A wall needs this much longitude (2°) named from both sides to be fully trusted; otherwise
+/// its backing counts this share.
+const MIN_AGREEMENT_RAD: f64 = 2.0 * PI / 180.0;
+const ONE_SIDED_TRUST: f64 = 0.3;
 const AGREEMENT_WEIGHT: f64 = 3.0;
 /// Walls nearer than this (camera heights, about 0.5 m) are not looked for: a camera is not held
 /// against a wall, and lines that near are the floor's own (boards, rugs).
@@ -384,12 +388,15 @@ fn evidence(bounds: &[Boundary], walls: &[Wall], k: f64) -> Vec<Vec<f64>> {
         .iter()
         .zip(&ceiling)
         .map(|(f, c)| {
-            f.iter()
-                .zip(c)
-                .map(|(&f, &c)| {
-                    let (f, c) = (f.min(bin_w), c.min(bin_w));
-                    f + CEILING_WEIGHT * c + AGREEMENT_WEIGHT * f.min(c)
-                })
+            let per_bin: Vec<(f64, f64)> =
+                f.iter().zip(c).map(|(&f, &c)| (f.min(bin_w), c.min(bin_w))).collect();
+            // A wall named at the floor and at the ceiling somewhere is a wall; lines that only
+            // ever name it from one side are more likely a tiled floor, a rug or a window.
+            let agreed: f64 = per_bin.iter().map(|(f, c)| f.min(*c)).sum();
+            let trust = if agreed >= MIN_AGREEMENT_RAD { 1.0 } else { ONE_SIDED_TRUST };
+            per_bin
+                .iter()
+                .map(|&(f, c)| trust * (f + CEILING_WEIGHT * c + AGREEMENT_WEIGHT * f.min(c)))
                 .collect()
         })
         .collect()

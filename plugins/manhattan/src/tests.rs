@@ -93,8 +93,8 @@ pub fn box_room_rotated(width: u32, pano_from_room: DMat3) -> GreyPano {
 /// Item 3 of issue 9 as a test: the geometric layout of synthetic furnished rooms (`vispi
 /// synth`, path traced, so the lines are a photo's, with noise and furniture in the way),
 /// against their true layouts. The bounds are the accuracy measured when the estimate was
-/// written (README: mean 2D IoU 0.37 over 8 rooms at 1024×512), less a margin: a change that
-/// makes the estimate worse fails here.
+/// written (these four: 0.45, 0.38, 0.99, 0.03, mean 0.46; README has twelve), less a margin: a
+/// change that makes the estimate worse fails here.
 #[test]
 fn synthetic_rooms_layout_accuracy() {
     use crate::metrics::compare;
@@ -143,5 +143,5 @@ fn synthetic_rooms_layout_accuracy() {
         ious.push(iou);
     }
     let mean = ious.iter().sum::<f64>() / ious.len() as f64;
-    assert!(mean > 0.3, "mean 2D IoU {mean:.3}: {ious:?}");
+    assert!(mean > 0.4, "mean 2D IoU {mean:.3}: {ious:?}");
 }

@@ -18,6 +18,8 @@
 //!   under it.
 //! * [`group`]: furniture groups (`scene::group`) taken from the wall behind them and laid on a
 //!   wall of another room.
+//! * [`layout`]: corrections to the room's layout (walls and corners moved, corners added and
+//!   removed, heights, doors and windows), each checked to still be a room.
 //! * [`recent`]: the list of recently opened scenes, kept in the user's config folder.
 //!
 //! Conventions are VISPI's: metres, right-handed, +Y up; the file's angles are degrees, applied
@@ -25,6 +27,7 @@
 
 mod document;
 pub mod group;
+pub mod layout;
 pub mod placement;
 pub mod pose;
 pub mod recent;

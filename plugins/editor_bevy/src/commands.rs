@@ -342,6 +342,13 @@ pub(crate) fn apply_commands(
                     }
                 });
             }
+            EditorCommand::SetLayout {
+                layout,
+                label,
+                merge,
+            } => {
+                document.edit_merging(label, *merge, |f| f.layout = layout.clone());
+            }
             EditorCommand::Rename { index, name } => {
                 let (index, name) = (*index, name.trim().to_owned());
                 document.edit("Rename", |f| {

@@ -52,6 +52,7 @@ pub mod app;
 mod commands;
 pub mod drag;
 mod groups;
+pub mod layout;
 mod lights;
 mod shortcuts;
 pub mod ui;
@@ -287,6 +288,13 @@ pub enum EditorCommand {
         path: PathBuf,
         wall: Option<usize>,
     },
+    /// Correct the room's layout (`None`: back to the one fitted to its depth); `merge` as for
+    /// [`EditorCommand::SetLight`], so a handle's drag is one edit.
+    SetLayout {
+        layout: Option<room::Layout>,
+        label: String,
+        merge: bool,
+    },
 }
 
 /// What the editor told the user, the newest last (the status bar shows it).
@@ -331,6 +339,7 @@ impl Plugin for EditorPlugin {
                 drag::plugin,
                 lights::plugin,
                 groups::plugin,
+                layout::plugin,
                 views::plugin,
             ));
     }

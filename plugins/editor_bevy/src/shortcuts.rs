@@ -102,7 +102,7 @@ fn keyboard(
 /// A click on a piece selects it; a click on the room clears the selection. Clicks that start a
 /// gizmo drag are the gizmo's.
 #[allow(clippy::too_many_arguments)]
-fn click_to_select(
+pub(crate) fn click_to_select(
     mouse: Res<ButtonInput<MouseButton>>,
     gizmo: Res<TransformGizmoState>,
     window: Single<&Window, With<PrimaryWindow>>,
@@ -112,8 +112,13 @@ fn click_to_select(
     pieces: Query<&ScenePiece>,
     lights: Query<(&SceneLight, &Transform)>,
     mut commands: MessageWriter<EditorCommand>,
+    layout_drag: Res<crate::layout::LayoutDrag>,
 ) {
-    if !mouse.just_pressed(MouseButton::Left) || gizmo.active || gizmo.hovered_axis.is_some() {
+    if !mouse.just_pressed(MouseButton::Left)
+        || gizmo.active
+        || gizmo.hovered_axis.is_some()
+        || layout_drag.0.is_some()
+    {
         return;
     }
     let Some(ray) = cursor_ray(&window, cameras.iter()) else {

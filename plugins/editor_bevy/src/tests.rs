@@ -685,3 +685,104 @@ fn a_material_dragged_in_the_picker_is_one_edit_and_reaches_the_piece() {
     assert!(asset.is_some_and(|a| a.material.is_none()));
     let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
 }
+
+fn room_layout(app: &mut App) -> room::Layout {
+    let mut q = app.world_mut().query::<&room_bevy::RoomLayout>();
+    q.iter(app.world())
+        .next()
+        .map(|l| l.0.clone())
+        .unwrap_or_else(|| panic!("no room"))
+}
+
+fn room_mesh_max_x(app: &mut App) -> f32 {
+    let mut q = app
+        .world_mut()
+        .query_filtered::<&Mesh3d, With<room_bevy::RoomEntity>>();
+    let handle = q
+        .iter(app.world())
+        .next()
+        .map(|m| m.0.clone())
+        .unwrap_or_else(|| panic!("no room mesh"));
+    let meshes = app.world().resource::<Assets<Mesh>>();
+    let mesh = meshes.get(&handle).unwrap_or_else(|| panic!("mesh asset"));
+    let Some(bevy::mesh::VertexAttributeValues::Float32x3(positions)) =
+        mesh.attribute(Mesh::ATTRIBUTE_POSITION)
+    else {
+        panic!("no positions")
+    };
+    positions.iter().map(|p| p[0]).fold(f32::MIN, f32::max)
+}
+
+/// Issue 9, item 4: the +X wall dragged 60 cm out in the top view's terms (a `SetLayout` from
+/// the drag helper): the layout and the collision change in the same frame, the mesh follows,
+/// undo goes back to the fitted room, and a saved correction reopens.
+#[test]
+fn a_wall_moved_out_moves_the_room_mesh_and_collision_and_reopens() {
+    let path = scratch_scene("layout");
+    let mut app = app();
+    open(&mut app, &path);
+    let fitted = room_layout(&mut app);
+    let wall = (0..fitted.walls.len())
+        .min_by(|&a, &b| {
+            let n = |i| fitted.wall_inward_normal(i).x;
+            n(a).total_cmp(&n(b))
+        })
+        .unwrap_or_else(|| panic!("no walls"));
+    let x = fitted.wall(wall).0.x;
+    let mesh_x = room_mesh_max_x(&mut app);
+    assert!(
+        (mesh_x - x).abs() < 0.1,
+        "mesh reaches {mesh_x}, wall at {x}"
+    );
+    let grab = (fitted.wall(wall).0 + fitted.wall(wall).1) / 2.0;
+    let handle = crate::layout::LayoutHandle::Wall(wall);
+    // A drag in three steps is one edit.
+    for step in [0.2, 0.4, 0.6] {
+        let moved = crate::layout::dragged(&fitted, handle, grab, grab + Vec2::new(step, 0.0))
+            .unwrap_or_else(|| panic!("not a room"));
+        command(
+            &mut app,
+            EditorCommand::SetLayout {
+                layout: Some(moved),
+                label: format!("Move wall {}", wall + 1),
+                merge: true,
+            },
+        );
+    }
+    app.update();
+    let edited = room_layout(&mut app);
+    assert!(
+        (edited.wall(wall).0.x - (x + 0.6)).abs() < 1e-4,
+        "{edited:?}"
+    );
+    assert_eq!(
+        doc(&app).undo_labels().next(),
+        Some(format!("Move wall {}", wall + 1).as_str())
+    );
+    assert_eq!(doc(&app).undo_labels().count(), 1, "one drag, one edit");
+    // Collision: a point 30 cm past the old wall is inside the room now.
+    let probe = Vec2::new(x + 0.3, grab.y);
+    let room = app.world().resource::<RoomCollision>();
+    assert!(room.0.as_ref().is_some_and(|r| r.contains_point(probe)));
+    // The mesh follows once its rebuild is done: the wall's depth moved with it.
+    run_until(&mut app, "the rebuilt mesh", |app| {
+        (room_mesh_max_x(app) - (x + 0.6)).abs() < 0.1
+    });
+
+    command(&mut app, EditorCommand::Undo);
+    app.update();
+    assert_eq!(room_layout(&mut app), fitted);
+    assert!(doc(&app).file().layout.is_none());
+    command(&mut app, EditorCommand::Redo);
+    command(&mut app, EditorCommand::Save);
+    let saved = scene::Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(saved.file.layout.as_ref(), Some(&edited));
+
+    let mut again = self::app();
+    open(&mut again, &path);
+    run_until(&mut again, "the reopened room", |app| {
+        let mut q = app.world_mut().query::<&room_bevy::RoomLayout>();
+        q.iter(app.world()).next().is_some_and(|l| l.0 == edited)
+    });
+    assert!((room_mesh_max_x(&mut again) - (x + 0.6)).abs() < 0.1);
+}

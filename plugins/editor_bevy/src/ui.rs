@@ -256,9 +256,11 @@ struct PanelWorld<'w, 's> {
     >,
     window: Single<'w, 's, &'static Window, With<PrimaryWindow>>,
     mouse: Res<'w, ButtonInput<MouseButton>>,
+    room_source: Option<Res<'w, room_bevy::RoomSource>>,
 }
 
 fn panels(
+    mut layout_wall: Local<usize>,
     mut contexts: EguiContexts,
     mut commands: MessageWriter<EditorCommand>,
     mut bevy_commands: Commands,
@@ -286,6 +288,7 @@ fn panels(
         cameras,
         window,
         mouse,
+        room_source,
     } = world;
     let ctx = contexts.ctx_mut()?.clone();
     if !browser.scanned {
@@ -567,6 +570,18 @@ fn panels(
                         &selection,
                         &mut lights,
                         &mut light_panel,
+                        &mut commands,
+                    );
+                    ui.separator();
+                    ui.heading("Layout");
+                    layout_panel(
+                        ui,
+                        crate::layout::current_layout(&document, room_source.as_deref()),
+                        document
+                            .doc
+                            .as_ref()
+                            .is_some_and(|d| d.file().layout.is_some()),
+                        &mut layout_wall,
                         &mut commands,
                     );
                     ui.separator();
@@ -1084,4 +1099,135 @@ fn group_window(
         });
     });
     done
+}
+
+/// The layout's fields: heights, corners (each removable), a split per wall, the doors and
+/// windows, and a reset to the layout fitted to the depth. Every change is a `SetLayout`; a
+/// drag on a field is one edit.
+fn layout_panel(
+    ui: &mut egui::Ui,
+    layout: Option<&room::Layout>,
+    corrected: bool,
+    wall: &mut usize,
+    commands: &mut MessageWriter<EditorCommand>,
+) {
+    use editor::layout as ops;
+    let Some(layout) = layout else {
+        ui.label("No room yet.");
+        return;
+    };
+    let mut send = |l: Option<room::Layout>, label: &str| {
+        if let Some(l) = l {
+            commands.write(EditorCommand::SetLayout {
+                layout: Some(l),
+                label: label.into(),
+                merge: true,
+            });
+        }
+    };
+    ui.label(format!(
+        "{} walls{}{}",
+        layout.walls.len(),
+        if layout.manhattan { " (Manhattan)" } else { "" },
+        if corrected {
+            ", corrected"
+        } else {
+            ", as fitted"
+        }
+    ));
+    ui.weak("Drag corners and walls in the Top view.");
+    let (mut floor, mut ceiling) = (layout.floor_y, layout.ceiling_y);
+    ui.horizontal(|ui| {
+        ui.label("Floor");
+        let a = ui.add(egui::DragValue::new(&mut floor).speed(0.01).suffix(" m"));
+        ui.label("Ceiling");
+        let b = ui.add(egui::DragValue::new(&mut ceiling).speed(0.01).suffix(" m"));
+        if a.changed() || b.changed() {
+            send(ops::set_heights(layout, floor, ceiling), "Set heights");
+        }
+    });
+    egui::CollapsingHeader::new("Corners")
+        .id_salt("layout-corners")
+        .show(ui, |ui| {
+            for (i, c) in layout.walls.iter().enumerate() {
+                let (mut x, mut z) = (c.x, c.y);
+                ui.horizontal(|ui| {
+                    ui.label(format!("{}", i + 1));
+                    let a = ui.add(egui::DragValue::new(&mut x).speed(0.01).prefix("x "));
+                    let b = ui.add(egui::DragValue::new(&mut z).speed(0.01).prefix("z "));
+                    if a.changed() || b.changed() {
+                        let label = format!("Move corner {}", i + 1);
+                        send(ops::move_corner(layout, i, Vec2::new(x, z)), &label);
+                    }
+                    if ui
+                        .small_button("split →")
+                        .on_hover_text("Add a corner in the middle of the wall to the next corner")
+                        .clicked()
+                    {
+                        send(ops::split_wall(layout, i), "Add a corner");
+                    }
+                    if ui
+                        .small_button("✕")
+                        .on_hover_text("Remove this corner")
+                        .clicked()
+                    {
+                        send(ops::remove_corner(layout, i), "Remove a corner");
+                    }
+                });
+            }
+        });
+    egui::CollapsingHeader::new(format!("Doors and windows ({})", layout.openings.len()))
+        .id_salt("layout-openings")
+        .show(ui, |ui| {
+            for (k, o) in layout.openings.iter().enumerate() {
+                let kind = match o.kind {
+                    room::OpeningKind::Door => "door",
+                    room::OpeningKind::Window => "window",
+                };
+                ui.horizontal(|ui| {
+                    ui.label(format!(
+                        "{kind} on wall {}, {:.2}–{:.2} m, {:.2}–{:.2} m high",
+                        o.wall + 1,
+                        o.along_m[0],
+                        o.along_m[1],
+                        o.bottom_y - layout.floor_y,
+                        o.top_y - layout.floor_y
+                    ));
+                    if ui.small_button("✕").clicked() {
+                        let mut l = layout.clone();
+                        l.openings.remove(k);
+                        send(ops::checked(l), "Remove an opening");
+                    }
+                });
+            }
+            let n = layout.walls.len().max(1);
+            *wall = (*wall).min(n - 1);
+            ui.horizontal(|ui| {
+                ui.label("On wall");
+                ui.add(
+                    egui::DragValue::new(wall)
+                        .range(0..=n - 1)
+                        .custom_formatter(|v, _| format!("{}", v as usize + 1)),
+                );
+                if ui.button("Add door").clicked() {
+                    send(
+                        ops::add_opening(layout, *wall, room::OpeningKind::Door),
+                        "Add a door",
+                    );
+                }
+                if ui.button("Add window").clicked() {
+                    send(
+                        ops::add_opening(layout, *wall, room::OpeningKind::Window),
+                        "Add a window",
+                    );
+                }
+            });
+        });
+    if corrected && ui.button("Back to the fitted layout").clicked() {
+        commands.write(EditorCommand::SetLayout {
+            layout: None,
+            label: "Reset the layout".into(),
+            merge: false,
+        });
+    }
 }

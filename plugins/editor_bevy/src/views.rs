@@ -481,8 +481,15 @@ fn place_cameras(
         (With<EditorCamera>, Without<PlanCamera>),
     >,
     mut plan: Query<(&mut Camera, &mut Transform, &mut Projection), With<PlanCamera>>,
+    layout_drag: Res<crate::layout::LayoutDrag>,
 ) {
-    let layout = layouts.iter().next().map(|l| &l.0);
+    // While a wall or corner is dragged the plans keep the fit of the room it started from, so
+    // the handle stays under the pointer.
+    let layout = layout_drag
+        .0
+        .as_ref()
+        .map(|(_, start, _)| start)
+        .or(layouts.iter().next().map(|l| &l.0));
     // The view is what the panels leave of the window (physical pixels).
     let scale = window.scale_factor();
     let (min, max) = area.map_or(

@@ -149,7 +149,9 @@ fn geometric(
             eprintln!(
                 "  align {aligned_ms:.0} ms, layout {:.0} ms, ratio {:.3} (true {:.3})",
                 start.elapsed().as_secs_f64() * 1e3 - aligned_ms,
-                layout.as_ref().map_or(f64::NAN, |g| g.evidence.ceiling_ratio),
+                layout
+                    .as_ref()
+                    .map_or(f64::NAN, |g| g.evidence.ceiling_ratio),
                 f64::from(truth.ceiling_y / -truth.floor_y)
             );
             layout.map(|g| (a, g))

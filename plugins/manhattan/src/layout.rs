@@ -388,12 +388,19 @@ fn evidence(bounds: &[Boundary], walls: &[Wall], k: f64) -> Vec<Vec<f64>> {
         .iter()
         .zip(&ceiling)
         .map(|(f, c)| {
-            let per_bin: Vec<(f64, f64)> =
-                f.iter().zip(c).map(|(&f, &c)| (f.min(bin_w), c.min(bin_w))).collect();
+            let per_bin: Vec<(f64, f64)> = f
+                .iter()
+                .zip(c)
+                .map(|(&f, &c)| (f.min(bin_w), c.min(bin_w)))
+                .collect();
             // A wall named at the floor and at the ceiling somewhere is a wall; lines that only
             // ever name it from one side are more likely a tiled floor, a rug or a window.
             let agreed: f64 = per_bin.iter().map(|(f, c)| f.min(*c)).sum();
-            let trust = if agreed >= MIN_AGREEMENT_RAD { 1.0 } else { ONE_SIDED_TRUST };
+            let trust = if agreed >= MIN_AGREEMENT_RAD {
+                1.0
+            } else {
+                ONE_SIDED_TRUST
+            };
             per_bin
                 .iter()
                 .map(|&(f, c)| trust * (f + CEILING_WEIGHT * c + AGREEMENT_WEIGHT * f.min(c)))

@@ -73,6 +73,37 @@ pub fn build_room(bundle: &Bundle, options: &RoomOptions) -> Result<Room, RoomEr
     })
 }
 
+/// The room of `bundle` with the user's `layout` instead of the one fitted to its depth
+/// (`fitted`, from [`build_room`] with the same options): the depth that lay on the fitted
+/// layout's planes moves to the new planes ([`crate::planar::replan`]), the mesh is rebuilt
+/// from it, and the layout is `layout`.
+pub fn rebuild_room(
+    bundle: &Bundle,
+    fitted: &LayoutFit,
+    layout: &Layout,
+    options: &RoomOptions,
+) -> Result<Room, RoomError> {
+    let started = Instant::now();
+    let depth = bundle.depth_m.as_ref().ok_or(RoomError::MissingSignal {
+        signal: Signal::Depth,
+    })?;
+    let scale = fitted.scale as f32;
+    let scaled = depth.map(|d| d * scale);
+    let (depth, normal, _) =
+        crate::planar::replan(&scaled, bundle.normal.as_ref(), &fitted.layout, layout);
+    let (mesh, mesh_stats) = build_mesh(&depth, normal.as_ref(), &options.mesh)?;
+    let mut fit = fitted.clone();
+    fit.layout = layout.clone();
+    fit.warnings
+        .push("the layout was edited by the user".into());
+    Ok(Room {
+        mesh,
+        mesh_stats,
+        fit,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
 /// What `room-report.json` holds and `vispi room` prints.
 #[derive(Clone, Debug, Serialize)]
 pub struct RoomReport {

@@ -24,7 +24,7 @@ pub mod mesh;
 pub mod overlay;
 pub mod planar;
 
-pub use build::{Room, RoomOptions, RoomReport, build_room, write_room};
+pub use build::{Room, RoomOptions, RoomReport, build_room, rebuild_room, write_room};
 pub use error::RoomError;
 pub use layout::{Layout, Opening, OpeningKind};
 pub use mesh::RoomMesh;

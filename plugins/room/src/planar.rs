@@ -104,6 +104,59 @@ pub fn planar_signals(layout: &Layout, width: u32) -> PlanarSignals {
     }
 }
 
+/// Depth within this share of a layout's plane is that plane's: the part of the room a layout
+/// edit moves.
+pub const PLANAR_SHARE: f32 = 0.05;
+
+/// The empty room's depth (and normals) after the layout `from` became `to`: pixels whose depth
+/// lies on a plane of `from` (within [`PLANAR_SHARE`]) take the depth and normal of `to`'s
+/// planes; the rest (what the layout does not explain: alcoves, beams, openings seen through)
+/// is kept. Returns the new planes and how many pixels moved.
+pub fn replan(
+    depth_m: &Plane<f32>,
+    normal: Option<&Plane<Vec3>>,
+    from: &Layout,
+    to: &Layout,
+) -> (Plane<f32>, Option<Plane<Vec3>>, usize) {
+    let (width, height) = depth_m.size();
+    let eq = Equirect { width, height };
+    let rows: Vec<Vec<Option<(f32, Vec3)>>> = (0..height)
+        .into_par_iter()
+        .map(|y| {
+            (0..width)
+                .map(|x| {
+                    let d = depth_m.get(x, y);
+                    if !pano::bundle::depth_is_known(d) {
+                        return None;
+                    }
+                    let dir = eq.dir_from_pixel_f64(x, y);
+                    let (old, _, _) = cast(from, dir)?;
+                    if (f64::from(d) - old).abs() > f64::from(PLANAR_SHARE) * old {
+                        return None;
+                    }
+                    let (new, n, _) = cast(to, dir)?;
+                    Some((new as f32, n.as_vec3()))
+                })
+                .collect()
+        })
+        .collect();
+    let mut depth = depth_m.clone();
+    let mut normals = normal.cloned();
+    let mut moved = 0;
+    for (y, row) in rows.iter().enumerate() {
+        for (x, hit) in row.iter().enumerate() {
+            if let Some((d, n)) = hit {
+                depth.set(x as u32, y as u32, *d);
+                if let Some(normals) = normals.as_mut() {
+                    normals.set(x as u32, y as u32, *n);
+                }
+                moved += 1;
+            }
+        }
+    }
+    (depth, normals, moved)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,5 +243,29 @@ mod tests {
         let s = planar_signals(&outside, 64);
         assert!(s.depth_m.data().iter().any(|d| d.is_nan()));
         assert!(s.semantic.data().contains(&nyu40::UNKNOWN));
+    }
+
+    /// Moving a wall 1 m out moves the depth of that wall and keeps what was not on a plane.
+    #[test]
+    fn replan_moves_only_planar_depth() {
+        let from = box_layout();
+        let mut to = from.clone();
+        // Wall 1 is x = 3 (corners 1 and 2): move it to x = 4.
+        to.walls[1].x = 4.0;
+        to.walls[2].x = 4.0;
+        let mut depth = planar_signals(&from, 128).depth_m;
+        // A pixel off every plane (furniture the depth still shows) and one unknown.
+        depth.set(96, 20, 0.7);
+        depth.set(96, 21, f32::NAN);
+        let (moved_depth, _, moved) = replan(&depth, None, &from, &to);
+        assert!(moved > 0);
+        let eq = Equirect::of(&depth).unwrap();
+        // Column 96 of 128 looks along +X: the wall at x = 3 is now at 4.
+        let p = eq.world_from_pixel(96, 32, moved_depth.get(96, 32));
+        assert!((p.x - 4.0).abs() < 1e-3, "{p:?}");
+        assert_eq!(moved_depth.get(96, 20), 0.7);
+        assert!(moved_depth.get(96, 21).is_nan());
+        // The floor straight down did not move.
+        assert_eq!(moved_depth.get(0, 63), depth.get(0, 63));
     }
 }

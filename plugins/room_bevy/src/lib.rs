@@ -18,8 +18,8 @@
 //! |---|---|
 //! | schedule | `Update` |
 //! | sets | [`RoomSystems::Start`] then [`RoomSystems::Collect`], after `BundleSystems::Collect` |
-//! | reads | `SignalsReady` messages, the [`RoomConfig`] resource |
-//! | writes | the room entity (`Mesh3d`, `RoomLayout`, `RoomSurface`, `Transform`), `RoomCollision`, `RoomBuilt` / `RoomFailed` messages, `Mesh` and `Image` assets |
+//! | reads | `SignalsReady` and [`RebuildRoom`] messages, the [`RoomConfig`] resource |
+//! | writes | the room entity (`Mesh3d`, `RoomLayout`, `RoomSurface`, `Transform`), `RoomCollision`, `RoomSource`, `RoomBuilt` / `RoomFailed` messages, `Mesh` and `Image` assets |
 
 use std::sync::Arc;
 
@@ -31,7 +31,7 @@ use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use pano::Plane;
 use pano_bevy::{BundleSystems, SignalsReady};
 use room::collide::{CollideError, Collider, Resolution, RoomCollider, WallSnap};
-use room::{Layout, Room, RoomError, RoomMesh, RoomOptions, RoomReport, build_room};
+use room::{Layout, Room, RoomError, RoomMesh, RoomOptions, RoomReport, build_room, rebuild_room};
 use wgpu_types::{Extent3d, TextureDimension, TextureFormat};
 
 /// Adds the room's messages, resources and systems.
@@ -47,10 +47,28 @@ pub enum RoomSystems {
     Collect,
 }
 
-/// How rooms are built (camera height, triangle budget, depth tolerance).
+/// How rooms are built (camera height, triangle budget, depth tolerance), and the user's layout
+/// when a scene has one: the room is then fitted to its depth and rebuilt with that layout.
 #[derive(Resource, Debug, Clone, Default)]
 pub struct RoomConfig {
     pub options: RoomOptions,
+    pub layout: Option<Layout>,
+}
+
+/// Rebuild the current room with this layout: [`RoomLayout`] and [`RoomCollision`] change at
+/// once, the mesh (the depth that lay on the old layout's planes moved onto the new ones)
+/// follows from a background task with a [`RoomBuilt`].
+#[derive(Message, Debug, Clone, PartialEq)]
+pub struct RebuildRoom {
+    pub layout: Layout,
+}
+
+/// What the current room was built from: its bundle and the layout fitted to its depth (what a
+/// layout edit moves the depth from).
+#[derive(Resource, Debug, Clone)]
+pub struct RoomSource {
+    pub bundle: Arc<pano::Bundle>,
+    pub fitted: room::layout::LayoutFit,
 }
 
 /// The room's metric layout: floor, ceiling, walls, openings.
@@ -119,7 +137,8 @@ pub struct RoomEntity;
 struct Built {
     room: Room,
     collider: Result<RoomCollider, CollideError>,
-    texture: Option<Arc<pano::Bundle>>,
+    bundle: Arc<pano::Bundle>,
+    fitted: room::layout::LayoutFit,
 }
 
 /// A build in flight.
@@ -131,6 +150,7 @@ impl Plugin for RoomPlugin {
         app.add_message::<SignalsReady>()
             .add_message::<RoomBuilt>()
             .add_message::<RoomFailed>()
+            .add_message::<RebuildRoom>()
             .init_resource::<RoomConfig>()
             .init_resource::<RoomCollision>()
             .configure_sets(
@@ -139,7 +159,10 @@ impl Plugin for RoomPlugin {
                     .chain()
                     .after(BundleSystems::Collect),
             )
-            .add_systems(Update, start_builds.in_set(RoomSystems::Start))
+            .add_systems(
+                Update,
+                (start_builds, start_rebuilds).in_set(RoomSystems::Start),
+            )
             .add_systems(Update, collect_builds.in_set(RoomSystems::Collect));
     }
 }
@@ -153,17 +176,58 @@ fn start_builds(
     for ready in signals.read() {
         let bundle = ready.bundle.clone();
         let options = config.options.clone();
+        let edited = config.layout.clone();
         let task = pool.spawn(async move {
-            let room = build_room(&bundle, &options)?;
+            let built = build_room(&bundle, &options)?;
+            let fitted = built.fit.clone();
+            let room = match &edited {
+                Some(layout) => rebuild_room(&bundle, &fitted, layout, &options)?,
+                None => built,
+            };
             let collider = RoomCollider::new(&room.fit.layout);
             Ok(Built {
                 room,
                 collider,
-                texture: bundle.empty.is_some().then_some(bundle),
+                bundle,
+                fitted,
             })
         });
         commands.spawn(BuildTask(task));
     }
+}
+
+fn start_rebuilds(
+    mut commands: Commands,
+    mut rebuilds: MessageReader<RebuildRoom>,
+    source: Option<Res<RoomSource>>,
+    config: Res<RoomConfig>,
+    mut rooms: Query<&mut RoomLayout, With<RoomEntity>>,
+    mut collision: ResMut<RoomCollision>,
+) {
+    let Some(last) = rebuilds.read().last() else {
+        return;
+    };
+    let Some(source) = source else {
+        return;
+    };
+    // The layout and the collision follow at once; the mesh when its task is done.
+    for mut layout in &mut rooms {
+        layout.0 = last.layout.clone();
+    }
+    collision.0 = RoomCollider::new(&last.layout).ok();
+    let (bundle, fitted) = (source.bundle.clone(), source.fitted.clone());
+    let (layout, options) = (last.layout.clone(), config.options.clone());
+    let task = AsyncComputeTaskPool::get().spawn(async move {
+        let room = rebuild_room(&bundle, &fitted, &layout, &options)?;
+        let collider = RoomCollider::new(&room.fit.layout);
+        Ok(Built {
+            room,
+            collider,
+            bundle,
+            fitted,
+        })
+    });
+    commands.spawn(BuildTask(task));
 }
 
 fn collect_builds(
@@ -205,13 +269,18 @@ fn collect_builds(
             Transform::default(),
             Name::new("room"),
         ));
-        if let Some(empty) = done.texture.as_ref().and_then(|b| b.empty.as_ref()) {
+        if let Some(empty) = done.bundle.empty.as_ref() {
             entity.insert(RoomSurface {
                 texture: images.add(bevy_image(empty)),
             });
         }
+        let id = entity.id();
+        commands.insert_resource(RoomSource {
+            bundle: done.bundle.clone(),
+            fitted: done.fitted.clone(),
+        });
         built.write(RoomBuilt {
-            entity: entity.id(),
+            entity: id,
             report,
             collision_error,
         });

@@ -183,6 +183,7 @@ fn open_scenes(
         commands.entity(entity).despawn();
     }
     config.options.layout.camera_height_m = scene.file.camera_height_m.map(f64::from);
+    config.layout = scene.file.layout.clone();
     if source.is_dir() {
         bundles.write(OpenBundle::all(&source));
     } else {

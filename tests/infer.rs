@@ -88,13 +88,31 @@ fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
     let bundle = Bundle::load_all(&BundleDir::open(&out).unwrap()).unwrap();
     assert_eq!(bundle.signals(), Signal::ALL.to_vec());
     assert_eq!(bundle.size(), Some((512, 256)));
-    assert_eq!(
-        std::fs::read(out.join("rgb.png")).unwrap(),
-        std::fs::read(&photo).unwrap()
-    );
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("infer-report.json")).unwrap())
             .unwrap();
+    // The synthetic camera is upright: alignment turns it by well under a degree, and rgb.png
+    // is the aligned photo.
+    let alignment = &report["alignment"];
+    assert!(alignment["tilt_deg"].as_f64().unwrap() < 1.0, "{alignment}");
+    assert!(
+        alignment["yaw_deg"].as_f64().unwrap().abs() < 1.0,
+        "{alignment}"
+    );
+    // Taken as it is, the photo is copied byte for byte.
+    let as_is = dir.join("as-is");
+    let run = vispi(&[
+        "infer",
+        photo.to_str().unwrap(),
+        "--no-align",
+        "-o",
+        as_is.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    assert_eq!(
+        std::fs::read(as_is.join("rgb.png")).unwrap(),
+        std::fs::read(&photo).unwrap()
+    );
     assert_eq!(report["provider"], "CPU");
     assert!(report["total_seconds"].as_f64().unwrap() > 0.0);
 

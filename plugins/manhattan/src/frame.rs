@@ -41,6 +41,12 @@ pub const INLIER_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 /// agree on, not the one a single long shadow or rug edge names.
 const MAX_VOTE_RAD: f64 = 15.0 * std::f64::consts::PI / 180.0;
 
+/// The photo's own frame is kept when it explains within this share of the segment length of
+/// what the estimated frame explains (8 %: a 512-wide synthetic photo, level, found 1.3° off on
+/// 65 segments with 6 % more of them on its axes, `tests/infer.rs`; a photo that needs turning,
+/// like HorizonNet's 30° demo, gains far more).
+const KEEP_OWN_SHARE: f64 = 0.08;
+
 /// At least this much segment length (radians of arc) must vote for each direction: a handful of
 /// lines is not a room.
 const MIN_SUPPORT_RAD: f64 = 0.3;
@@ -124,7 +130,13 @@ pub fn estimate(segments: &[Segment]) -> Result<ManhattanFrame, NoFrame> {
             reason: "no wall directions found".into(),
         }));
     };
-    let frame = measure(segments, smallest_yaw(rotation));
+    let mut frame = measure(segments, smallest_yaw(rotation));
+    // A photo that is upright already keeps its own frame unless the turn explains clearly more
+    // of its lines: a weakly backed estimate must not tilt a level photo.
+    let own = measure(segments, DMat3::IDENTITY);
+    if own.inlier_share + KEEP_OWN_SHARE >= frame.inlier_share {
+        frame = own;
+    }
     for (axis, s) in ["X", "Y", "Z"].iter().zip(frame.support_rad) {
         if s < MIN_SUPPORT_RAD {
             return Err(NoFrame {

@@ -365,15 +365,12 @@ fn write(
     inference::io::write_bundle(out, source, &prepared.aligned.rgb, bundle)?;
     if let Ok(g) = &prepared.layout {
         pano::image_io::write_text(
-            &out.join(GEOMETRIC_LAYOUT_FILE),
+            &out.join(room::build::GEOMETRIC_LAYOUT_FILE),
             &room::build::layout_ron(&g.layout)?,
         )?;
     }
     Ok(())
 }
-
-/// The geometric layout beside the bundle's signals.
-pub const GEOMETRIC_LAYOUT_FILE: &str = "geometric-layout.ron";
 
 fn align_report(prepared: &Prepared) -> serde_json::Value {
     serde_json::json!(manhattan::AlignReport::new(

@@ -37,6 +37,18 @@ pub struct Args {
     /// Print the report as JSON instead of a summary
     #[arg(long)]
     pub json: bool,
+    /// Which layout the room gets: the one fitted to the depth, the one the photo's lines gave
+    /// (geometric-layout.ron, written by `vispi infer`), or the lines' when the fit is not a
+    /// plausible room (not Manhattan, or more than 12 walls)
+    #[arg(long, value_enum, default_value_t = LayoutChoice::Auto)]
+    pub layout: LayoutChoice,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LayoutChoice {
+    Auto,
+    Fit,
+    Geometric,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -65,8 +77,28 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ..MeshOptions::default()
         },
     };
-    let room = build_room(&bundle, &options)
+    let mut room = build_room(&bundle, &options)
         .with_context(|| format!("building the room of {}", args.bundle.display()))?;
+    if args.layout != LayoutChoice::Fit {
+        let path = args.bundle.join(room::build::GEOMETRIC_LAYOUT_FILE);
+        let geometric = if path.exists() || args.layout == LayoutChoice::Geometric {
+            Some(room::build::read_layout(&path)?)
+        } else {
+            None
+        };
+        let chosen = geometric.and_then(|g| match args.layout {
+            LayoutChoice::Geometric => room::build::lines_layout(&room.fit, &g),
+            _ => room::build::prefer_geometric(&room.fit, &g),
+        });
+        if let Some(layout) = chosen {
+            let walls = room.fit.layout.walls.len();
+            room = room::rebuild_room(&bundle, &room.fit, &layout, &options)?;
+            println!(
+                "layout   from the photo's lines ({}), not the depth's {walls}-wall fit",
+                room::build::GEOMETRIC_LAYOUT_FILE
+            );
+        }
+    }
     let report = RoomReport::new(&room);
     let out = args.out.clone().unwrap_or_else(|| args.bundle.clone());
     let texture = match (&bundle.empty, &bundle.rgb) {

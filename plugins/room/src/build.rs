@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::error::RoomError;
 use crate::glb::write_glb;
-use crate::layout::{Layout, LayoutFit, LayoutOptions, fit_layout};
+use crate::layout::{Layout, LayoutFit, LayoutOptions, Opening, fit_layout};
 use crate::mesh::{MeshOptions, MeshStats, RoomMesh, build_mesh};
 
 /// The signals a room needs: depth for both parts, labels for the layout.
@@ -94,14 +94,94 @@ pub fn rebuild_room(
     let (mesh, mesh_stats) = build_mesh(&depth, normal.as_ref(), &options.mesh)?;
     let mut fit = fitted.clone();
     fit.layout = layout.clone();
-    fit.warnings
-        .push("the layout was edited by the user".into());
     Ok(Room {
         mesh,
         mesh_stats,
         fit,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The layout a photo's lines gave (`vispi infer` writes it as this file of the bundle).
+pub const GEOMETRIC_LAYOUT_FILE: &str = "geometric-layout.ron";
+
+/// A fit with more walls than this is not a room a designer drew (issue 6: real photos gave
+/// 24–45).
+pub const MAX_PLAUSIBLE_WALLS: usize = 12;
+
+/// The layout from lines, in place of the depth's fit when the fit did not find a plausible
+/// room (not Manhattan, or more than [`MAX_PLAUSIBLE_WALLS`] walls) and the lines did, scaled
+/// to the fit's floor ([`scaled_to_floor`]). `None` keeps the fit.
+pub fn prefer_geometric(fit: &LayoutFit, geometric: &Layout) -> Option<Layout> {
+    let plausible = |l: &Layout| l.manhattan && l.walls.len() <= MAX_PLAUSIBLE_WALLS;
+    if plausible(&fit.layout) || !plausible(geometric) {
+        return None;
+    }
+    lines_layout(fit, geometric)
+}
+
+/// The lines' layout at the depth's scale ([`scaled_to_floor`]) with the fit's doors and
+/// windows moved onto it: lines give the walls, the network's labels the openings. Each opening
+/// goes to the nearest wall within 0.5 m running the same way, at the same place along it.
+pub fn lines_layout(fit: &LayoutFit, geometric: &Layout) -> Option<Layout> {
+    let mut layout = scaled_to_floor(geometric, fit.layout.floor_y)?;
+    let from = &fit.layout;
+    for o in &from.openings {
+        if o.wall >= from.walls.len() {
+            continue;
+        }
+        let (a, b) = from.wall(o.wall);
+        let dir = (b - a).normalize_or_zero();
+        let (p0, p1) = (a + dir * o.along_m[0], a + dir * o.along_m[1]);
+        let mid = (p0 + p1) / 2.0;
+        let best = (0..layout.walls.len())
+            .filter_map(|j| {
+                let (c, d) = layout.wall(j);
+                let e = (d - c).normalize_or_zero();
+                if e.dot(dir).abs() < 0.9 {
+                    return None;
+                }
+                let t = (mid - c).dot(e).clamp(0.0, c.distance(d));
+                let gap = (c + e * t).distance(mid);
+                (gap < 0.5).then_some((j, gap, c, e, c.distance(d)))
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        if let Some((j, _, c, e, len)) = best {
+            let (s0, s1) = ((p0 - c).dot(e), (p1 - c).dot(e));
+            let along = [s0.min(s1).clamp(0.0, len), s0.max(s1).clamp(0.0, len)];
+            if along[1] - along[0] > 0.05 {
+                layout.openings.push(Opening {
+                    wall: j,
+                    along_m: along,
+                    bottom_y: o.bottom_y.max(layout.floor_y),
+                    top_y: o.top_y.min(layout.ceiling_y),
+                    ..o.clone()
+                });
+            }
+        }
+    }
+    Some(layout)
+}
+
+/// `layout` scaled about the camera so its floor is at `floor_y` (the lines give shape, the
+/// depth the mesh's scale); `None` when either floor is not below the camera.
+pub fn scaled_to_floor(layout: &Layout, floor_y: f32) -> Option<Layout> {
+    let s = floor_y / layout.floor_y;
+    if !(s.is_finite() && s > 0.0 && floor_y < 0.0) {
+        return None;
+    }
+    let mut scaled = layout.clone();
+    scaled.floor_y = floor_y;
+    scaled.ceiling_y *= s;
+    for c in &mut scaled.walls {
+        *c *= s;
+    }
+    for o in &mut scaled.openings {
+        o.along_m = o.along_m.map(|a| a * s);
+        o.bottom_y *= s;
+        o.top_y *= s;
+    }
+    Some(scaled)
 }
 
 /// What `room-report.json` holds and `vispi room` prints.

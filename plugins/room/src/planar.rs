@@ -245,6 +245,46 @@ mod tests {
         assert!(s.semantic.data().contains(&nyu40::UNKNOWN));
     }
 
+    /// A fit that is no plausible room gives way to the lines' layout, scaled to its floor, and
+    /// its doors and windows move onto the lines' walls.
+    #[test]
+    fn an_implausible_fit_gives_way_to_the_lines() {
+        use crate::build::{prefer_geometric, scaled_to_floor};
+        let lines = Layout {
+            openings: vec![],
+            ..box_layout()
+        };
+        // The depth's fit: the same room (with its window) but not Manhattan, as real photos
+        // gave (issue 6).
+        let fit = crate::layout::LayoutFit {
+            layout: Layout {
+                manhattan: false,
+                ..box_layout()
+            },
+            scale: 1.0,
+            floor_tilt_deg: 0.0,
+            ceiling_tilt_deg: 0.0,
+            hidden_walls: 0,
+            manhattan_share: 0.4,
+            warnings: vec![],
+        };
+        let chosen = prefer_geometric(&fit, &lines).unwrap();
+        assert_eq!(chosen.walls, lines.walls);
+        assert_eq!(chosen.openings, box_layout().openings);
+        // A plausible fit stays; so does an implausible one when the lines are no better.
+        let good = crate::layout::LayoutFit {
+            layout: lines.clone(),
+            ..fit.clone()
+        };
+        assert!(prefer_geometric(&good, &lines).is_none());
+        assert!(prefer_geometric(&fit, &fit.layout).is_none());
+        // Scaled about the camera to another floor.
+        let twice = scaled_to_floor(&lines, -3.0).unwrap();
+        assert_eq!(twice.walls[1], Vec2::new(6.0, -3.0));
+        assert!((twice.ceiling_y - 2.4).abs() < 1e-6);
+        assert!(scaled_to_floor(&lines, 0.5).is_none());
+    }
+
     /// Moving a wall 1 m out moves the depth of that wall and keeps what was not on a plane.
     #[test]
     fn replan_moves_only_planar_depth() {

@@ -20,8 +20,8 @@ pub struct Args {
     pub json: Option<PathBuf>,
 }
 
-/// Reads a photo, pads it to 2:1 and aligns it: the step `align` and `infer` share.
-pub fn read_and_align(path: &Path) -> anyhow::Result<(Padded, Aligned, f64)> {
+/// Reads a photo, pads it to 2:1 and aligns it.
+fn read_and_align(path: &Path) -> anyhow::Result<(Padded, Aligned, f64)> {
     let rgb = pano::image_io::read_rgb8(path)?;
     let started = Instant::now();
     let padded = manhattan::pad(rgb).with_context(|| format!("reading {}", path.display()))?;

@@ -44,67 +44,21 @@ pub struct Args {
     pub camera_height: f64,
 }
 
-fn is_no_frame(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        matches!(
-            c.downcast_ref::<manhattan::ManhattanError>(),
-            Some(manhattan::ManhattanError::NoFrame { .. })
-        )
-    })
-}
-
-/// The aligned photo, its geometric layout (or why there is none) and what both took.
-struct Prepared {
-    padded: manhattan::Padded,
-    aligned: manhattan::Aligned,
-    layout: Result<manhattan::GeometricLayout, manhattan::ManhattanError>,
-    align_seconds: f64,
-    layout_seconds: f64,
-}
-
-fn prepare(args: &Args) -> anyhow::Result<Prepared> {
-    let as_is = || -> anyhow::Result<(manhattan::Padded, manhattan::Aligned, f64)> {
-        let rgb = pano::image_io::read_rgb8(&args.panorama)?;
-        let started = Instant::now();
-        let padded =
-            manhattan::pad(rgb).with_context(|| format!("reading {}", args.panorama.display()))?;
-        let aligned = manhattan::as_is(&padded);
-        Ok((padded, aligned, started.elapsed().as_secs_f64()))
+fn prepare(args: &Args) -> anyhow::Result<manhattan::pipeline::Prepared> {
+    let rgb = pano::image_io::read_rgb8(&args.panorama)?;
+    let options = manhattan::pipeline::PrepareOptions {
+        align: !args.no_align,
+        require_frame: args.geometric,
+        camera_height_m: args.camera_height,
     };
-    let (padded, aligned, align_seconds) = if args.no_align {
-        as_is()?
-    } else {
-        match super::align::read_and_align(&args.panorama) {
-            Ok(done) => done,
-            // A photo whose lines show no room frame still goes to the network, as it is;
-            // only the geometric layout needs the frame.
-            Err(e) if !args.geometric && is_no_frame(&e) => {
-                println!("note     {e:#}; the photo is used as it is");
-                as_is()?
-            }
-            Err(e) => return Err(e),
-        }
-    };
-    let started = Instant::now();
-    let layout = manhattan::estimate_layout(
-        &aligned.segments,
-        &manhattan::GeometricOptions {
-            camera_height_m: args.camera_height,
-        },
-    );
-    if let Err(manhattan::ManhattanError::BadCameraHeight { .. }) = layout {
-        return Err(layout
-            .err()
-            .map(anyhow::Error::from)
-            .unwrap_or_else(|| anyhow::anyhow!("")));
+    let prepared = manhattan::pipeline::prepare(rgb, &options)
+        .with_context(|| format!("preparing {}", args.panorama.display()))?;
+    if let Some(e) = &prepared.not_aligned {
+        // A photo whose lines show no room frame still goes to the network, as it is; only the
+        // geometric layout needs the frame.
+        println!("note     {e}; the photo is used as it is");
     }
-    Ok(Prepared {
-        padded,
-        aligned,
-        layout,
-        align_seconds,
-        layout_seconds: started.elapsed().as_secs_f64(),
-    })
+    Ok(prepared)
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -173,7 +127,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     bar.set_message("combining with the layout's planes");
     let mut bundle = inference.bundle;
-    let agreement = combine(&mut bundle, &prepared, args.no_planes);
+    let agreement = manhattan::pipeline::finish(&mut bundle, &prepared, !args.no_planes);
     times.push(("combine", clock.elapsed()));
     clock = Instant::now();
 
@@ -241,51 +195,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The planes constrain the network's depth where they agree (unless `no_planes`); padding
-/// becomes unknown.
-fn combine(
-    bundle: &mut pano::Bundle,
-    prepared: &Prepared,
-    no_planes: bool,
-) -> Option<manhattan::combine::Agreement> {
-    let known = &prepared.aligned.known;
-    for labels in [bundle.semantic.as_mut(), bundle.mask.as_mut()]
-        .into_iter()
-        .flatten()
-    {
-        for (l, k) in labels.data_mut().iter_mut().zip(known.data()) {
-            if !k {
-                *l = 0;
-            }
-        }
-    }
-    let depth = bundle.depth_m.as_mut()?;
-    match &prepared.layout {
-        Ok(g) if !no_planes => {
-            let planes = room::planar::planar_signals(&g.layout, depth.width());
-            Some(manhattan::combine::constrain(
-                depth,
-                bundle.normal.as_mut(),
-                &planes,
-                known,
-            ))
-        }
-        _ => {
-            for (d, k) in depth.data_mut().iter_mut().zip(known.data()) {
-                if !k {
-                    *d = 0.0;
-                }
-            }
-            None
-        }
-    }
-}
-
 /// `vispi infer --geometric`: the bundle of the layout's planes, no model.
 fn run_geometric(
     args: &Args,
     out: &Path,
-    prepared: Prepared,
+    prepared: manhattan::pipeline::Prepared,
     mut times: Vec<(&'static str, Duration)>,
 ) -> anyhow::Result<()> {
     let layout = match &prepared.layout {
@@ -357,7 +271,7 @@ fn run_geometric(
 fn write(
     out: &Path,
     args: &Args,
-    prepared: &Prepared,
+    prepared: &manhattan::pipeline::Prepared,
     bundle: &mut pano::Bundle,
 ) -> anyhow::Result<()> {
     let unchanged = args.no_align && prepared.padded.padded_rows == [0, 0];
@@ -372,14 +286,14 @@ fn write(
     Ok(())
 }
 
-fn align_report(prepared: &Prepared) -> serde_json::Value {
+fn align_report(prepared: &manhattan::pipeline::Prepared) -> serde_json::Value {
     serde_json::json!(manhattan::AlignReport::new(
         &prepared.aligned,
         prepared.padded.padded_rows
     ))
 }
 
-fn layout_report(prepared: &Prepared) -> serde_json::Value {
+fn layout_report(prepared: &manhattan::pipeline::Prepared) -> serde_json::Value {
     match &prepared.layout {
         Ok(g) => serde_json::json!({
             "walls": g.layout.walls.len(),
@@ -391,7 +305,7 @@ fn layout_report(prepared: &Prepared) -> serde_json::Value {
     }
 }
 
-fn print_prepared(prepared: &Prepared) {
+fn print_prepared(prepared: &manhattan::pipeline::Prepared) {
     let report = manhattan::AlignReport::new(&prepared.aligned, prepared.padded.padded_rows);
     super::align::print_report(&report, prepared.align_seconds);
     match &prepared.layout {

@@ -35,6 +35,9 @@ pub enum InferenceError {
     Run { reason: String },
     #[error(transparent)]
     Panorama(#[from] pano::PanoError),
+    /// The photo could not be prepared for the network (not 360° wide, say).
+    #[error("{path}: {reason}")]
+    Photo { path: PathBuf, reason: String },
 }
 
 impl InferenceError {

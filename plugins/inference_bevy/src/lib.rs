@@ -7,7 +7,10 @@
 //! `AsyncComputeTaskPool`, polls once per frame without waiting, and writes
 //! [`SignalsReady`] — the message a bundle opened from disk also arrives as, so the room, the
 //! light fit and the editor do not care where signals came from — or [`InferenceFailed`] with the
-//! reason (no ONNX Runtime, a model that breaks the contract, a panorama that is not 2:1).
+//! reason (no ONNX Runtime, a model that breaks the contract, a panorama that is not 360° wide).
+//! The photo is prepared as `vispi infer` prepares it (`manhattan::pipeline`): padded to 2:1,
+//! aligned upright, its layout estimated from lines, and the network's depth snapped to the
+//! layout's planes where they agree; the signals are in the aligned frame.
 //! Nothing else changes on failure. While a run is in flight its entity carries [`Inferring`],
 //! which a status bar can show.
 //!
@@ -135,7 +138,19 @@ fn run(
     config: &InferenceConfig,
     loaded: &LoadedModel,
 ) -> Result<Finished, InferenceError> {
-    let rgb = inference::io::read_panorama(&request.panorama)?;
+    // As `vispi infer` does: aligned, its layout from lines, the depth snapped to its planes.
+    let photo = pano::image_io::read_rgb8(&request.panorama)?;
+    let options = manhattan::pipeline::PrepareOptions {
+        align: true,
+        require_frame: false,
+        camera_height_m: manhattan::layout::DEFAULT_CAMERA_HEIGHT_M,
+    };
+    let prepared =
+        manhattan::pipeline::prepare(photo, &options).map_err(|e| InferenceError::Photo {
+            path: request.panorama.clone(),
+            reason: e.to_string(),
+        })?;
+    let rgb = prepared.aligned.rgb.clone();
     let path = match &config.model {
         Some(path) => path.clone(),
         None => default_model()?,
@@ -155,9 +170,18 @@ fn run(
     let mut inference = model.infer(&rgb, |_| {})?;
     let provider = model.provider;
     drop(slot);
+    manhattan::pipeline::finish(&mut inference.bundle, &prepared, true);
     let dir = match &request.out {
         Some(out) => {
-            inference::io::write_bundle(out, Some(&request.panorama), &rgb, &mut inference.bundle)?;
+            inference::io::write_bundle(out, None, &rgb, &mut inference.bundle)?;
+            if let Ok(g) = &prepared.layout {
+                let text =
+                    room::build::layout_ron(&g.layout).map_err(|e| InferenceError::Photo {
+                        path: out.join(room::build::GEOMETRIC_LAYOUT_FILE),
+                        reason: e.to_string(),
+                    })?;
+                pano::image_io::write_text(&out.join(room::build::GEOMETRIC_LAYOUT_FILE), &text)?;
+            }
             out.clone()
         }
         None => request

@@ -13,6 +13,7 @@ pub mod frame;
 pub mod layout;
 pub mod lines;
 pub mod metrics;
+pub mod pipeline;
 
 #[cfg(test)]
 mod tests;

@@ -188,10 +188,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(share) = clutter {
         println!("clutter  {:.1} % of the panorama", 100.0 * share);
     }
-    for (name, took) in &times {
-        println!("{name:<14} {:>8.1} ms", took.as_secs_f64() * 1e3);
-    }
-    println!("{:<14} {:>8.1} ms", "total", total.as_secs_f64() * 1e3);
+    print_times(&times, total);
     Ok(())
 }
 
@@ -259,10 +256,7 @@ fn run_geometric(
         out.display(),
         names.join(", ")
     );
-    for (name, took) in &times {
-        println!("{name:<14} {:>8.1} ms", took.as_secs_f64() * 1e3);
-    }
-    println!("{:<14} {:>8.1} ms", "total", total.as_secs_f64() * 1e3);
+    print_times(&times, total);
     Ok(())
 }
 
@@ -274,8 +268,7 @@ fn write(
     prepared: &manhattan::pipeline::Prepared,
     bundle: &mut pano::Bundle,
 ) -> anyhow::Result<()> {
-    let unchanged = args.no_align && prepared.padded.padded_rows == [0, 0];
-    let source = unchanged.then_some(args.panorama.as_path());
+    let source = prepared.unchanged().then_some(args.panorama.as_path());
     inference::io::write_bundle(out, source, &prepared.aligned.rgb, bundle)?;
     if let Ok(g) = &prepared.layout {
         pano::image_io::write_text(
@@ -320,4 +313,11 @@ fn print_prepared(prepared: &manhattan::pipeline::Prepared) {
         ),
         Err(e) => println!("layout   none: {e}"),
     }
+}
+
+fn print_times(times: &[(&'static str, Duration)], total: Duration) {
+    for (name, took) in times {
+        println!("{name:<14} {:>8.1} ms", took.as_secs_f64() * 1e3);
+    }
+    println!("{:<14} {:>8.1} ms", "total", total.as_secs_f64() * 1e3);
 }

@@ -268,14 +268,6 @@ mod tests {
 
     fn room() -> Layout {
         Layout {
-            floor_y: -1.5,
-            ceiling_y: 1.2,
-            walls: vec![
-                Vec2::new(-2.0, -1.5),
-                Vec2::new(3.0, -1.5),
-                Vec2::new(3.0, 2.5),
-                Vec2::new(-2.0, 2.5),
-            ],
             openings: vec![Opening {
                 kind: OpeningKind::Window,
                 wall: 0,
@@ -283,8 +275,8 @@ mod tests {
                 bottom_y: -0.5,
                 top_y: 0.8,
             }],
-            manhattan: true,
             guessed_walls: vec![2],
+            ..Layout::rect(Vec2::new(-2.0, -1.5), Vec2::new(3.0, 2.5), -1.5, 1.2)
         }
     }
 

@@ -250,19 +250,7 @@ mod tests {
     use super::*;
 
     fn room() -> Layout {
-        Layout {
-            floor_y: -1.5,
-            ceiling_y: 1.2,
-            walls: vec![
-                Vec2::new(-2.0, -1.5),
-                Vec2::new(3.0, -1.5),
-                Vec2::new(3.0, 2.5),
-                Vec2::new(-2.0, 2.5),
-            ],
-            openings: vec![],
-            manhattan: true,
-            guessed_walls: vec![],
-        }
+        Layout::rect(Vec2::new(-2.0, -1.5), Vec2::new(3.0, 2.5), -1.5, 1.2)
     }
 
     #[test]

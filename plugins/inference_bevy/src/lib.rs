@@ -173,7 +173,8 @@ fn run(
     manhattan::pipeline::finish(&mut inference.bundle, &prepared, true);
     let dir = match &request.out {
         Some(out) => {
-            inference::io::write_bundle(out, None, &rgb, &mut inference.bundle)?;
+            let source = prepared.unchanged().then_some(request.panorama.as_path());
+            inference::io::write_bundle(out, source, &rgb, &mut inference.bundle)?;
             if let Ok(g) = &prepared.layout {
                 let text =
                     room::build::layout_ron(&g.layout).map_err(|e| InferenceError::Photo {

@@ -31,6 +31,15 @@ pub struct Prepared {
     pub layout_seconds: f64,
 }
 
+impl Prepared {
+    /// Whether the prepared photo is the photo as it was read: not padded, not turned (so a
+    /// bundle may keep the original file byte for byte).
+    pub fn unchanged(&self) -> bool {
+        self.padded.padded_rows == [0, 0]
+            && self.aligned.frame.pano_from_room == glam::DMat3::IDENTITY
+    }
+}
+
 /// Pads, aligns and lays out `rgb`. Fails on a photo that is not 360° wide, on a bad camera
 /// height, and (with `require_frame`) on one whose lines show no room.
 pub fn prepare(rgb: Plane<[u8; 3]>, options: &PrepareOptions) -> Result<Prepared, ManhattanError> {

@@ -56,6 +56,19 @@ impl Layout {
         Vec2::new(-d.y, d.x).normalize_or_zero()
     }
 
+    /// A rectangular room from `min` to `max` in (x, z), its corners in the positive order,
+    /// with no openings.
+    pub fn rect(min: Vec2, max: Vec2, floor_y: f32, ceiling_y: f32) -> Layout {
+        Layout {
+            floor_y,
+            ceiling_y,
+            walls: vec![min, Vec2::new(max.x, min.y), max, Vec2::new(min.x, max.y)],
+            openings: Vec::new(),
+            manhattan: true,
+            guessed_walls: Vec::new(),
+        }
+    }
+
     /// Signed area `½ Σ (x_i z_{i+1} − x_{i+1} z_i)` of a corner list, m².
     pub fn signed_area(corners: &[Vec2]) -> f32 {
         let n = corners.len();

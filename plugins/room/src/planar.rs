@@ -163,16 +163,9 @@ mod tests {
     use crate::layout::Opening;
     use glam::Vec2;
 
+    /// A 5 × 4 m room, a window on wall 0 (the −Z wall, from x = −2 to 3) 3–4 m along it.
     fn box_layout() -> Layout {
         Layout {
-            floor_y: -1.5,
-            ceiling_y: 1.2,
-            walls: vec![
-                Vec2::new(-2.0, -1.5),
-                Vec2::new(3.0, -1.5),
-                Vec2::new(3.0, 2.5),
-                Vec2::new(-2.0, 2.5),
-            ],
             openings: vec![Opening {
                 kind: OpeningKind::Window,
                 wall: 0,
@@ -180,8 +173,7 @@ mod tests {
                 bottom_y: -0.5,
                 top_y: 0.8,
             }],
-            manhattan: true,
-            guessed_walls: vec![],
+            ..Layout::rect(Vec2::new(-2.0, -1.5), Vec2::new(3.0, 2.5), -1.5, 1.2)
         }
     }
 

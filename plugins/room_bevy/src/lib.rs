@@ -141,6 +141,17 @@ struct Built {
     fitted: room::layout::LayoutFit,
 }
 
+impl Built {
+    fn new(room: Room, bundle: Arc<pano::Bundle>, fitted: room::layout::LayoutFit) -> Built {
+        Built {
+            collider: RoomCollider::new(&room.fit.layout),
+            room,
+            bundle,
+            fitted,
+        }
+    }
+}
+
 /// A build in flight.
 #[derive(Component)]
 struct BuildTask(Task<Result<Built, RoomError>>);
@@ -191,13 +202,7 @@ fn start_builds(
                 Some(layout) => rebuild_room(&bundle, &fitted, layout, &options)?,
                 None => built,
             };
-            let collider = RoomCollider::new(&room.fit.layout);
-            Ok(Built {
-                room,
-                collider,
-                bundle,
-                fitted,
-            })
+            Ok(Built::new(room, bundle, fitted))
         });
         commands.spawn(BuildTask(task));
     }
@@ -226,13 +231,7 @@ fn start_rebuilds(
     let (layout, options) = (last.layout.clone(), config.options.clone());
     let task = AsyncComputeTaskPool::get().spawn(async move {
         let room = rebuild_room(&bundle, &fitted, &layout, &options)?;
-        let collider = RoomCollider::new(&room.fit.layout);
-        Ok(Built {
-            room,
-            collider,
-            bundle,
-            fitted,
-        })
+        Ok(Built::new(room, bundle, fitted))
     });
     commands.spawn(BuildTask(task));
 }

@@ -149,3 +149,46 @@ fn bad_inputs_are_clear_errors() {
     let run = vispi(&["room", &dir.path("nothing-here")]);
     assert_eq!(run.code, 2, "{}", run.stderr);
 }
+
+/// `--layout`: the fit by default and when it is a plausible room even with `auto`; the lines'
+/// layout (`geometric-layout.ron`) when asked, scaled to the depth's floor.
+#[test]
+fn layout_choice_between_the_fit_and_the_lines() {
+    let dir = Scratch::new("room-layout-choice");
+    let room = box_bundle(&dir, 128);
+    let floor = room.min.y as f32;
+    // The lines' room: 1 m wider on +X, its floor at 1.6 m (it will be scaled to the depth's).
+    let s = -1.6 / floor;
+    let (min, max) = (room.min.as_vec3() * s, room.max.as_vec3() * s);
+    let lines = ::room::Layout::rect(
+        pano::glam::Vec2::new(min.x, min.z),
+        pano::glam::Vec2::new(max.x + s, max.z),
+        -1.6,
+        max.y,
+    );
+    std::fs::write(
+        dir.join("geometric-layout.ron"),
+        ::room::build::layout_ron(&lines).unwrap(),
+    )
+    .unwrap();
+    let x_max = |run: &common::Run, out: &str| {
+        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(out).join("room-report.json")).unwrap(),
+        )
+        .unwrap();
+        report["walls"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c[0].as_f64().unwrap())
+            .fold(f64::MIN, f64::max)
+    };
+    let fit = x_max(&vispi(&["room", &dir.path(""), "-o", &dir.path("fit")]), "fit");
+    assert!((fit - room.max.x).abs() < 0.02, "{fit}");
+    let auto = vispi(&["room", &dir.path(""), "--layout", "auto", "-o", &dir.path("auto")]);
+    assert!((x_max(&auto, "auto") - room.max.x).abs() < 0.02, "a plausible fit stays");
+    let run = vispi(&["room", &dir.path(""), "--layout", "geometric", "-o", &dir.path("geo")]);
+    assert!(run.stdout.contains("from the photo's lines"), "{}", run.stdout);
+    assert!((x_max(&run, "geo") - (room.max.x + 1.0)).abs() < 0.02);
+}

@@ -39,8 +39,10 @@ pub struct Args {
     pub json: bool,
     /// Which layout the room gets: the one fitted to the depth, the one the photo's lines gave
     /// (geometric-layout.ron, written by `vispi infer`), or the lines' when the fit is not a
-    /// plausible room (not Manhattan, or more than 12 walls)
-    #[arg(long, value_enum, default_value_t = LayoutChoice::Auto)]
+    /// plausible room (not Manhattan, or more than 12 walls). The fit is the default: on the
+    /// network's own (synthetic) rooms it is the better of the two, on real photos the lines'
+    /// usually are (plugins/manhattan/README.md)
+    #[arg(long, value_enum, default_value_t = LayoutChoice::Fit)]
     pub layout: LayoutChoice,
 }
 
@@ -79,25 +81,38 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let mut room = build_room(&bundle, &options)
         .with_context(|| format!("building the room of {}", args.bundle.display()))?;
-    if args.layout != LayoutChoice::Fit {
-        let path = args.bundle.join(room::build::GEOMETRIC_LAYOUT_FILE);
-        let geometric = if path.exists() || args.layout == LayoutChoice::Geometric {
-            Some(room::build::read_layout(&path)?)
-        } else {
-            None
-        };
-        let chosen = geometric.and_then(|g| match args.layout {
-            LayoutChoice::Geometric => room::build::lines_layout(&room.fit, &g),
-            _ => room::build::prefer_geometric(&room.fit, &g),
-        });
-        if let Some(layout) = chosen {
-            let walls = room.fit.layout.walls.len();
-            room = room::rebuild_room(&bundle, &room.fit, &layout, &options)?;
-            println!(
-                "layout   from the photo's lines ({}), not the depth's {walls}-wall fit",
-                room::build::GEOMETRIC_LAYOUT_FILE
-            );
-        }
+    let path = args.bundle.join(room::build::GEOMETRIC_LAYOUT_FILE);
+    let geometric = if path.exists() || args.layout == LayoutChoice::Geometric {
+        Some(room::build::read_layout(&path)?)
+    } else {
+        None
+    };
+    let walls = room.fit.layout.walls.len();
+    let chosen = geometric.as_ref().and_then(|g| match args.layout {
+        LayoutChoice::Geometric => room::build::lines_layout(&room.fit, g),
+        LayoutChoice::Auto => room::build::prefer_geometric(&room.fit, g),
+        LayoutChoice::Fit => None,
+    });
+    if let Some(layout) = chosen {
+        room = room::rebuild_room(&bundle, &room.fit, &layout, &options)?;
+        println!(
+            "layout   from the photo's lines ({}), not the depth's {walls}-wall fit",
+            room::build::GEOMETRIC_LAYOUT_FILE
+        );
+    } else if let Some(g) = geometric.as_ref().filter(|g| {
+        args.layout == LayoutChoice::Fit && room::build::prefer_geometric(&room.fit, g).is_some()
+    }) {
+        println!(
+            "note     the depth's fit has {walls} walls{}; the photo's lines give {} \
+             ({}): --layout auto takes them",
+            if room.fit.layout.manhattan {
+                ""
+            } else {
+                " (not Manhattan)"
+            },
+            g.walls.len(),
+            room::build::GEOMETRIC_LAYOUT_FILE
+        );
     }
     let report = RoomReport::new(&room);
     let out = args.out.clone().unwrap_or_else(|| args.bundle.clone());

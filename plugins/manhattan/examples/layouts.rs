@@ -76,6 +76,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             mean(&|c| c.iou_3d)
         );
     }
+    // A bundle of `vispi synth` after `vispi room`: its layout.ron and its geometric layout
+    // against its truth.ron.
+    if let Some(dir) = value("--bundle") {
+        let dir = PathBuf::from(dir);
+        let truth = synth::Truth::load(&dir.join("truth.ron"))?;
+        let truth = Layout {
+            floor_y: truth.floor_y,
+            ceiling_y: truth.ceiling_y,
+            walls: room::layout::polygon_from_grid(
+                &truth.plan.xs,
+                &truth.plan.zs,
+                &truth.plan.inside,
+            )
+            .unwrap_or_default(),
+            openings: vec![],
+            manhattan: true,
+            guessed_walls: vec![],
+        };
+        for file in ["layout.ron", "geometric-layout.ron"] {
+            let layout = room::build::read_layout(&dir.join(file))?;
+            let scaled = rescaled(&layout, -truth.floor_y);
+            print_row(
+                &dir.display().to_string(),
+                file,
+                Some(compare(&scaled, &truth, DMat3::IDENTITY, 512)),
+                f64::NAN,
+            );
+        }
+    }
     if let Some(data) = value("--real") {
         let data = PathBuf::from(data);
         let hnet_img = data.join("sunset1995+HorizonNet/assets/preprocessed/demo_aligned_rgb.png");

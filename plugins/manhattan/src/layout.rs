@@ -552,6 +552,30 @@ fn corner(a: &Wall, b: &Wall) -> Option<DVec2> {
     }
 }
 
+/// Whether the wall joining parallel walls `a` (seen before the ray at `lon`) and `b` (seen
+/// after it) can be out of sight, as an occlusion needs: it runs from the nearer wall's end `P`
+/// on the ray to `Q` on the farther wall's plane, perpendicular to both, and is hidden only if
+/// `Q` lies on the nearer wall's side of the ray (behind it). A recess in a wall facing the
+/// camera (a window's reveal read as a farther wall) fails this: both its sides would be seen.
+fn hidden_join(a: &Wall, b: &Wall, lon: f64, a_nearer: bool) -> bool {
+    let (near, far) = if a_nearer { (a, b) } else { (b, a) };
+    let Some(p) = near.point(lon) else {
+        return false;
+    };
+    let q = match far.axis {
+        Axis::X => DVec2::new(p.x, far.c),
+        Axis::Z => DVec2::new(far.c, p.y),
+    };
+    let side = angle_diff(q.x.atan2(-q.y), lon);
+    // Half a bin of slack for a join seen edge-on.
+    let slack = PI / BINS as f64;
+    if a_nearer {
+        side <= slack
+    } else {
+        side >= -slack
+    }
+}
+
 /// The best closed path: for each bin, which wall it sees and how it got there from the bin
 /// before. Maximises backing minus the costs of corners and occlusions.
 fn best_path(
@@ -580,6 +604,9 @@ fn best_path(
                     // The nearer wall's end is the occluding corner.
                     let lon = bin_lon(j) - PI / BINS as f64;
                     if let (Some(ta), Some(tb)) = (wa.hit(lon), wb.hit(lon)) {
+                        if !hidden_join(wa, wb, lon, ta <= tb) {
+                            continue;
+                        }
                         let reach = vertical.reaching(j, ta.min(tb), k);
                         let cost =
                             (OCCLUSION_COST - VERTICAL_BONUS * reach).max(MIN_OCCLUSION_COST);

@@ -188,17 +188,10 @@ fn start_builds(
         let bundle = ready.bundle.clone();
         let options = config.options.clone();
         let edited = config.layout.clone();
-        let lines = ready.dir.join(room::build::GEOMETRIC_LAYOUT_FILE);
         let task = pool.spawn(async move {
             let built = build_room(&bundle, &options)?;
             let fitted = built.fit.clone();
-            // The user's layout, else the lines' where the depth's fit is no plausible room
-            // (as `vispi room` decides), else the fit.
-            let layout = edited.or_else(|| {
-                let lines = room::build::read_layout(&lines).ok()?;
-                room::build::prefer_geometric(&fitted, &lines)
-            });
-            let room = match &layout {
+            let room = match &edited {
                 Some(layout) => rebuild_room(&bundle, &fitted, layout, &options)?,
                 None => built,
             };

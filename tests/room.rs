@@ -184,11 +184,35 @@ fn layout_choice_between_the_fit_and_the_lines() {
             .map(|c| c[0].as_f64().unwrap())
             .fold(f64::MIN, f64::max)
     };
-    let fit = x_max(&vispi(&["room", &dir.path(""), "-o", &dir.path("fit")]), "fit");
+    let fit = x_max(
+        &vispi(&["room", &dir.path(""), "-o", &dir.path("fit")]),
+        "fit",
+    );
     assert!((fit - room.max.x).abs() < 0.02, "{fit}");
-    let auto = vispi(&["room", &dir.path(""), "--layout", "auto", "-o", &dir.path("auto")]);
-    assert!((x_max(&auto, "auto") - room.max.x).abs() < 0.02, "a plausible fit stays");
-    let run = vispi(&["room", &dir.path(""), "--layout", "geometric", "-o", &dir.path("geo")]);
-    assert!(run.stdout.contains("from the photo's lines"), "{}", run.stdout);
+    let auto = vispi(&[
+        "room",
+        &dir.path(""),
+        "--layout",
+        "auto",
+        "-o",
+        &dir.path("auto"),
+    ]);
+    assert!(
+        (x_max(&auto, "auto") - room.max.x).abs() < 0.02,
+        "a plausible fit stays"
+    );
+    let run = vispi(&[
+        "room",
+        &dir.path(""),
+        "--layout",
+        "geometric",
+        "-o",
+        &dir.path("geo"),
+    ]);
+    assert!(
+        run.stdout.contains("from the photo's lines"),
+        "{}",
+        run.stdout
+    );
     assert!((x_max(&run, "geo") - (room.max.x + 1.0)).abs() < 0.02);
 }

@@ -93,7 +93,7 @@ pub fn box_room_rotated(width: u32, pano_from_room: DMat3) -> GreyPano {
 /// Item 3 of issue 9 as a test: the geometric layout of synthetic furnished rooms (`vispi
 /// synth`, path traced, so the lines are a photo's, with noise and furniture in the way),
 /// against their true layouts. The bounds are the accuracy measured when the estimate was
-/// written (these four: 0.46, 0.38, 0.99, 0.01, mean 0.46; README has twelve), less a margin: a
+/// written (these four: 0.46, 0.32, 0.99, 0.01, mean 0.44; README has twelve), less a margin: a
 /// change that makes the estimate worse fails here.
 #[test]
 fn synthetic_rooms_layout_accuracy() {

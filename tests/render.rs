@@ -174,3 +174,56 @@ fn bad_input_is_answered_with_the_file_at_fault() {
         &["1×1"],
     );
 }
+
+/// `--view stereo`: the first camera for two eyes side by side. The right eye sits right of the
+/// left, so what it sees is shifted left: its half matches the left half moved by a few pixels
+/// leftwards better than unmoved, and better than moved the wrong way.
+#[test]
+fn stereo_puts_the_right_eye_to_the_right() {
+    let dir = Scratch::new("render-stereo");
+    let out = dir.path("stereo.png");
+    let scene = repo("scenes/demo.ron");
+    let run = vispi(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--view",
+        "stereo",
+        "--size",
+        "512x192",
+        "-o",
+        &out,
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    let img = read_rgb(&out);
+    assert_eq!(img.dimensions(), (512, 192));
+    let err = |d: i32| {
+        let (mut sum, mut n) = (0u64, 0u64);
+        for y in 0..192 {
+            for x in 8..248 {
+                let l = img.get_pixel((x + d) as u32, y);
+                let r = img.get_pixel(256 + x as u32, y);
+                for k in 0..3 {
+                    sum += u64::from((i32::from(l[k]) - i32::from(r[k])).unsigned_abs());
+                    n += 1;
+                }
+            }
+        }
+        sum as f64 / n as f64
+    };
+    let errors: Vec<f64> = (-4..=4).map(err).collect();
+    eprintln!("left(x + d) vs right(x), d = -4..4: {errors:.2?}");
+    let best = (-4..=4)
+        .zip(&errors)
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(d, _)| d)
+        .unwrap();
+    assert!(
+        best > 0,
+        "the eyes' images are shifted by {best} px: {errors:.2?}"
+    );
+    assert!(
+        err(0) > 0.2,
+        "the two eyes see the same picture: {errors:.2?}"
+    );
+    assert!(err(-best) > err(best), "{errors:.2?}");
+}

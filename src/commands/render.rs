@@ -6,7 +6,7 @@ use pano::Plane;
 use pano::image_io::{Compression, write_exr, write_rgb8_png};
 use render::{RenderError, View};
 
-/// `vispi render SCENE [-o OUT] [--view pano|camera|top|front|side] [--size WxH]`.
+/// `vispi render SCENE [-o OUT] [--view camera|stereo|pano|top|front|side] [--size WxH]`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The scene file (RON) to render
@@ -15,8 +15,9 @@ pub struct Args {
     /// beside the scene]
     #[arg(short, long)]
     pub out: Option<PathBuf>,
-    /// What to draw: the scene's first camera (else the panorama's centre), a new 360°
-    /// equirectangular panorama, or an orthographic plan (top) or elevation (front, side)
+    /// What to draw: the scene's first camera (else the panorama's centre), the same for two
+    /// eyes side by side (stereo), a new 360° equirectangular panorama, or an orthographic plan
+    /// (top) or elevation (front, side)
     #[arg(long, value_enum, default_value_t = ViewArg::Camera)]
     pub view: ViewArg,
     /// Image size, WIDTHxHEIGHT [default: 1280x720; 2048x1024 for pano, whose height is always
@@ -32,6 +33,7 @@ pub struct Args {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ViewArg {
     Camera,
+    Stereo,
     Pano,
     Top,
     Front,
@@ -42,6 +44,7 @@ impl ViewArg {
     fn view(self) -> View {
         match self {
             ViewArg::Camera => View::Camera,
+            ViewArg::Stereo => View::Stereo,
             ViewArg::Pano => View::Pano,
             ViewArg::Top => View::Top,
             ViewArg::Front => View::Front,
@@ -52,6 +55,7 @@ impl ViewArg {
     fn name(self) -> &'static str {
         match self {
             ViewArg::Camera => "camera",
+            ViewArg::Stereo => "stereo",
             ViewArg::Pano => "pano",
             ViewArg::Top => "top",
             ViewArg::Front => "front",

@@ -7,6 +7,7 @@
 //!
 //! * [`View::Camera`]: the scene's first camera bookmark, else the panorama's centre looking
 //!   along −Z, with the photograph behind everything (a cube-map skybox at its own colours);
+//! * [`View::Stereo`]: the same camera for two eyes, side by side;
 //! * [`View::Pano`]: a new 360° equirectangular panorama of the restaged room, from six 90°
 //!   square views at the centre (`pano::cube::to_equirect`), for VR viewers;
 //! * [`View::Top`], [`View::Front`], [`View::Side`]: orthographic plan and elevations framing the
@@ -40,11 +41,18 @@ use wgpu_types::TextureFormat;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum View {
     Camera,
+    /// The camera view for two eyes [`EYE_SEPARATION_M`] apart, side by side (left eye on the
+    /// left), each eye half the width: for a stereo viewer or a headset's side-by-side mode.
+    Stereo,
     Pano,
     Top,
     Front,
     Side,
 }
+
+/// The distance between the eyes of [`View::Stereo`]: the mean adult interpupillary distance,
+/// 63–64 mm (Dodgson, "Variation and extrema of human interpupillary distance", SPIE 2004).
+pub const EYE_SEPARATION_M: f32 = 0.064;
 
 /// Why a scene could not be rendered.
 #[derive(Debug, thiserror::Error)]
@@ -168,6 +176,17 @@ pub fn render(
 ) -> Result<Plane<Vec3>, RenderError> {
     let plan = plan(app, view, width, height)?;
     let mut images = capture(app, &plan)?;
+    if view == View::Stereo {
+        let (left, right) = (&images[0], &images[1]);
+        let eye = left.width();
+        return Ok(Plane::from_fn(eye * 2, left.height(), |x, y| {
+            if x < eye {
+                left.get(x, y)
+            } else {
+                right.get(x - eye, y)
+            }
+        }));
+    }
     if view != View::Pano {
         return Ok(images.remove(0));
     }
@@ -249,8 +268,13 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                 height: face,
             })
         }
-        View::Camera => {
-            let aspect = width as f32 / height as f32;
+        View::Camera | View::Stereo => {
+            let stereo = view == View::Stereo;
+            if stereo && width < 4 {
+                return Err(size_error(" (two eyes side by side need 4 pixels across)"));
+            }
+            let eye_width = if stereo { width / 2 } else { width };
+            let aspect = eye_width as f32 / height as f32;
             let bookmark = app
                 .world()
                 .get_resource::<CurrentScene>()
@@ -264,11 +288,19 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                 ),
                 None => (Vec3::ZERO, 0.0, 0.0, 60.0),
             };
-            let shot =
-                Shot {
-                    transform: Transform::from_translation(position).with_rotation(
-                        Quat::from_euler(EulerRot::YXZ, yaw.to_radians(), pitch.to_radians(), 0.0),
-                    ),
+            let rotation =
+                Quat::from_euler(EulerRot::YXZ, yaw.to_radians(), pitch.to_radians(), 0.0);
+            // Parallel eyes, each shifted half the separation along the camera's right.
+            let offsets = if stereo {
+                vec![-EYE_SEPARATION_M / 2.0, EYE_SEPARATION_M / 2.0]
+            } else {
+                vec![0.0]
+            };
+            let shots = offsets
+                .into_iter()
+                .map(|offset| Shot {
+                    transform: Transform::from_translation(position + rotation * Vec3::X * offset)
+                        .with_rotation(rotation),
                     projection: Projection::Perspective(PerspectiveProjection {
                         fov: fov.to_radians(),
                         aspect_ratio: aspect,
@@ -276,10 +308,11 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                     }),
                     mirror: false,
                     skybox: true,
-                };
+                })
+                .collect();
             Ok(Plan {
-                shots: vec![shot],
-                width,
+                shots,
+                width: eye_width,
                 height,
             })
         }

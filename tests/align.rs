@@ -22,6 +22,19 @@ fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// `photo` written to `input`, then `vispi align input -o out`: its output and its JSON.
+fn align(input: &Path, photo: &Plane<[u8; 3]>, out: &Path) -> (String, serde_json::Value) {
+    pano::image_io::write_rgb8_png(input, photo, pano::image_io::Compression::Fast).unwrap();
+    let run = vispi(&[
+        "align",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    (run.stdout, read_json(&out.with_extension("json")))
+}
+
 /// The demo photo turned 12° off upright and 20° in yaw: `vispi align` finds the rotation back
 /// to within half a degree.
 #[test]
@@ -32,18 +45,9 @@ fn undoes_a_known_tilt() {
     let m = DMat3::from_rotation_y(20f64.to_radians()) * DMat3::from_rotation_x(12f64.to_radians());
     let ones = Plane::filled(rgb.width(), rgb.height(), 1.0);
     let (tilted, _) = manhattan::align::rotate(&rgb, &ones, m);
-    let input = dir.join("tilted.png");
-    pano::image_io::write_rgb8_png(&input, &tilted, pano::image_io::Compression::Fast).unwrap();
     let out = dir.join("out/aligned.png");
-    let run = vispi(&[
-        "align",
-        input.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-    assert!(run.stdout.contains("tilt 12."), "{}", run.stdout);
-    let json = read_json(&out.with_extension("json"));
+    let (stdout, json) = align(&dir.join("tilted.png"), &tilted, &out);
+    assert!(stdout.contains("tilt 12."), "{stdout}");
     let rows = &json["alignment"]["pano_from_room"];
     let found = DMat3::from_cols_array_2d(
         &[0, 1, 2].map(|r| [0, 1, 2].map(|c| rows[r][c].as_f64().unwrap())),
@@ -68,18 +72,9 @@ fn pads_a_partial_sweep() {
     let (w, h) = rgb.size();
     let cut = h / 8;
     let partial = Plane::from_fn(w, h - 2 * cut, |x, y| rgb.get(x, y + cut));
-    let input = dir.join("sweep.png");
-    pano::image_io::write_rgb8_png(&input, &partial, pano::image_io::Compression::Fast).unwrap();
     let out = dir.join("aligned.png");
-    let run = vispi(&[
-        "align",
-        input.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-    assert!(run.stdout.contains("padded"), "{}", run.stdout);
-    let json = read_json(&out.with_extension("json"));
+    let (stdout, json) = align(&dir.join("sweep.png"), &partial, &out);
+    assert!(stdout.contains("padded"), "{stdout}");
     assert_eq!(
         json["alignment"]["padded_rows"],
         serde_json::json!([cut, cut])

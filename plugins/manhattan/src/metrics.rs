@@ -91,25 +91,24 @@ pub struct CornerPx {
     pub ceiling: [f64; 2],
 }
 
-/// The corners of a layout as pixels of a `width`-wide panorama.
-pub fn corners_px(layout: &Layout, width: u32) -> Vec<CornerPx> {
+/// The corners of a layout as pixels of a `width`-wide panorama, the layout seen through
+/// `pano_from_room` (the identity for a layout in the photo's own frame).
+pub fn corners_px(layout: &Layout, pano_from_room: DMat3, width: u32) -> Vec<CornerPx> {
     let eq = Equirect {
         width,
         height: width / 2,
     };
-    let px = |d: DVec3| {
+    let px = |c: Vec2, y: f32| {
+        let d = pano_from_room * DVec3::new(f64::from(c.x), f64::from(y), f64::from(c.y));
         let (x, y) = eq.continuous_from_dir(d);
         [x, y]
     };
     layout
         .walls
         .iter()
-        .map(|c| {
-            let (x, z) = (f64::from(c.x), f64::from(c.y));
-            CornerPx {
-                floor: px(DVec3::new(x, f64::from(layout.floor_y), z)),
-                ceiling: px(DVec3::new(x, f64::from(layout.ceiling_y), z)),
-            }
+        .map(|&c| CornerPx {
+            floor: px(c, layout.floor_y),
+            ceiling: px(c, layout.ceiling_y),
         })
         .collect()
 }
@@ -152,31 +151,14 @@ pub struct Comparison {
 /// Compares `estimate`, a layout in the aligned frame of a photo (`pano_from_room` from its
 /// alignment), with `truth`, a layout in the photo's own frame, at the photo's `width`.
 pub fn compare(estimate: &Layout, truth: &Layout, pano_from_room: DMat3, width: u32) -> Comparison {
-    let in_photo =
-        |c: Vec2, y: f32| pano_from_room * DVec3::new(f64::from(c.x), f64::from(y), f64::from(c.y));
-    let eq = Equirect {
-        width,
-        height: width / 2,
-    };
-    let px = |d: DVec3| {
-        let (x, y) = eq.continuous_from_dir(d);
-        [x, y]
-    };
-    let estimate_px: Vec<CornerPx> = estimate
-        .walls
-        .iter()
-        .map(|&c| CornerPx {
-            floor: px(in_photo(c, estimate.floor_y)),
-            ceiling: px(in_photo(c, estimate.ceiling_y)),
-        })
-        .collect();
+    let estimate_px = corners_px(estimate, pano_from_room, width);
     // The plan turned into the photo's frame (the tilt is below a degree for a photo that
     // needed none, and IoU is a floor-plan measure).
     let plan: Vec<Vec2> = estimate
         .walls
         .iter()
         .map(|&c| {
-            let p = in_photo(c, 0.0);
+            let p = pano_from_room * DVec3::new(f64::from(c.x), 0.0, f64::from(c.y));
             Vec2::new(p.x as f32, p.z as f32)
         })
         .collect();
@@ -184,7 +166,7 @@ pub fn compare(estimate: &Layout, truth: &Layout, pano_from_room: DMat3, width: 
         walls: plan,
         ..estimate.clone()
     };
-    let truth_px = corners_px(truth, width);
+    let truth_px = corners_px(truth, DMat3::IDENTITY, width);
     Comparison {
         iou_2d: iou_2d(&turned.walls, &truth.walls),
         iou_3d: iou_3d(&turned, truth),

@@ -29,7 +29,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use glam::{DVec2, DVec3, Vec2};
+use glam::{DVec2, Vec2};
 use room::Layout;
 use serde::Serialize;
 
@@ -731,22 +731,6 @@ fn polygon(walls: &[Wall], path: &[(usize, Step)]) -> (Vec<DVec2>, Vec<usize>, u
         }
     }
     (corners, guessed, n_corners, n_occlusions)
-}
-
-/// The directions of a layout's corners at the floor and at the ceiling, for drawing and for
-/// corner errors: `(floor, ceiling)` per corner, in the aligned frame.
-pub fn corner_dirs(layout: &Layout) -> Vec<(DVec3, DVec3)> {
-    layout
-        .walls
-        .iter()
-        .map(|c| {
-            let (x, z) = (f64::from(c.x), f64::from(c.y));
-            (
-                DVec3::new(x, f64::from(layout.floor_y), z).normalize_or_zero(),
-                DVec3::new(x, f64::from(layout.ceiling_y), z).normalize_or_zero(),
-            )
-        })
-        .collect()
 }
 
 #[cfg(test)]

@@ -148,6 +148,21 @@ fn geometric_bundle_makes_a_room() {
         run.stdout
     );
     assert!(out.join("room.glb").exists());
+    // A photo with no lines has no layout: bad input, whether or not it was to be aligned.
+    let flat = dir.join("flat.png");
+    pano::image_io::write_rgb8_png(
+        &flat,
+        &Plane::filled(256, 128, [128, 128, 128]),
+        pano::image_io::Compression::Fast,
+    )
+    .unwrap();
+    for extra in [None, Some("--no-align")] {
+        let mut args = vec!["infer", flat.to_str().unwrap(), "--geometric", "-o"];
+        let target = dir.path("none");
+        args.push(&target);
+        args.extend(extra);
+        assert_bad_input(&vispi(&args), &["flat.png"]);
+    }
     // The camera height sets the scale.
     let run = vispi(&[
         "infer",

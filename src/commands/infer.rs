@@ -138,28 +138,24 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     let signals = bundle.signals();
     let clutter = bundle.mask.as_ref().map(clutter_share);
-    let total: Duration = times.iter().map(|(_, t)| *t).sum();
-    let report = serde_json::json!({
-        "panorama": args.panorama,
-        "size": [rgb.width(), rgb.height()],
-        "model": model.path,
-        "model_bytes": model.file_bytes,
-        "model_resolution": [model.contract.width, model.contract.height],
-        "description": model.contract.description,
-        "provider": model.provider,
-        "threads": args.threads,
-        "signals": signals.iter().map(|s| s.file_name()).collect::<Vec<_>>(),
-        "clutter_share": clutter,
-        "alignment": align_report(&prepared),
-        "geometric_layout": layout_report(&prepared),
-        "planes": agreement,
-        "seconds": times.iter().map(|(n, t)| (n.to_string(), t.as_secs_f64().into()))
-            .collect::<serde_json::Map<_, _>>(),
-        "total_seconds": total.as_secs_f64(),
-    });
-    pano::image_io::write_text(
-        &out.join(REPORT_FILE),
-        &(serde_json::to_string_pretty(&report)? + "\n"),
+    let total = write_report(
+        &out,
+        serde_json::json!({
+            "panorama": args.panorama,
+            "size": [rgb.width(), rgb.height()],
+            "model": model.path,
+            "model_bytes": model.file_bytes,
+            "model_resolution": [model.contract.width, model.contract.height],
+            "description": model.contract.description,
+            "provider": model.provider,
+            "threads": args.threads,
+            "signals": signals.iter().map(|s| s.file_name()).collect::<Vec<_>>(),
+            "clutter_share": clutter,
+            "alignment": align_report(&prepared),
+            "geometric_layout": layout_report(&prepared),
+            "planes": agreement,
+        }),
+        &times,
     )?;
 
     println!(
@@ -199,55 +195,38 @@ fn run_geometric(
     prepared: manhattan::pipeline::Prepared,
     mut times: Vec<(&'static str, Duration)>,
 ) -> anyhow::Result<()> {
-    let layout = match &prepared.layout {
-        Ok(g) => g,
-        Err(e) => {
-            return Err(anyhow::anyhow!("{e}")).with_context(|| {
-                format!(
-                    "estimating the layout of {} from its lines",
-                    args.panorama.display()
-                )
-            });
-        }
-    };
+    let layout = prepared.layout.clone().with_context(|| {
+        format!(
+            "estimating the layout of {} from its lines",
+            args.panorama.display()
+        )
+    })?;
     let clock = Instant::now();
     let width = prepared.aligned.rgb.width();
     let planes = room::planar::planar_signals(&layout.layout, width);
-    let known = &prepared.aligned.known;
-    let unknown_where = |k: &bool| !*k;
-    let mut depth = planes.depth_m;
-    let mut semantic = planes.semantic;
-    for (i, k) in known.data().iter().enumerate() {
-        if unknown_where(k) {
-            depth.data_mut()[i] = 0.0;
-            semantic.data_mut()[i] = 0;
-        }
-    }
     let mut bundle = pano::Bundle {
-        depth_m: Some(depth),
+        depth_m: Some(planes.depth_m),
         normal: Some(planes.normal),
-        semantic: Some(semantic),
+        semantic: Some(planes.semantic),
         ..pano::Bundle::default()
     };
+    // The planes are the depth: only what the photo did not cover is forgotten.
+    manhattan::pipeline::finish(&mut bundle, &prepared, false);
     times.push(("planes", clock.elapsed()));
     let clock = Instant::now();
     write(out, args, &prepared, &mut bundle)?;
     times.push(("write bundle", clock.elapsed()));
-    let total: Duration = times.iter().map(|(_, t)| *t).sum();
-    let report = serde_json::json!({
-        "panorama": args.panorama,
-        "size": [width, width / 2],
-        "method": "geometric",
-        "signals": bundle.signals().iter().map(|s| s.file_name()).collect::<Vec<_>>(),
-        "alignment": align_report(&prepared),
-        "geometric_layout": layout_report(&prepared),
-        "seconds": times.iter().map(|(n, t)| (n.to_string(), t.as_secs_f64().into()))
-            .collect::<serde_json::Map<_, _>>(),
-        "total_seconds": total.as_secs_f64(),
-    });
-    pano::image_io::write_text(
-        &out.join(REPORT_FILE),
-        &(serde_json::to_string_pretty(&report)? + "\n"),
+    let total = write_report(
+        out,
+        serde_json::json!({
+            "panorama": args.panorama,
+            "size": [width, width / 2],
+            "method": "geometric",
+            "signals": bundle.signals().iter().map(|s| s.file_name()).collect::<Vec<_>>(),
+            "alignment": align_report(&prepared),
+            "geometric_layout": layout_report(&prepared),
+        }),
+        &times,
     )?;
     print_prepared(&prepared);
     let names: Vec<&str> = bundle.signals().iter().map(|s| s.file_name()).collect();
@@ -313,6 +292,27 @@ fn print_prepared(prepared: &manhattan::pipeline::Prepared) {
         ),
         Err(e) => println!("layout   none: {e}"),
     }
+}
+
+/// Writes `infer-report.json`: `report` with each stage's seconds and their total, which it
+/// returns.
+fn write_report(
+    out: &Path,
+    mut report: serde_json::Value,
+    times: &[(&'static str, Duration)],
+) -> anyhow::Result<Duration> {
+    let total: Duration = times.iter().map(|(_, t)| *t).sum();
+    let seconds: serde_json::Map<_, _> = times
+        .iter()
+        .map(|(n, t)| (n.to_string(), t.as_secs_f64().into()))
+        .collect();
+    report["seconds"] = seconds.into();
+    report["total_seconds"] = total.as_secs_f64().into();
+    pano::image_io::write_text(
+        &out.join(REPORT_FILE),
+        &(serde_json::to_string_pretty(&report)? + "\n"),
+    )?;
+    Ok(total)
 }
 
 fn print_times(times: &[(&'static str, Duration)], total: Duration) {

@@ -25,7 +25,7 @@ pub use lines::Segment;
 
 /// What can go wrong aligning a photo or estimating its layout. Each message says what was
 /// expected and what was found.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, thiserror::Error)]
 pub enum ManhattanError {
     #[error(
         "the panorama is {width}×{height}; expected an equirectangular image 360° wide: 2:1, or \

@@ -9,6 +9,7 @@
 use glam::{DMat3, DVec3};
 use pano::equirect::sample_dir;
 use pano::{Equirect, Plane};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::ManhattanError;
@@ -103,10 +104,15 @@ impl AlignReport {
     }
 }
 
+/// The segments of a (padded) photo in its own frame.
+fn segments(padded: &Padded) -> Vec<Segment> {
+    let grey = GreyPano::new(&padded.rgb, padded.known.clone());
+    lines::detect(&grey, &LineOptions::default())
+}
+
 /// Finds the room's frame in a (padded) photo and turns the photo into it.
 pub fn align(padded: &Padded) -> Result<Aligned, ManhattanError> {
-    let grey = GreyPano::new(&padded.rgb, padded.known.clone());
-    let segments = lines::detect(&grey, &LineOptions::default());
+    let segments = segments(padded);
     let frame =
         frame::estimate(&segments).map_err(|e| ManhattanError::NoFrame { reason: e.reason })?;
     let room_from_pano = frame.pano_from_room.transpose();
@@ -122,11 +128,10 @@ pub fn align(padded: &Padded) -> Result<Aligned, ManhattanError> {
 /// The photo taken as already aligned (`--no-align`): its segments, and how well its own axes
 /// fit them.
 pub fn as_is(padded: &Padded) -> Aligned {
-    let grey = GreyPano::new(&padded.rgb, padded.known.clone());
-    let segments = lines::detect(&grey, &LineOptions::default());
+    let segments = segments(padded);
     Aligned {
         rgb: padded.rgb.clone(),
-        known: padded.known.map(|k| *k > 0.999),
+        known: padded.known.map(|k| lines::is_known(*k)),
         frame: frame::measure(&segments, DMat3::IDENTITY),
         segments,
     }
@@ -145,35 +150,26 @@ pub fn rotate(
         height: h,
     };
     let channels: [Plane<f32>; 3] = [0, 1, 2].map(|c| rgb.map(|p| f32::from(p[c])));
-    let mut out = Plane::filled(w, h, [0u8; 3]);
-    let mut out_known = Plane::filled(w, h, false);
-    let rows: Vec<(Vec<[u8; 3]>, Vec<bool>)> = {
-        use rayon::prelude::*;
-        (0..h)
-            .into_par_iter()
-            .map(|y| {
-                (0..w)
-                    .map(|x| {
-                        let d: DVec3 = pano_from_room * eq.dir_from_pixel_f64(x, y);
-                        let k = sample_dir(known, d) > 0.999;
-                        let c = if k {
-                            channels
-                                .each_ref()
-                                .map(|p| sample_dir(p, d).round().clamp(0.0, 255.0) as u8)
-                        } else {
-                            [0; 3]
-                        };
-                        (c, k)
-                    })
-                    .unzip()
+    let channels = &channels;
+    let pixels: Vec<([u8; 3], bool)> = (0..h)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            (0..w).map(move |x| {
+                let d: DVec3 = pano_from_room * eq.dir_from_pixel_f64(x, y);
+                if lines::is_known(sample_dir(known, d)) {
+                    let colour = channels
+                        .each_ref()
+                        .map(|p| sample_dir(p, d).round().clamp(0.0, 255.0) as u8);
+                    (colour, true)
+                } else {
+                    ([0; 3], false)
+                }
             })
-            .collect()
-    };
-    for (y, (colours, knowns)) in rows.into_iter().enumerate() {
-        for x in 0..w as usize {
-            out.set(x as u32, y as u32, colours[x]);
-            out_known.set(x as u32, y as u32, knowns[x]);
-        }
-    }
-    (out, out_known)
+        })
+        .collect();
+    let at = |x: u32, y: u32| pixels[(y * w + x) as usize];
+    (
+        Plane::from_fn(w, h, |x, y| at(x, y).0),
+        Plane::from_fn(w, h, |x, y| at(x, y).1),
+    )
 }

@@ -129,6 +129,12 @@ impl GreyPano {
     }
 }
 
+/// Whether a bilinear sample of [`GreyPano::known`] touched only photographed pixels (one of
+/// padding pulls it below 1).
+pub fn is_known(sample: f32) -> bool {
+    sample > 0.999
+}
+
 /// One perspective view: its camera axes in the panorama's frame.
 #[derive(Clone, Copy, Debug)]
 struct View {
@@ -208,7 +214,7 @@ fn render_view(pano: &GreyPano, view: &View, size: u32) -> (Vec<f32>, Vec<bool>)
         for x in 0..size {
             let dir = view.ray(size, f64::from(x) + 0.5, f64::from(y) + 0.5);
             grey.push(sample_dir(&pano.grey, dir));
-            known.push(sample_dir(&pano.known, dir) > 0.999);
+            known.push(is_known(sample_dir(&pano.known, dir)));
         }
     }
     (grey, known)

@@ -107,44 +107,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(data) = value("--real") {
         let data = PathBuf::from(data);
-        let hnet_img = data.join("sunset1995+HorizonNet/assets/preprocessed/demo_aligned_rgb.png");
-        let hnet = horizonnet_truth(
-            &data.join("sunset1995+HorizonNet/assets/inferenced/demo_aligned_rgb.json"),
-        )?;
-        let rgb = pano::image_io::read_rgb8(&hnet_img)?;
-        let (cmp, ms) = geometric(rgb, &hnet, 1.6, overlay("horizonnet"));
-        print_row("HorizonNet demo (aligned)", "geometric", cmp, ms);
-        if let Some(path) = value("--network-hnet") {
-            let layout = room::build::read_layout(Path::new(&path))?;
-            print_row(
+        let photos = [
+            (
                 "HorizonNet demo (aligned)",
-                "network + room fit",
-                Some(compare(
-                    &rescaled(&layout, 1.6),
-                    &hnet,
-                    DMat3::IDENTITY,
-                    1024,
-                )),
-                f64::NAN,
-            );
-        }
-        let lgt = lgt_truth(&data.join("zhigangjiang+LGT-Net/src/demo/demo.json"))?;
-        let rgb = pano::image_io::read_rgb8(&data.join("zhigangjiang+LGT-Net/src/demo/demo.png"))?;
-        let (cmp, ms) = geometric(rgb, &lgt, 1.6, overlay("lgt-net"));
-        print_row("LGT-Net demo", "geometric", cmp, ms);
-        if let Some(path) = value("--network-lgt") {
-            let layout = room::build::read_layout(Path::new(&path))?;
-            print_row(
+                "horizonnet",
+                "sunset1995+HorizonNet/assets/preprocessed/demo_aligned_rgb.png",
+                horizonnet_truth(
+                    &data.join("sunset1995+HorizonNet/assets/inferenced/demo_aligned_rgb.json"),
+                )?,
+                "--network-hnet",
+            ),
+            (
                 "LGT-Net demo",
-                "network + room fit",
-                Some(compare(
-                    &rescaled(&layout, 1.6),
-                    &lgt,
-                    DMat3::IDENTITY,
-                    1024,
-                )),
-                f64::NAN,
-            );
+                "lgt-net",
+                "zhigangjiang+LGT-Net/src/demo/demo.png",
+                lgt_truth(&data.join("zhigangjiang+LGT-Net/src/demo/demo.json"))?,
+                "--network-lgt",
+            ),
+        ];
+        for (name, tag, image, truth, network) in photos {
+            let rgb = pano::image_io::read_rgb8(&data.join(image))?;
+            let (cmp, ms) = geometric(rgb, &truth, 1.6, overlay(tag));
+            print_row(name, "geometric", cmp, ms);
+            if let Some(path) = value(network) {
+                let layout = room::build::read_layout(Path::new(&path))?;
+                let cmp = compare(&rescaled(&layout, 1.6), &truth, DMat3::IDENTITY, 1024);
+                print_row(name, "network + room fit", Some(cmp), f64::NAN);
+            }
         }
     }
     Ok(())

@@ -156,6 +156,10 @@ impl Built {
 #[derive(Component)]
 struct BuildTask(Task<Result<Built, RoomError>>);
 
+/// Marks a rebuild with a corrected layout: a newer one makes it moot.
+#[derive(Component)]
+struct Rebuilding;
+
 impl Plugin for RoomPlugin {
     fn build(&self, app: &mut App) {
         app.add_message::<SignalsReady>()
@@ -208,6 +212,7 @@ fn start_rebuilds(
     config: Res<RoomConfig>,
     mut rooms: Query<&mut RoomLayout, With<RoomEntity>>,
     mut collision: ResMut<RoomCollision>,
+    in_flight: Query<Entity, With<Rebuilding>>,
 ) {
     let Some(last) = rebuilds.read().last() else {
         return;
@@ -215,6 +220,11 @@ fn start_rebuilds(
     let Some(source) = source else {
         return;
     };
+    // A drag asks for a rebuild every frame: only the newest is wanted, and dropping a task
+    // cancels it (an older one finishing last would also put back an older layout).
+    for entity in &in_flight {
+        commands.entity(entity).despawn();
+    }
     // The layout and the collision follow at once; the mesh when its task is done.
     for mut layout in &mut rooms {
         layout.0 = last.layout.clone();
@@ -226,7 +236,7 @@ fn start_rebuilds(
         let room = rebuild_room(&bundle, &fitted, &layout, &options)?;
         Ok(Built::new(room, bundle, fitted))
     });
-    commands.spawn(BuildTask(task));
+    commands.spawn((BuildTask(task), Rebuilding));
 }
 
 fn collect_builds(

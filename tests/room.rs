@@ -150,8 +150,9 @@ fn bad_inputs_are_clear_errors() {
     assert_eq!(run.code, 2, "{}", run.stderr);
 }
 
-/// `--layout`: the fit by default and when it is a plausible room even with `auto`; the lines'
-/// layout (`geometric-layout.ron`) when asked, scaled to the depth's floor.
+/// `--layout`: by default (auto) the fit, when the photo's lines do not back the lines' layout
+/// (here 1 m too wide), with both scored in the report; the lines' layout
+/// (`geometric-layout.ron`) when asked, scaled to the depth's floor.
 #[test]
 fn layout_choice_between_the_fit_and_the_lines() {
     let dir = Scratch::new("room-layout-choice");
@@ -184,23 +185,34 @@ fn layout_choice_between_the_fit_and_the_lines() {
             .map(|c| c[0].as_f64().unwrap())
             .fold(f64::MIN, f64::max)
     };
-    let fit = x_max(
-        &vispi(&["room", &dir.path(""), "-o", &dir.path("fit")]),
-        "fit",
+    let auto = vispi(&["room", &dir.path(""), "-o", &dir.path("auto")]);
+    let auto_x = x_max(&auto, "auto");
+    assert!((auto_x - room.max.x).abs() < 0.02, "{auto_x}");
+    assert!(
+        auto.stdout.contains("layout from the depth's fit"),
+        "{}",
+        auto.stdout
     );
-    assert!((fit - room.max.x).abs() < 0.02, "{fit}");
-    let auto = vispi(&[
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("auto").join("room-report.json")).unwrap(),
+    )
+    .unwrap();
+    let choice = &report["layout_choice"];
+    assert_eq!(choice["take_lines"], false, "{choice}");
+    assert!(choice["fit"]["depth"].as_f64().unwrap() > 0.9, "{choice}");
+    assert!(
+        choice["lines"]["depth"].as_f64().unwrap() < choice["fit"]["depth"].as_f64().unwrap(),
+        "{choice}"
+    );
+    let fit = vispi(&[
         "room",
         &dir.path(""),
         "--layout",
-        "auto",
+        "fit",
         "-o",
-        &dir.path("auto"),
+        &dir.path("fit"),
     ]);
-    assert!(
-        (x_max(&auto, "auto") - room.max.x).abs() < 0.02,
-        "a plausible fit stays"
-    );
+    assert!((x_max(&fit, "fit") - room.max.x).abs() < 0.02);
     let run = vispi(&[
         "room",
         &dir.path(""),

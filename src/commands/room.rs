@@ -38,11 +38,9 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Which layout the room gets: the one fitted to the depth, the one the photo's lines gave
-    /// (geometric-layout.ron, written by `vispi infer`), or the lines' when the fit is not a
-    /// plausible room (not Manhattan, or more than 12 walls). The fit is the default: on the
-    /// network's own (synthetic) rooms it is the better of the two, on real photos the lines'
-    /// usually are (plugins/manhattan/README.md)
-    #[arg(long, value_enum, default_value_t = LayoutChoice::Fit)]
+    /// (geometric-layout.ron, written by `vispi infer`), or (auto) the lines' where the photo's
+    /// lines back it far better than the fit, else the fit (plugins/manhattan/README.md)
+    #[arg(long, value_enum, default_value_t = LayoutChoice::Auto)]
     pub layout: LayoutChoice,
 }
 
@@ -87,34 +85,29 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         None
     };
-    let walls = room.fit.layout.walls.len();
-    let chosen = geometric.as_ref().and_then(|g| match args.layout {
-        LayoutChoice::Geometric => room::build::lines_layout(&room.fit, g),
-        LayoutChoice::Auto => room::build::prefer_geometric(&room.fit, g),
-        LayoutChoice::Fit => None,
-    });
-    if let Some(layout) = chosen {
+    let lines = geometric
+        .as_ref()
+        .and_then(|g| room::build::lines_layout(&room.fit, g));
+    let verdict = match (&lines, args.layout) {
+        (Some(lines), LayoutChoice::Auto) => Some(choose_layout(&bundle, &room.fit.layout, lines)?),
+        _ => None,
+    };
+    let take_lines = match args.layout {
+        LayoutChoice::Geometric => true,
+        LayoutChoice::Auto => verdict.is_some_and(|v| v.take_lines),
+        LayoutChoice::Fit => false,
+    };
+    if let Some(layout) = lines.filter(|_| take_lines) {
         room = room::rebuild_room(&bundle, &room.fit, &layout, &options)?;
-        println!(
-            "layout   from the photo's lines ({}), not the depth's {walls}-wall fit",
-            room::build::GEOMETRIC_LAYOUT_FILE
-        );
-    } else if let Some(g) = geometric.as_ref().filter(|g| {
-        args.layout == LayoutChoice::Fit && room::build::prefer_geometric(&room.fit, g).is_some()
-    }) {
-        println!(
-            "note     the depth's fit has {walls} walls{}; the photo's lines give {} \
-             ({}): --layout auto takes them",
-            if room.fit.layout.manhattan {
-                ""
-            } else {
-                " (not Manhattan)"
-            },
-            g.walls.len(),
-            room::build::GEOMETRIC_LAYOUT_FILE
-        );
+        if args.layout == LayoutChoice::Geometric {
+            println!(
+                "layout   from the photo's lines ({}), as asked",
+                room::build::GEOMETRIC_LAYOUT_FILE
+            );
+        }
     }
-    let report = RoomReport::new(&room);
+    let mut report = RoomReport::new(&room);
+    report.layout_choice = verdict;
     let out = args.out.clone().unwrap_or_else(|| args.bundle.clone());
     let texture = match (&bundle.empty, &bundle.rgb) {
         (Some(empty), _) => empty,
@@ -158,4 +151,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Scores the depth's fit and the lines' layout (`manhattan::choose`) on the bundle's depth and
+/// the lines of its photo (the aligned rgb.png `vispi infer` wrote).
+fn choose_layout(
+    bundle: &Bundle,
+    fit: &room::Layout,
+    lines: &room::Layout,
+) -> anyhow::Result<room::build::LayoutVerdict> {
+    let (Some(depth), Some(semantic)) = (&bundle.depth_m, &bundle.semantic) else {
+        anyhow::bail!("the bundle has no depth or semantics to choose a layout by");
+    };
+    let segments = match &bundle.rgb {
+        Some(rgb) => manhattan::as_is(&manhattan::pad(rgb.clone())?).segments,
+        None => Vec::new(),
+    };
+    Ok(manhattan::choose::choose(
+        fit, lines, depth, semantic, &segments,
+    ))
 }

@@ -3,7 +3,7 @@
 //! network's layouts of the same photos (`vispi infer` + `vispi room`), side by side.
 //!
 //! `cargo run --release -p manhattan --example layouts -- [--synthetic N] [--real DATA]
-//!  [--network-hnet LAYOUT.ron] [--network-lgt LAYOUT.ron] [--overlays DIR]`
+//!  [--network-hnet BUNDLE] [--network-lgt BUNDLE] [--bundle BUNDLE]... [--overlays DIR]`
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -76,12 +76,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             mean(&|c| c.iou_3d)
         );
     }
-    // A bundle of `vispi synth` after `vispi room`: its layout.ron and its geometric layout
-    // against its truth.ron.
-    if let Some(dir) = value("--bundle") {
-        let dir = PathBuf::from(dir);
+    // Bundles of `vispi infer` run on `vispi synth` rooms (each with the room's truth.ron
+    // copied in): the depth's fit, the lines' layout and the automatic choice against the truth.
+    let bundles: Vec<PathBuf> = args
+        .windows(2)
+        .filter(|w| w[0] == "--bundle")
+        .map(|w| PathBuf::from(&w[1]))
+        .collect();
+    let mut scores = Vec::new();
+    for dir in &bundles {
         let truth = synth::Truth::load(&dir.join("truth.ron"))?;
-        let truth = Layout {
+        let truth_layout = Layout {
             floor_y: truth.floor_y,
             ceiling_y: truth.ceiling_y,
             walls: room::layout::polygon_from_grid(
@@ -94,14 +99,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             manhattan: true,
             guessed_walls: vec![],
         };
-        for file in ["layout.ron", "geometric-layout.ron"] {
-            let layout = room::build::read_layout(&dir.join(file))?;
-            let scaled = rescaled(&layout, -truth.floor_y);
-            print_row(
-                &dir.display().to_string(),
-                file,
-                Some(compare(&scaled, &truth, DMat3::IDENTITY, 512)),
-                f64::NAN,
+        let name = dir
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into());
+        scores.push(network_rows(&name, dir, &truth_layout, -truth.floor_y)?);
+    }
+    if !scores.is_empty() {
+        let n = scores.len() as f64;
+        for (i, method) in ["depth's fit", "lines", "chosen"].iter().enumerate() {
+            println!(
+                "| mean of {} bundles | {method} | | | {:.3} | {:.3} | |",
+                scores.len(),
+                scores.iter().map(|s| s[i].0).sum::<f64>() / n,
+                scores.iter().map(|s| s[i].1).sum::<f64>() / n,
             );
         }
     }
@@ -129,14 +139,73 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let rgb = pano::image_io::read_rgb8(&data.join(image))?;
             let (cmp, ms) = geometric(rgb, &truth, 1.6, overlay(tag));
             print_row(name, "geometric", cmp, ms);
-            if let Some(path) = value(network) {
-                let layout = room::build::read_layout(Path::new(&path))?;
-                let cmp = compare(&rescaled(&layout, 1.6), &truth, DMat3::IDENTITY, 1024);
-                print_row(name, "network + room fit", Some(cmp), f64::NAN);
+            if let Some(dir) = value(network) {
+                network_rows(name, Path::new(&dir), &truth, 1.6)?;
             }
         }
     }
     Ok(())
+}
+
+/// The rows of one `vispi infer` bundle: the room's fit to the network's depth, the photo's lines
+/// (its `geometric-layout.ron` at the fit's scale), and what `vispi room` chooses of the two
+/// (`manhattan::choose`), each with its support; returns their (2D, 3D) IoU.
+fn network_rows(
+    name: &str,
+    dir: &Path,
+    truth: &Layout,
+    h: f32,
+) -> Result<[(f64, f64); 3], Box<dyn std::error::Error>> {
+    let bundle_dir = pano::BundleDir::open(dir)?;
+    let bundle = pano::Bundle::load(
+        &bundle_dir,
+        "layouts",
+        &room::build::NEEDED,
+        &room::build::WANTED,
+    )?;
+    let built = room::build_room(&bundle, &room::RoomOptions::default())?;
+    let geometric = room::build::read_layout(&dir.join(room::build::GEOMETRIC_LAYOUT_FILE))?;
+    let lines = room::build::lines_layout(&built.fit, &geometric);
+    let depth = bundle.depth_m.as_ref().ok_or("no depth")?;
+    let semantic = bundle.semantic.as_ref().ok_or("no semantics")?;
+    let rgb = bundle.rgb.clone().ok_or("no rgb")?;
+    let segments = manhattan::as_is(&manhattan::pad(rgb)?).segments;
+    let choice = lines
+        .as_ref()
+        .map(|l| manhattan::choose::choose(&built.fit.layout, l, depth, semantic, &segments));
+    let chosen = match (&lines, choice) {
+        (Some(l), Some(c)) if c.take_lines => l.clone(),
+        _ => built.fit.layout.clone(),
+    };
+    let width = depth.width();
+    let mut out = [(f64::NAN, f64::NAN); 3];
+    for (i, (method, layout)) in [
+        ("depth's fit", Some(&built.fit.layout)),
+        ("lines", lines.as_ref()),
+        ("chosen", Some(&chosen)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let Some(layout) = layout else {
+            print_row(name, method, None, f64::NAN);
+            continue;
+        };
+        let depth_support = room::planar::depth_support(layout, depth, semantic, 2);
+        let line_support = manhattan::choose::line_support(layout, &segments);
+        let cmp = compare(&rescaled(layout, h), truth, DMat3::IDENTITY, width);
+        out[i] = (cmp.iou_2d, cmp.iou_3d);
+        print_row(
+            name,
+            &format!(
+                "{method} ({} walls, support: depth {depth_support:.3}, lines {line_support:.3})",
+                layout.walls.len()
+            ),
+            Some(cmp),
+            f64::NAN,
+        );
+    }
+    Ok(out)
 }
 
 /// A layout scaled so the camera is `h` above its floor (the network's depth has its own scale).

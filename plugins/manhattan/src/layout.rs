@@ -29,7 +29,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use glam::{DVec2, Vec2};
+use glam::Vec2;
 use room::Layout;
 use serde::Serialize;
 
@@ -38,13 +38,11 @@ use rayon::prelude::*;
 use crate::ManhattanError;
 use crate::frame::INLIER_RAD;
 use crate::lines::{Segment, angle_diff, longitude};
+use room::layout::path::{self, Axis, AxisWall as Wall, BINS, Step, bin_lon, bin_of};
 
 /// The default camera height, metres: a hand-held or tripod 360° camera at eye level. LGT-Net's
 /// demo layout assumes the same.
 pub const DEFAULT_CAMERA_HEIGHT_M: f64 = 1.6;
-
-/// Longitude bins of the dynamic programme.
-const BINS: usize = 360;
 
 /// Segments within this elevation of the horizon name no wall: their position is too sensitive
 /// to the angle (3°).
@@ -125,13 +123,16 @@ pub struct GeometricLayout {
 /// A scored closed path: score, ceiling ratio, candidate walls, their evidence, the path.
 type Solution = (f64, f64, Vec<Wall>, Vec<Vec<f64>>, Vec<(usize, Step)>);
 
-/// Which wall direction a horizontal line runs along.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Axis {
-    /// Along X: the wall is `z = c`.
-    X,
-    /// Along Z: the wall is `x = c`.
-    Z,
+/// What a corner or an occlusion costs on the path (`path::best_path`), in radians of backing
+/// segment: less where a vertical segment reaches its ceiling or floor end.
+fn move_cost(vertical: &Verticals, k: f64) -> impl Fn(Step, usize, f64) -> f64 + '_ {
+    move |step, bin, distance| {
+        let reach = VERTICAL_BONUS * vertical.reaching(bin, distance, k);
+        match step {
+            Step::Occlusion => (OCCLUSION_COST - reach).max(MIN_OCCLUSION_COST),
+            _ => (CORNER_COST - reach).max(0.0),
+        }
+    }
 }
 
 /// A horizontal segment read as a boundary.
@@ -145,31 +146,6 @@ struct Boundary {
     from: f64,
     width: f64,
     length_rad: f64,
-}
-
-/// A candidate wall, in units of the camera height.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Wall {
-    axis: Axis,
-    c: f64,
-}
-
-impl Wall {
-    /// Distance along the horizontal ray of longitude `lon` to the wall, when ahead.
-    fn hit(&self, lon: f64) -> Option<f64> {
-        let (s, cosine) = lon.sin_cos();
-        // The horizontal ray is (sin φ, −cos φ) in (x, z).
-        let t = match self.axis {
-            Axis::X => self.c / -cosine,
-            Axis::Z => self.c / s,
-        };
-        (t > 0.0 && t < 100.0).then_some(t)
-    }
-
-    fn point(&self, lon: f64) -> Option<DVec2> {
-        self.hit(lon)
-            .map(|t| DVec2::new(lon.sin() * t, -lon.cos() * t))
-    }
 }
 
 fn boundaries(segments: &[Segment]) -> Vec<Boundary> {
@@ -341,14 +317,6 @@ fn candidates(bounds: &[Boundary], k: f64) -> Vec<Wall> {
     walls
 }
 
-fn bin_lon(j: usize) -> f64 {
-    (j as f64 + 0.5) / BINS as f64 * TAU - PI
-}
-
-fn bin_of(lon: f64) -> usize {
-    (((lon + PI) / TAU * BINS as f64).floor() as isize).rem_euclid(BINS as isize) as usize
-}
-
 /// Backing of each wall in each bin: the length of segments naming it that cover the bin, the
 /// ceiling's counted [`CEILING_WEIGHT`] times (ceilings are rarely cluttered), and a bin backed
 /// from both sides gets [`AGREEMENT_WEIGHT`] times the lesser side on top: a line at the floor
@@ -443,13 +411,6 @@ impl Verticals {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Step {
-    Same,
-    Corner,
-    Occlusion,
-}
-
 /// Estimates the layout of an aligned panorama from its segments (in the aligned frame).
 pub fn estimate_layout(
     segments: &[Segment],
@@ -467,7 +428,8 @@ pub fn estimate_layout(
     let solve = |k: f64| {
         let walls = candidates(&bounds, k);
         let e = evidence(&bounds, &walls, k);
-        best_path(&walls, &e, &vertical, k).map(|(score, path)| (score, k, walls, e, path))
+        path::best_path(&walls, &e, move_cost(&vertical, k))
+            .map(|(score, steps)| (score, k, walls, e, steps))
     };
     let better = |a: Option<Solution>, b: Option<Solution>| match (a, b) {
         (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
@@ -498,7 +460,8 @@ pub fn estimate_layout(
         Some((k, support)) if (k / ratio).ln().abs() < 0.05 => (support, true),
         _ => (0.0, false),
     };
-    let (corners, guessed, n_corners, n_occlusions) = polygon(&walls, &path);
+    let polygon = path::polygon(&walls, &path);
+    let (corners, guessed) = (polygon.corners, polygon.hidden);
     let backed = (0..BINS).filter(|&j| e[path[j].0][j] > 0.0).count();
     let mut walls_m: Vec<Vec2> = corners
         .iter()
@@ -530,207 +493,10 @@ pub fn estimate_layout(
             ratio_measured: measured,
             candidate_walls: walls.len(),
             backed_share: backed as f64 / BINS as f64,
-            corners: n_corners,
-            occlusions: n_occlusions,
+            corners: polygon.corners_seen,
+            occlusions: polygon.occlusions,
         },
     })
-}
-
-/// The bin at which the corner of two perpendicular walls is seen, when it is ahead of both.
-fn corner_bin(a: &Wall, b: &Wall) -> Option<usize> {
-    let p = corner(a, b)?;
-    let lon = p.x.atan2(-p.y);
-    // The corner must be where both walls are hit.
-    (a.hit(lon).is_some() && b.hit(lon).is_some()).then(|| bin_of(lon))
-}
-
-fn corner(a: &Wall, b: &Wall) -> Option<DVec2> {
-    match (a.axis, b.axis) {
-        (Axis::X, Axis::Z) => Some(DVec2::new(b.c, a.c)),
-        (Axis::Z, Axis::X) => Some(DVec2::new(a.c, b.c)),
-        _ => None,
-    }
-}
-
-/// Whether the wall joining parallel walls `a` (seen before the ray at `lon`) and `b` (seen
-/// after it) can be out of sight, as an occlusion needs: it runs from the nearer wall's end `P`
-/// on the ray to `Q` on the farther wall's plane, perpendicular to both, and is hidden only if
-/// `Q` lies on the nearer wall's side of the ray (behind it). A recess in a wall facing the
-/// camera (a window's reveal read as a farther wall) fails this: both its sides would be seen.
-fn hidden_join(a: &Wall, b: &Wall, lon: f64, a_nearer: bool) -> bool {
-    let (near, far) = if a_nearer { (a, b) } else { (b, a) };
-    let Some(p) = near.point(lon) else {
-        return false;
-    };
-    let q = match far.axis {
-        Axis::X => DVec2::new(p.x, far.c),
-        Axis::Z => DVec2::new(far.c, p.y),
-    };
-    let side = angle_diff(q.x.atan2(-q.y), lon);
-    // Half a bin of slack for a join seen edge-on.
-    let slack = PI / BINS as f64;
-    if a_nearer {
-        side <= slack
-    } else {
-        side >= -slack
-    }
-}
-
-/// The best closed path: for each bin, which wall it sees and how it got there from the bin
-/// before. Maximises backing minus the costs of corners and occlusions.
-fn best_path(
-    walls: &[Wall],
-    e: &[Vec<f64>],
-    vertical: &Verticals,
-    k: f64,
-) -> Option<(f64, Vec<(usize, Step)>)> {
-    let n = walls.len();
-    if n == 0 {
-        return None;
-    }
-    // The moves from bin j−1 into bin j, per j: (from, to, cost, kind). A corner is a move only
-    // at its own bin (or the next); an occlusion may be anywhere both walls are seen.
-    let mut moves: Vec<Vec<(usize, usize, f64, Step)>> = vec![Vec::new(); BINS];
-    for (a, wa) in walls.iter().enumerate() {
-        for (b, wb) in walls.iter().enumerate() {
-            if a == b {
-                continue;
-            }
-            if wa.axis == wb.axis {
-                if wa.c.signum() != wb.c.signum() {
-                    continue;
-                }
-                for (j, at) in moves.iter_mut().enumerate() {
-                    // The nearer wall's end is the occluding corner.
-                    let lon = bin_lon(j) - PI / BINS as f64;
-                    if let (Some(ta), Some(tb)) = (wa.hit(lon), wb.hit(lon)) {
-                        if !hidden_join(wa, wb, lon, ta <= tb) {
-                            continue;
-                        }
-                        let reach = vertical.reaching(j, ta.min(tb), k);
-                        let cost =
-                            (OCCLUSION_COST - VERTICAL_BONUS * reach).max(MIN_OCCLUSION_COST);
-                        at.push((a, b, cost, Step::Occlusion));
-                    }
-                }
-            } else if let (Some(j), Some(p)) = (corner_bin(wa, wb), corner(wa, wb)) {
-                let cost =
-                    (CORNER_COST - VERTICAL_BONUS * vertical.reaching(j, p.length(), k)).max(0.0);
-                moves[j].push((a, b, cost, Step::Corner));
-                moves[(j + 1) % BINS].push((a, b, cost, Step::Corner));
-            }
-        }
-    }
-    let visible: Vec<Vec<bool>> = walls
-        .iter()
-        .map(|w| (0..BINS).map(|j| w.hit(bin_lon(j)).is_some()).collect())
-        .collect();
-    // Start where the evidence is strongest, with each wall seen there.
-    let start = (0..BINS)
-        .max_by(|&i, &j| {
-            let a: f64 = e.iter().map(|w| w[i]).fold(0.0, f64::max);
-            let b: f64 = e.iter().map(|w| w[j]).fold(0.0, f64::max);
-            a.total_cmp(&b)
-        })
-        .unwrap_or(0);
-    let mut best: Option<(f64, Vec<(usize, Step)>)> = None;
-    // The three best-backed walls there are enough to start from: the true one is among them.
-    let mut firsts: Vec<usize> = (0..n)
-        .filter(|&w| visible[w][start] && e[w][start] > 0.0)
-        .collect();
-    firsts.sort_by(|&a, &b| e[b][start].total_cmp(&e[a][start]));
-    firsts.truncate(3);
-    for first in firsts {
-        let mut score = vec![f64::NEG_INFINITY; n];
-        score[first] = e[first][start];
-        let mut back: Vec<Vec<(usize, Step)>> = Vec::with_capacity(BINS);
-        for step in 1..=BINS {
-            let j = (start + step) % BINS;
-            let mut next = vec![f64::NEG_INFINITY; n];
-            let mut from = vec![(usize::MAX, Step::Same); n];
-            for b in 0..n {
-                if visible[b][j] && score[b] > f64::NEG_INFINITY {
-                    next[b] = score[b];
-                    from[b] = (b, Step::Same);
-                }
-            }
-            for &(a, b, cost, how) in &moves[j] {
-                let s = score[a] - cost;
-                if visible[b][j] && s > next[b] {
-                    next[b] = s;
-                    from[b] = (a, how);
-                }
-            }
-            for b in 0..n {
-                // The last step returns to the start bin: only the first wall may be there.
-                if step == BINS && b != first {
-                    next[b] = f64::NEG_INFINITY;
-                } else if step < BINS && next[b] > f64::NEG_INFINITY {
-                    next[b] += e[b][j];
-                }
-            }
-            score = next;
-            back.push(from.into_iter().collect());
-        }
-        let total = score[first];
-        if total == f64::NEG_INFINITY || best.as_ref().is_some_and(|b| b.0 >= total) {
-            continue;
-        }
-        // Walk back: back[step-1][wall] is how bin start+step was reached.
-        let mut path = vec![(first, Step::Same); BINS];
-        let mut wall = first;
-        for step in (1..=BINS).rev() {
-            let (prev, how) = back[step - 1][wall];
-            path[(start + step) % BINS] = (wall, how);
-            wall = prev;
-        }
-        best = Some((total, path));
-    }
-    best
-}
-
-/// The polygon of a path (camera-height units), the hidden walls by index, and the counts of
-/// corners and occlusions.
-fn polygon(walls: &[Wall], path: &[(usize, Step)]) -> (Vec<DVec2>, Vec<usize>, usize, usize) {
-    let mut corners = Vec::new();
-    let mut guessed = Vec::new();
-    let (mut n_corners, mut n_occlusions) = (0, 0);
-    let bin_w = TAU / BINS as f64;
-    for j in 0..BINS {
-        let (to, how) = path[j];
-        let from = path[(j + BINS - 1) % BINS].0;
-        match how {
-            Step::Same => {}
-            Step::Corner => {
-                if let Some(p) = corner(&walls[from], &walls[to]) {
-                    corners.push(p);
-                    n_corners += 1;
-                }
-            }
-            Step::Occlusion => {
-                // The nearer wall ends on the ray between the bins; the hidden wall joins it to
-                // the farther one, perpendicular to both.
-                let lon = bin_lon(j) - bin_w / 2.0;
-                let (a, b) = (walls[from], walls[to]);
-                let (ta, tb) = (
-                    a.hit(lon).unwrap_or(f64::MAX),
-                    b.hit(lon).unwrap_or(f64::MAX),
-                );
-                let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
-                let Some(p) = near.point(lon) else { continue };
-                let q = match far.axis {
-                    Axis::X => DVec2::new(p.x, far.c),
-                    Axis::Z => DVec2::new(far.c, p.y),
-                };
-                let (first, second) = if near == a { (p, q) } else { (q, p) };
-                corners.push(first);
-                guessed.push(corners.len() - 1);
-                corners.push(second);
-                n_occlusions += 1;
-            }
-        }
-    }
-    (corners, guessed, n_corners, n_occlusions)
 }
 
 #[cfg(test)]

@@ -1,13 +1,15 @@
 //! Real photographs under the Manhattan assumption (issue 9): straight line segments on the
 //! sphere ([`lines`]), the room's three vanishing directions ([`frame`]), the photo turned upright
 //! with its walls on the axes ([`align`]), a room layout from the lines alone, scaled by the
-//! camera's height ([`layout`]), and the measures layouts are compared by ([`metrics`]). The
+//! camera's height ([`layout`]), which of it and the network's fit a room gets ([`choose`]), and
+//! the measures layouts are compared by ([`metrics`]). The
 //! depth, normals and semantics a layout implies are `room::planar`'s.
 //!
 //! A network trained on synthetic rooms is unsure on a real photo; the lines of a real room are
 //! not. Everything here is geometry: no model, no training data.
 
 pub mod align;
+pub mod choose;
 pub mod combine;
 pub mod frame;
 pub mod layout;

@@ -21,7 +21,7 @@
 //! [`crate::align`]) take no part: a gradient is only computed where all four pixels are known, so
 //! the border of the padding is not mistaken for a line.
 
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 use glam::DVec3;
 use pano::Plane;
@@ -402,11 +402,7 @@ pub fn longitude(dir: DVec3) -> f64 {
     dir.x.atan2(-dir.z)
 }
 
-/// `a − b` folded into (−π, π].
-pub fn angle_diff(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(TAU);
-    if d > PI { d - TAU } else { d }
-}
+pub use room::layout::path::angle_diff;
 
 #[cfg(test)]
 mod tests {

@@ -105,19 +105,24 @@ pub fn rebuild_room(
 /// The layout a photo's lines gave (`vispi infer` writes it as this file of the bundle).
 pub const GEOMETRIC_LAYOUT_FILE: &str = "geometric-layout.ron";
 
-/// A fit with more walls than this is not a room a designer drew (issue 6: real photos gave
-/// 24–45).
-pub const MAX_PLAUSIBLE_WALLS: usize = 12;
+/// What backs one layout of a room (`manhattan::choose` measures it).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LayoutSupport {
+    pub walls: usize,
+    /// Share of the floor, ceiling and wall pixels whose depth the layout explains
+    /// ([`crate::planar::depth_support`]).
+    pub depth: f64,
+    /// Share of the directions around the camera whose floor or ceiling boundary a line of the
+    /// photo backs.
+    pub lines: f64,
+}
 
-/// The layout from lines, in place of the depth's fit when the fit did not find a plausible
-/// room (not Manhattan, or more than [`MAX_PLAUSIBLE_WALLS`] walls) and the lines did, scaled
-/// to the fit's floor ([`scaled_to_floor`]). `None` keeps the fit.
-pub fn prefer_geometric(fit: &LayoutFit, geometric: &Layout) -> Option<Layout> {
-    let plausible = |l: &Layout| l.manhattan && l.walls.len() <= MAX_PLAUSIBLE_WALLS;
-    if plausible(&fit.layout) || !plausible(geometric) {
-        return None;
-    }
-    lines_layout(fit, geometric)
+/// The depth's fit and the photo's lines' layout side by side, and which the room got.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LayoutVerdict {
+    pub fit: LayoutSupport,
+    pub lines: LayoutSupport,
+    pub take_lines: bool,
 }
 
 /// The lines' layout at the depth's scale ([`scaled_to_floor`]) with the fit's doors and
@@ -203,6 +208,9 @@ pub struct RoomReport {
     pub scale: f64,
     pub mesh: MeshStats,
     pub warnings: Vec<String>,
+    /// How the walls were chosen, when the photo's lines offered a layout too.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layout_choice: Option<LayoutVerdict>,
 }
 
 impl RoomReport {
@@ -222,6 +230,7 @@ impl RoomReport {
             scale: room.fit.scale,
             mesh: room.mesh_stats.clone(),
             warnings: room.fit.warnings.clone(),
+            layout_choice: None,
         }
     }
 }
@@ -254,6 +263,27 @@ impl std::fmt::Display for RoomReport {
             self.triangles, self.mesh.vertices, self.depth_error_m, self.mesh.depth_error_max_m
         )?;
         writeln!(f, "built in {:.3} s", self.seconds)?;
+        if let Some(c) = &self.layout_choice {
+            let side = |name: &str, s: &LayoutSupport| {
+                format!(
+                    "{name} {} walls, {:.0} % of the depth, lines along {:.0} % of the directions",
+                    s.walls,
+                    100.0 * s.depth,
+                    100.0 * s.lines
+                )
+            };
+            writeln!(
+                f,
+                "layout from the {}: {}; {}",
+                if c.take_lines {
+                    "photo's lines"
+                } else {
+                    "depth's fit"
+                },
+                side("fit", &c.fit),
+                side("lines", &c.lines)
+            )?;
+        }
         for w in &self.warnings {
             writeln!(f, "warning: {w}")?;
         }

@@ -106,7 +106,12 @@ pub struct LayoutFit {
     pub warnings: Vec<String>,
 }
 
+/// A room with more walls than this is not one a designer drew: a fit that gives more is noise
+/// (issue 6: the runs of real photos' depth gave 24–45).
+pub const MAX_PLAUSIBLE_WALLS: usize = 12;
+
 mod fit;
+pub mod path;
 #[cfg(test)]
 mod tests;
 

@@ -157,6 +157,55 @@ pub fn replan(
     (depth, normals, moved)
 }
 
+/// Depth within this share of a layout's cast supports it ([`depth_support`]).
+pub const SUPPORT_SHARE: f64 = 0.1;
+
+/// How much of the room's depth `layout` explains: the share of the pixels labelled floor,
+/// ceiling, wall, door or window, with known depth, whose depth lies within [`SUPPORT_SHARE`] of
+/// the layout's ray cast (every `step`-th pixel of every `step`-th row; furniture and unknown
+/// labels are not counted). `NaN` when no pixel counts.
+pub fn depth_support(
+    layout: &Layout,
+    depth_m: &Plane<f32>,
+    semantic: &Plane<u8>,
+    step: u32,
+) -> f64 {
+    let (width, height) = depth_m.size();
+    let eq = Equirect { width, height };
+    let step = step.max(1);
+    let structural = [
+        nyu40::FLOOR,
+        nyu40::CEILING,
+        nyu40::WALL,
+        nyu40::DOOR,
+        nyu40::WINDOW,
+    ];
+    let (near, all) = (0..height)
+        .into_par_iter()
+        .step_by(step as usize)
+        .map(|y| {
+            let mut counts = (0u32, 0u32);
+            for x in (0..width).step_by(step as usize) {
+                let d = depth_m.get(x, y);
+                if !pano::bundle::depth_is_known(d) || !structural.contains(&semantic.get(x, y)) {
+                    continue;
+                }
+                counts.1 += 1;
+                let cast = cast(layout, eq.dir_from_pixel_f64(x, y));
+                if cast.is_some_and(|(t, _, _)| (f64::from(d) - t).abs() <= SUPPORT_SHARE * t) {
+                    counts.0 += 1;
+                }
+            }
+            counts
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if all == 0 {
+        f64::NAN
+    } else {
+        f64::from(near) / f64::from(all)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,17 +286,15 @@ mod tests {
         assert!(s.semantic.data().contains(&nyu40::UNKNOWN));
     }
 
-    /// A fit that is no plausible room gives way to the lines' layout, scaled to its floor, and
-    /// its doors and windows move onto the lines' walls.
+    /// The lines' layout at the fit's scale takes the fit's doors and windows onto its walls.
     #[test]
-    fn an_implausible_fit_gives_way_to_the_lines() {
-        use crate::build::{prefer_geometric, scaled_to_floor};
+    fn the_lines_layout_takes_the_fits_openings() {
+        use crate::build::{lines_layout, scaled_to_floor};
         let lines = Layout {
             openings: vec![],
             ..box_layout()
         };
-        // The depth's fit: the same room (with its window) but not Manhattan, as real photos
-        // gave (issue 6).
+        // The depth's fit: the same room, with its window.
         let fit = crate::layout::LayoutFit {
             layout: Layout {
                 manhattan: false,
@@ -260,16 +307,9 @@ mod tests {
             manhattan_share: 0.4,
             warnings: vec![],
         };
-        let chosen = prefer_geometric(&fit, &lines).unwrap();
+        let chosen = lines_layout(&fit, &lines).unwrap();
         assert_eq!(chosen.walls, lines.walls);
         assert_eq!(chosen.openings, box_layout().openings);
-        // A plausible fit stays; so does an implausible one when the lines are no better.
-        let good = crate::layout::LayoutFit {
-            layout: lines.clone(),
-            ..fit.clone()
-        };
-        assert!(prefer_geometric(&good, &lines).is_none());
-        assert!(prefer_geometric(&fit, &fit.layout).is_none());
         // Scaled about the camera to another floor.
         let twice = scaled_to_floor(&lines, -3.0).unwrap();
         assert_eq!(twice.walls[1], Vec2::new(6.0, -3.0));

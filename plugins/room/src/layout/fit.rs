@@ -23,6 +23,13 @@
 //! self-intersecting, the walls fall back to the column trace simplified by Douglas–Peucker,
 //! with a warning.
 //!
+//! **Noisy depth.** A network's depth of a flat wall wanders and its normals disagree, so the
+//! runs or the trace come out with more corners than a room has ([`MAX_PLAUSIBLE_WALLS`]; 22–50
+//! on synthetic rooms, 24–45 on real photos). Then the walls are the best closed path of
+//! Manhattan walls around the camera over the column points ([`super::path`]'s dynamic
+//! programme, a cost per corner and per occlusion), with a warning. A room that is not Manhattan
+//! and has few enough walls (an octagon) keeps its trace.
+//!
 //! **Openings.** Connected door and window regions of the semantic image (wrapping across the
 //! seam), each put on the wall whose plane its points lie in, as an extent along the wall and in
 //! height.
@@ -36,7 +43,7 @@ use pano::{Equirect, Plane, nyu40};
 
 use rayon::prelude::*;
 
-use super::{Layout, LayoutFit, LayoutOptions, Opening, OpeningKind};
+use super::{Layout, LayoutFit, LayoutOptions, MAX_PLAUSIBLE_WALLS, Opening, OpeningKind};
 use crate::error::RoomError;
 
 /// Fewest floor or ceiling pixels a plane is fitted to: below this a few mislabelled pixels
@@ -126,35 +133,59 @@ pub fn fit_layout(
         });
     }
     let frame = manhattan_frame(&columns);
-    let manhattan = if frame.share >= MIN_MANHATTAN_SHARE {
+    let general = general_polygon(&columns);
+    // Why the runs gave no Manhattan polygon, said only if the walls end up general.
+    let mut runs_failed = None;
+    let runs = if frame.share >= MIN_MANHATTAN_SHARE {
         match manhattan_polygon(&rays, &columns, frame.angle) {
             Ok(polygon) if is_simple(&polygon.corners()) => Some(polygon),
             Ok(_) => {
-                warnings.push(
-                    "the Manhattan walls do not close into a simple polygon; the walls follow \
-                     what the camera sees instead"
-                        .into(),
-                );
+                runs_failed = Some("the Manhattan walls do not close into a simple polygon".into());
                 None
             }
             Err(reason) => {
-                warnings.push(format!(
-                    "{reason}; the walls follow what the camera sees instead"
-                ));
+                runs_failed = Some(reason);
                 None
             }
         }
     } else {
-        warnings.push(format!(
-            "only {:.0} % of the wall length is at right angles; the room is treated as a \
-             general polygon",
+        runs_failed = Some(format!(
+            "only {:.0} % of the wall length is at right angles",
             100.0 * frame.share
         ));
         None
     };
+    // More walls than a room has, from the runs or the trace, is the depth's noise, not the
+    // room: the best closed path of Manhattan walls over the wall points explains them instead.
+    let plausible = |n: usize| n <= MAX_PLAUSIBLE_WALLS;
+    let manhattan = match runs {
+        Some(p) if plausible(p.corners.len()) => Some(p),
+        None if plausible(general.len()) => None,
+        runs => {
+            let fewer = runs.as_ref().map_or(general.len(), |r| r.corners.len());
+            match path_polygon(&columns, frame.angle) {
+                Ok(p) if is_simple(&p.corners()) && p.corners.len() < fewer => {
+                    warnings.push(format!(
+                        "the depth's walls trace {fewer} corners; they are fitted as the \
+                         {}-corner Manhattan room that explains the most of them",
+                        p.corners.len()
+                    ));
+                    Some(p)
+                }
+                _ => runs,
+            }
+        }
+    };
+    if manhattan.is_none()
+        && let Some(reason) = runs_failed
+    {
+        warnings.push(format!(
+            "{reason}; the room is treated as a general polygon that follows what the camera sees"
+        ));
+    }
     let (polygon, hidden_walls, is_manhattan) = match manhattan {
         Some(p) => (p.corners, p.hidden_walls, true),
-        None => (general_polygon(&columns), 0, false),
+        None => (general, 0, false),
     };
     let corners: Vec<DVec2> = polygon.iter().map(|c| c.0).collect();
     let guessed_walls = (0..polygon.len()).filter(|&i| polygon[i].1).collect();
@@ -723,6 +754,140 @@ fn manhattan_polygon(
     Ok(ManhattanPolygon {
         corners,
         hidden_walls,
+    })
+}
+
+/// A column point backs a wall on the path ([`path_polygon`]) fully when its range is the wall's,
+/// and not at all beyond this share off: wide, since the network's depth of one flat wall wanders
+/// by 10 % and more.
+const PATH_TOLERANCE: f64 = 0.2;
+/// The costs of a corner and of an occlusion on the path, in bins of full backing: a corner must
+/// be paid for by four degrees of wall seen, an occlusion by nine. With these, `vispi infer`'s
+/// depth of 12 synthetic rooms gave 6.5 walls on average (the truth 5.8) at the 2D IoU of the
+/// 33-wall traces (0.804 against 0.803).
+const PATH_CORNER_COST: f64 = 4.0;
+const PATH_OCCLUSION_COST: f64 = 9.0;
+/// Candidate walls per axis and side of the camera (the histogram's strongest peaks), and the
+/// histogram's resolution in log-range (1 %).
+const PATH_CANDIDATES: usize = 8;
+const PATH_LOG_STEP: f64 = 0.01;
+
+/// The Manhattan polygon as the best closed path of walls around the camera (the `path` module's
+/// dynamic programme) over the column points: for depth too noisy for the runs of
+/// [`manhattan_polygon`], whose normals do not agree on right angles although the walls do.
+/// Candidate walls are the peaks of the columns' offsets in the frame turned by `−angle`; a
+/// column backs a wall by how near its range is to the wall's ([`PATH_TOLERANCE`]) and how well
+/// its normal faces it; each chosen wall's offset is then the median of the columns that back it.
+fn path_polygon(columns: &[Option<Column>], angle: f64) -> Result<ManhattanPolygon, String> {
+    use super::path::{self, Axis, AxisWall, BINS, Step, bin_of, lon_of};
+    // (longitude, turned point, turned normal, weight) of each column seen.
+    let seen: Vec<(f64, DVec2, DVec2, f64)> = columns
+        .iter()
+        .flatten()
+        .map(|c| {
+            let q = rotate(c.point, -angle);
+            (lon_of(q), q, rotate(c.normal, -angle), column_weight(c))
+        })
+        .collect();
+    if seen.len() < 8 {
+        return Err("too few columns see a wall".into());
+    }
+    let offset = |axis: Axis, q: DVec2| match axis {
+        Axis::X => q.y,
+        Axis::Z => q.x,
+    };
+    let facing = |axis: Axis, n: DVec2| match axis {
+        Axis::X => n.y * n.y,
+        Axis::Z => n.x * n.x,
+    };
+    // Peaks of the weighted log-offset histogram, per axis and side.
+    let mut walls: Vec<AxisWall> = Vec::new();
+    for axis in [Axis::X, Axis::Z] {
+        for sign in [-1.0, 1.0] {
+            let key = |c: f64| ((sign * c).max(1e-3).ln() / PATH_LOG_STEP).round() as i64;
+            let mut histogram = std::collections::BTreeMap::<i64, f64>::new();
+            for &(_, q, n, w) in &seen {
+                let c = offset(axis, q);
+                if c * sign > 0.0 {
+                    *histogram.entry(key(c)).or_default() += w * facing(axis, n);
+                }
+            }
+            // Smoothed over ±3 % (a triangle), local maxima by strength.
+            let smooth = |k: i64| -> f64 {
+                (-3..=3)
+                    .map(|d| histogram.get(&(k + d)).copied().unwrap_or(0.0) * (4 - d.abs()) as f64)
+                    .sum()
+            };
+            let mut peaks: Vec<(i64, f64)> = histogram
+                .keys()
+                .map(|&k| (k, smooth(k)))
+                .filter(|&(k, v)| {
+                    v > 0.0 && (1..=3).all(|d| smooth(k - d) < v && smooth(k + d) <= v)
+                })
+                .collect();
+            peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+            walls.extend(peaks.iter().take(PATH_CANDIDATES).map(|&(k, _)| AxisWall {
+                axis,
+                c: sign * (k as f64 * PATH_LOG_STEP).exp(),
+            }));
+        }
+    }
+    // How much column `q` (range r) backs wall `w`: 1 on it, 0 beyond the tolerance.
+    let backing = |w: &AxisWall, lon: f64, q: DVec2, n: DVec2| {
+        let t = w.hit(lon)?;
+        let off = (q.length() / t).ln() / PATH_TOLERANCE;
+        let b = (1.0 - off * off) * facing(w.axis, n);
+        (b > 0.0).then_some(b)
+    };
+    let mut per_bin = vec![0usize; BINS];
+    for &(lon, ..) in &seen {
+        per_bin[bin_of(lon)] += 1;
+    }
+    let mut evidence = vec![vec![0.0; BINS]; walls.len()];
+    for &(lon, q, n, _) in &seen {
+        let j = bin_of(lon);
+        for (w, wall) in walls.iter().enumerate() {
+            if let Some(b) = backing(wall, lon, q, n) {
+                evidence[w][j] += b / per_bin[j] as f64;
+            }
+        }
+    }
+    let cost = |step: Step, _: usize, _: f64| match step {
+        Step::Occlusion => PATH_OCCLUSION_COST,
+        _ => PATH_CORNER_COST,
+    };
+    let (_, steps) = path::best_path(&walls, &evidence, cost)
+        .ok_or("no closed path of walls around the camera")?;
+    // Each wall the path uses at the median offset of the columns that back it there.
+    let mut refined = walls.clone();
+    for (w, wall) in refined.iter_mut().enumerate() {
+        let mut offsets: Vec<f64> = seen
+            .iter()
+            .filter(|&&(lon, q, n, _)| {
+                steps[bin_of(lon)].0 == w && backing(&walls[w], lon, q, n).is_some()
+            })
+            .map(|&(_, q, ..)| offset(wall.axis, q))
+            .collect();
+        if !offsets.is_empty() {
+            wall.c = median(&mut offsets);
+        }
+    }
+    let polygon = path::polygon(&refined, &steps);
+    if polygon.corners.len() < 3 {
+        return Err(format!(
+            "only {} corners found on the path",
+            polygon.corners.len()
+        ));
+    }
+    let corners = polygon
+        .corners
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (rotate(*c, angle), polygon.hidden.contains(&i)))
+        .collect();
+    Ok(ManhattanPolygon {
+        corners: clean_polygon(corners),
+        hidden_walls: polygon.occlusions,
     })
 }
 

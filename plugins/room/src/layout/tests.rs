@@ -169,6 +169,62 @@ fn octagon_falls_back_to_a_general_polygon_with_a_warning() {
     assert!(WallComparison::new(&fit.layout, &as_vec2(&corners)).worst_m() < 0.06);
 }
 
+/// A network's depth of an L-shaped room: every wall wanders by up to ±8 % in long waves and
+/// ±3 % from column to column, and the normals point anywhere within 30° of the truth. The
+/// runs and the trace break into dozens of walls; the path gives the six.
+#[test]
+fn noisy_depth_still_gives_the_manhattan_room() {
+    let corners = vec![
+        DVec2::new(-2.0, -3.0),
+        DVec2::new(2.5, -3.0),
+        DVec2::new(2.5, 0.5),
+        DVec2::new(1.0, 0.5),
+        DVec2::new(1.0, 2.0),
+        DVec2::new(-2.0, 2.0),
+    ];
+    let (clean, label, normal) = prism_room(&corners, -1.5, 1.2, 256, None);
+    let (w, h) = clean.size();
+    let wobble = |x: u32, y: u32| {
+        let t = f64::from(x) / f64::from(w) * std::f64::consts::TAU;
+        // A fixed pseudo-random jitter per column, and a little per pixel.
+        let hash = |k: u32| f64::from(k.wrapping_mul(2_654_435_761) >> 16) / 65_536.0 - 0.5;
+        1.0 + 0.08 * (3.0 * t).sin() * (5.0 * t + 1.0).cos()
+            + 0.06 * hash(x)
+            + 0.01 * hash(x * 7919 + y)
+    };
+    let depth = Plane::from_fn(w, h, |x, y| {
+        (f64::from(clean.get(x, y)) * wobble(x, y)) as f32
+    });
+    let normal = Plane::from_fn(w, h, |x, y| {
+        let a = 0.5 * (f64::from(x.wrapping_mul(40_503) % 1000) / 1000.0 - 0.5) as f32;
+        let n = normal.get(x, y);
+        Vec3::new(
+            n.x * a.cos() - n.z * a.sin(),
+            n.y,
+            n.x * a.sin() + n.z * a.cos(),
+        )
+    });
+    let fit = fit_layout(&depth, &label, Some(&normal), &LayoutOptions::default()).unwrap();
+    assert!(fit.layout.manhattan, "{:?}", fit.warnings);
+    assert!(
+        fit.warnings.iter().any(|w| w.contains("Manhattan room")),
+        "{:?}",
+        fit.warnings
+    );
+    assert!(
+        (4..=8).contains(&fit.layout.walls.len()),
+        "{} walls: {:?}",
+        fit.layout.walls.len(),
+        fit.layout.walls
+    );
+    let worst = WallComparison::new(&fit.layout, &as_vec2(&corners)).worst_m();
+    assert!(
+        worst < 0.25,
+        "worst wall {worst} m off: {:?}",
+        fit.layout.walls
+    );
+}
+
 #[test]
 fn window_is_an_opening_of_its_wall() {
     let corners = rect(-2.0, -3.0, 2.5, 1.5);

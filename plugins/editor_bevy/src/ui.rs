@@ -30,6 +30,7 @@ pub struct EditorUiPlugin;
 impl Plugin for EditorUiPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<Pipeline>()
+            .init_resource::<Thumbnails>()
             .init_resource::<Browser>()
             .init_resource::<Prompt>()
             .init_resource::<LightPanel>()
@@ -58,6 +59,52 @@ impl Default for Pipeline {
             started: Instant::now(),
             stages: Vec::new(),
         }
+    }
+}
+
+/// Width of a signal's preview, pixels; it is drawn at half that and at full size on hover.
+const THUMBNAIL_WIDTH: u32 = 256;
+
+/// Previews of the current bundle's signals (`pano::preview`) for the pipeline panel: made when
+/// the signals arrive, handed to egui the next time the panels draw.
+#[derive(Resource, Default)]
+struct Thumbnails {
+    pending: Vec<(pano::Signal, pano::Plane<[u8; 3]>)>,
+    shown: Vec<(pano::Signal, egui::TextureHandle)>,
+}
+
+impl Thumbnails {
+    /// Uploads what is pending to `ctx`.
+    fn upload(&mut self, ctx: &egui::Context) {
+        for (signal, picture) in self.pending.drain(..) {
+            let (w, h) = picture.size();
+            let bytes: Vec<u8> = picture.data().iter().flatten().copied().collect();
+            let image = egui::ColorImage::from_rgb([w as usize, h as usize], &bytes);
+            let name = format!("signal {}", signal.file_name());
+            let texture = ctx.load_texture(name, image, egui::TextureOptions::LINEAR);
+            self.shown.push((signal, texture));
+        }
+    }
+
+    /// The previews two to a row, each named by its file; hovering shows it larger.
+    fn show(&self, ui: &mut egui::Ui) {
+        let small = egui::vec2(THUMBNAIL_WIDTH as f32 / 2.0, THUMBNAIL_WIDTH as f32 / 4.0);
+        let large = egui::vec2(2.0 * THUMBNAIL_WIDTH as f32, THUMBNAIL_WIDTH as f32);
+        egui::Grid::new("signal-previews").show(ui, |ui| {
+            for (i, (signal, texture)) in self.shown.iter().enumerate() {
+                let sized = egui::load::SizedTexture::from_handle(texture);
+                ui.vertical(|ui| {
+                    ui.add(egui::Image::from_texture(sized).fit_to_exact_size(small))
+                        .on_hover_ui(|ui| {
+                            ui.add(egui::Image::from_texture(sized).fit_to_exact_size(large));
+                        });
+                    ui.small(signal.file_name());
+                });
+                if i % 2 == 1 {
+                    ui.end_row();
+                }
+            }
+        });
     }
 }
 
@@ -147,6 +194,7 @@ enum PromptKind {
 
 fn follow_pipeline(
     mut pipeline: ResMut<Pipeline>,
+    mut thumbnails: ResMut<Thumbnails>,
     mut opens: MessageReader<OpenScene>,
     mut signals: MessageReader<SignalsReady>,
     mut inferred: MessageReader<InferenceDone>,
@@ -172,6 +220,15 @@ fn follow_pipeline(
         pipeline.stages.push((line, when));
     }
     for s in signals.read() {
+        *thumbnails = Thumbnails {
+            pending: pano::Signal::ALL
+                .into_iter()
+                .filter_map(|signal| {
+                    pano::preview::preview(&s.bundle, signal, THUMBNAIL_WIDTH).map(|p| (signal, p))
+                })
+                .collect(),
+            shown: Vec::new(),
+        };
         let when = at(&pipeline);
         pipeline
             .stages
@@ -216,6 +273,7 @@ struct PanelState<'w> {
     browser: ResMut<'w, Browser>,
     prompt: ResMut<'w, Prompt>,
     light_panel: ResMut<'w, LightPanel>,
+    thumbnails: ResMut<'w, Thumbnails>,
     area: Option<ResMut<'w, ViewArea>>,
 }
 
@@ -275,6 +333,7 @@ fn panels(
         mut browser,
         mut prompt,
         mut light_panel,
+        mut thumbnails,
         area: mut area_res,
     } = state;
     let PanelWorld {
@@ -291,6 +350,7 @@ fn panels(
         room_source,
     } = world;
     let ctx = contexts.ctx_mut()?.clone();
+    thumbnails.upload(&ctx);
     if !browser.scanned {
         browser.scan();
     }
@@ -589,6 +649,16 @@ fn panels(
                     for (stage, when) in &pipeline.stages {
                         ui.label(format!("{when}  {stage}"));
                     }
+                    if ui
+                        .add_enabled(doc.is_some(), egui::Button::new("Fit the lights again"))
+                        .on_hover_text("at most as many lights as the Lights panel says; one edit")
+                        .clicked()
+                    {
+                        commands.write(EditorCommand::RefitLights {
+                            max_lights: light_panel.max_lights,
+                        });
+                    }
+                    thumbnails.show(ui);
                     ui.separator();
                     ui.heading("History");
                     if let Some(d) = doc {
@@ -1229,5 +1299,64 @@ fn layout_panel(
             label: "Reset the layout".into(),
             merge: false,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Arc;
+
+    /// Signals arriving make one preview per signal the bundle holds; egui gets them once.
+    #[test]
+    fn signals_become_previews_in_the_pipeline_panel() {
+        let mut app = App::new();
+        app.add_plugins(MinimalPlugins)
+            .add_message::<OpenScene>()
+            .add_message::<SignalsReady>()
+            .add_message::<InferenceDone>()
+            .add_message::<RoomBuilt>()
+            .add_message::<LightsFitted>()
+            .init_resource::<Pipeline>()
+            .init_resource::<Thumbnails>()
+            .add_systems(Update, follow_pipeline);
+        let bundle = pano::Bundle {
+            rgb: Some(pano::Plane::filled(512, 256, [200, 100, 50])),
+            depth_m: Some(pano::Plane::filled(512, 256, 2.0)),
+            semantic: Some(pano::Plane::filled(512, 256, pano::nyu40::WALL)),
+            ..pano::Bundle::default()
+        };
+        app.world_mut().write_message(SignalsReady {
+            dir: PathBuf::from("bundle"),
+            bundle: Arc::new(bundle),
+        });
+        app.update();
+        let thumbnails = app.world().resource::<Thumbnails>();
+        let made: Vec<_> = thumbnails
+            .pending
+            .iter()
+            .map(|(s, p)| (*s, p.size()))
+            .collect();
+        let size = (THUMBNAIL_WIDTH, THUMBNAIL_WIDTH / 2);
+        assert_eq!(
+            made,
+            vec![
+                (pano::Signal::Rgb, size),
+                (pano::Signal::Depth, size),
+                (pano::Signal::Semantic, size)
+            ]
+        );
+        assert!(
+            app.world().resource::<Pipeline>().stages[0]
+                .0
+                .contains("signals bundle")
+        );
+        let ctx = egui::Context::default();
+        let mut thumbnails = app.world_mut().resource_mut::<Thumbnails>();
+        thumbnails.upload(&ctx);
+        thumbnails.upload(&ctx);
+        assert!(thumbnails.pending.is_empty());
+        assert_eq!(thumbnails.shown.len(), 3);
+        assert_eq!(thumbnails.shown[0].1.size(), [512 / 2, 256 / 2]);
     }
 }

@@ -24,6 +24,7 @@
 //! | [`bundle`] | reading, checking and atomically writing signal bundles |
 //! | [`colour`] | the sRGB transfer function |
 //! | [`report`] | what a bundle holds: sizes, unknown pixels, depth range, label histogram |
+//! | [`preview`] | small pictures of the signals a person can read |
 //! | [`nyu40`] | the NYU40 semantic label set |
 //! | [`s3d`] | Structured3D panorama import |
 
@@ -37,6 +38,7 @@ pub mod fixtures;
 pub mod image_io;
 pub mod nyu40;
 pub mod plane;
+pub mod preview;
 pub mod report;
 pub mod s3d;
 pub mod sample;

@@ -94,6 +94,8 @@ pub fn rebuild_room(
     let (mesh, mesh_stats) = build_mesh(&depth, normal.as_ref(), &options.mesh)?;
     let mut fit = fitted.clone();
     fit.layout = layout.clone();
+    fit.hidden_walls = layout.guessed_walls.len();
+    fit.wall_warnings.clear();
     Ok(Room {
         mesh,
         mesh_stats,
@@ -229,7 +231,7 @@ impl RoomReport {
             guessed_walls: layout.guessed_walls.len(),
             scale: room.fit.scale,
             mesh: room.mesh_stats.clone(),
-            warnings: room.fit.warnings.clone(),
+            warnings: [&room.fit.warnings[..], &room.fit.wall_warnings[..]].concat(),
             layout_choice: None,
         }
     }

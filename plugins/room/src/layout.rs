@@ -102,8 +102,11 @@ pub struct LayoutFit {
     /// Share of the seen wall length within [`MANHATTAN_TOLERANCE_DEG`] of the two dominant
     /// directions.
     pub manhattan_share: f64,
-    /// What the user should know: a tilted floor, a non-Manhattan fallback, guessed walls.
+    /// What the user should know about the floor and the ceiling: a tilt.
     pub warnings: Vec<String>,
+    /// … and about the walls fitted: a non-Manhattan fallback, noisy depth, guessed walls (moot
+    /// once the layout is replaced).
+    pub wall_warnings: Vec<String>,
 }
 
 /// A room with more walls than this is not one a designer drew: a fit that gives more is noise

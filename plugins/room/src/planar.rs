@@ -306,6 +306,7 @@ mod tests {
             hidden_walls: 0,
             manhattan_share: 0.4,
             warnings: vec![],
+            wall_warnings: vec![],
         };
         let chosen = lines_layout(&fit, &lines).unwrap();
         assert_eq!(chosen.walls, lines.walls);

@@ -69,6 +69,11 @@ const MAX_TILT_DEG: f64 = 2.0;
 const GENERAL_POLYGON_TOLERANCE_M: f64 = 0.05;
 /// Door or window regions smaller than this many pixels are noise, not openings.
 const MIN_OPENING_PIXELS: usize = 12;
+/// The smallest door (width, height) and window, metres: a network's labels on a real photo
+/// leave door and window fragments on mirrors, tiles and pictures (LGT-Net's bathroom got 13
+/// openings; it has one door).
+const MIN_DOOR_M: (f32, f32) = (0.5, 1.5);
+const MIN_WINDOW_M: (f32, f32) = (0.25, 0.25);
 /// An opening's points must lie within this distance of its wall's plane, metres.
 const OPENING_WALL_DISTANCE_M: f64 = 0.2;
 
@@ -97,6 +102,7 @@ pub fn fit_layout(
     })?;
     let rays = Rays::new(eq);
     let mut warnings = Vec::new();
+    let mut wall_warnings = Vec::new();
 
     let (floor, ceiling) = rayon::join(
         || fit_level(&rays, depth_m, semantic, nyu40::FLOOR, "floor"),
@@ -165,7 +171,7 @@ pub fn fit_layout(
             let fewer = runs.as_ref().map_or(general.len(), |r| r.corners.len());
             match path_polygon(&columns, frame.angle) {
                 Ok(p) if is_simple(&p.corners()) && p.corners.len() < fewer => {
-                    warnings.push(format!(
+                    wall_warnings.push(format!(
                         "the depth's walls trace {fewer} corners; they are fitted as the \
                          {}-corner Manhattan room that explains the most of them",
                         p.corners.len()
@@ -179,7 +185,7 @@ pub fn fit_layout(
     if manhattan.is_none()
         && let Some(reason) = runs_failed
     {
-        warnings.push(format!(
+        wall_warnings.push(format!(
             "{reason}; the room is treated as a general polygon that follows what the camera sees"
         ));
     }
@@ -195,7 +201,7 @@ pub fn fit_layout(
         });
     }
     if hidden_walls > 0 {
-        warnings.push(format!(
+        wall_warnings.push(format!(
             "{hidden_walls} wall(s) hidden from the camera were completed at right angles"
         ));
     }
@@ -215,6 +221,7 @@ pub fn fit_layout(
                 top_y: o.top_y * s,
                 ..o
             })
+            .filter(opening_is_plausible)
             .collect(),
         manhattan: is_manhattan,
         guessed_walls,
@@ -227,6 +234,7 @@ pub fn fit_layout(
         hidden_walls,
         manhattan_share: frame.share,
         warnings,
+        wall_warnings,
     })
 }
 
@@ -1176,6 +1184,15 @@ fn place_opening(
         }
     }
     best.map(|(_, o)| o)
+}
+
+/// Whether an opening is at least the smallest door or window ([`MIN_DOOR_M`], [`MIN_WINDOW_M`]).
+fn opening_is_plausible(o: &Opening) -> bool {
+    let (width, height) = match o.kind {
+        OpeningKind::Door => MIN_DOOR_M,
+        OpeningKind::Window => MIN_WINDOW_M,
+    };
+    o.along_m[1] - o.along_m[0] >= width && o.top_y - o.bottom_y >= height
 }
 
 /// Adds `opening`, joining it to an opening of the same kind on the same wall that it overlaps

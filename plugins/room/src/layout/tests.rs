@@ -161,9 +161,11 @@ fn octagon_falls_back_to_a_general_polygon_with_a_warning() {
     let fit = fit_layout(&depth, &label, Some(&normal), &LayoutOptions::default()).unwrap();
     assert!(!fit.layout.manhattan);
     assert!(
-        fit.warnings.iter().any(|w| w.contains("general polygon")),
+        fit.wall_warnings
+            .iter()
+            .any(|w| w.contains("general polygon")),
         "{:?}",
-        fit.warnings
+        fit.wall_warnings
     );
     assert_eq!(fit.layout.walls.len(), 8, "{:?}", fit.layout.walls);
     assert!(WallComparison::new(&fit.layout, &as_vec2(&corners)).worst_m() < 0.06);
@@ -205,11 +207,13 @@ fn noisy_depth_still_gives_the_manhattan_room() {
         )
     });
     let fit = fit_layout(&depth, &label, Some(&normal), &LayoutOptions::default()).unwrap();
-    assert!(fit.layout.manhattan, "{:?}", fit.warnings);
+    assert!(fit.layout.manhattan, "{:?}", fit.wall_warnings);
     assert!(
-        fit.warnings.iter().any(|w| w.contains("Manhattan room")),
+        fit.wall_warnings
+            .iter()
+            .any(|w| w.contains("Manhattan room")),
         "{:?}",
-        fit.warnings
+        fit.wall_warnings
     );
     assert!(
         (4..=8).contains(&fit.layout.walls.len()),
@@ -250,6 +254,17 @@ fn window_is_an_opening_of_its_wall() {
         (o.bottom_y + 0.3).abs() < 0.03 && (o.top_y - 0.8).abs() < 0.03,
         "{o:?}"
     );
+}
+
+/// A window label 15 cm square (a picture frame or a mirror's glint to a network) is no window.
+#[test]
+fn a_window_smaller_than_any_is_dropped() {
+    let corners = rect(-2.0, -3.0, 2.5, 1.5);
+    let fragment = (0, [1.0, 1.15], [0.2, 0.35]);
+    let (depth, label, normal) = prism_room(&corners, -1.5, 1.2, 512, Some(fragment));
+    assert!(label.data().contains(&nyu40::WINDOW));
+    let fit = fit_layout(&depth, &label, Some(&normal), &LayoutOptions::default()).unwrap();
+    assert!(fit.layout.openings.is_empty(), "{:?}", fit.layout.openings);
 }
 
 #[test]

@@ -22,6 +22,10 @@ pub struct Args {
     /// Split the view with the top plan
     #[arg(long)]
     pub split: bool,
+    /// Show the perspective views (centre, orbit, walk) for two eyes 64 mm apart, side by side
+    /// (left eye left), as a headset's side-by-side mode takes them
+    #[arg(long)]
+    pub stereo: bool,
     /// Select this piece (its position in the scene's furniture list, from 0) once open
     #[arg(long)]
     pub select: Option<usize>,
@@ -54,6 +58,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         size: (args.size.0, args.size.1).into(),
         view: args.view.mode(),
         split: args.split,
+        stereo: args.stereo,
         select: args
             .select
             .map(Selected::Piece)

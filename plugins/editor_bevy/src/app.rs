@@ -30,6 +30,8 @@ pub struct EditOptions {
     /// The view the window opens in, and whether it is split with the top plan.
     pub view: crate::views::ViewMode,
     pub split: bool,
+    /// Whether the perspective views open for two eyes side by side.
+    pub stereo: bool,
     /// Select this piece or light once the scene is open.
     pub select: Option<crate::Selected>,
     /// Place these assets, as a click in the asset browser does, once the scene is open.
@@ -116,7 +118,8 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
         .auto_create_primary_context = false;
     app.add_systems(Startup, spawn_panel_camera);
     app.insert_resource(options.view)
-        .insert_resource(crate::views::SplitView(options.split));
+        .insert_resource(crate::views::SplitView(options.split))
+        .insert_resource(crate::views::StereoView(options.stereo));
     let mut script: Vec<_> = options
         .select
         .map(|s| EditorCommand::Select(Some(s)))

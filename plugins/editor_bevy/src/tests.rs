@@ -786,3 +786,57 @@ fn a_wall_moved_out_moves_the_room_mesh_and_collision_and_reopens() {
     });
     assert!((room_mesh_max_x(&mut again) - (x + 0.6)).abs() < 0.1);
 }
+
+/// Stereo: the centre view's camera is the left eye in the left half of the window, the right
+/// eye 64 mm to its right in the right half, both looking the same way; a plan has no eyes.
+#[test]
+fn stereo_shows_two_eyes_side_by_side_and_plans_keep_one_camera() {
+    use crate::views::{EditorCamera, RightEyeCamera, StereoView, ViewMode};
+    use bevy::window::{PrimaryWindow, WindowResolution};
+    let mut app = app();
+    app.world_mut().spawn((
+        Window {
+            resolution: WindowResolution::new(800, 400),
+            ..default()
+        },
+        PrimaryWindow,
+    ));
+    app.insert_resource(StereoView(true));
+    app.update();
+    app.update();
+    let eye = |app: &mut App, right: bool| {
+        let mut q = app
+            .world_mut()
+            .query::<(&Camera, &Transform, Has<EditorCamera>, Has<RightEyeCamera>)>();
+        q.iter(app.world())
+            .find(|(_, _, main, r)| if right { *r } else { *main })
+            .map(|(c, t, ..)| (c.is_active, c.viewport.clone(), *t))
+            .unwrap_or_else(|| panic!("no camera"))
+    };
+    let (left_on, left_view, left) = eye(&mut app, false);
+    let (right_on, right_view, right) = eye(&mut app, true);
+    assert!(left_on && right_on);
+    let (lv, rv) = (left_view.unwrap(), right_view.unwrap());
+    assert_eq!(
+        (lv.physical_position, lv.physical_size),
+        (UVec2::ZERO, UVec2::new(400, 400))
+    );
+    assert_eq!(
+        (rv.physical_position, rv.physical_size),
+        (UVec2::new(400, 0), UVec2::new(400, 400))
+    );
+    let apart = right.translation - left.translation;
+    assert!(
+        (apart.length() - render::EYE_SEPARATION_M).abs() < 1e-6,
+        "{apart}"
+    );
+    assert!(apart.dot(left.rotation * Vec3::X) > 0.99 * render::EYE_SEPARATION_M);
+    assert!(left.rotation.angle_between(right.rotation) < 1e-6);
+    // The top plan is seen by one camera over the whole view.
+    app.insert_resource(ViewMode::Top);
+    app.update();
+    let (_, left_view, _) = eye(&mut app, false);
+    let (right_on, ..) = eye(&mut app, true);
+    assert!(!right_on);
+    assert_eq!(left_view.unwrap().physical_size, UVec2::new(800, 400));
+}

@@ -20,7 +20,7 @@ use pano_bevy::SignalsReady;
 use room_bevy::{RoomBuilt, RoomLayout};
 use scene_bevy::{OpenScene, SceneLight, ScenePiece};
 
-use crate::views::{EditorCamera, PlanCamera, SplitView, ViewMode, wall_labels};
+use crate::views::{EditorCamera, PlanCamera, SplitView, StereoView, ViewMode, wall_labels};
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, Selected, Selection};
 
 /// Adds the panels (needs `EguiPlugin`).
@@ -270,6 +270,7 @@ struct PanelState<'w> {
     gizmo: ResMut<'w, TransformGizmoSettings>,
     view: ResMut<'w, ViewMode>,
     split: ResMut<'w, SplitView>,
+    stereo: ResMut<'w, StereoView>,
     browser: ResMut<'w, Browser>,
     prompt: ResMut<'w, Prompt>,
     light_panel: ResMut<'w, LightPanel>,
@@ -330,6 +331,7 @@ fn panels(
         mut gizmo,
         mut view,
         mut split,
+        mut stereo,
         mut browser,
         mut prompt,
         mut light_panel,
@@ -485,6 +487,7 @@ fn panels(
                 }
                 ui.separator();
                 ui.checkbox(&mut split.0, "Split: top plan beside the view");
+                ui.checkbox(&mut stereo.0, "Stereo: two eyes side by side");
             });
             ui.separator();
             ui.label(title.clone());
@@ -622,6 +625,11 @@ fn panels(
                         }
                     });
                     ui.checkbox(&mut split.0, "Split with the top plan");
+                    ui.checkbox(&mut stereo.0, "Stereo (two eyes, 64 mm apart)")
+                        .on_hover_text(
+                            "centre, orbit and walk for a headset's side-by-side mode: left eye \
+                             left; picking and the gizmo stay in the left half",
+                        );
                     ui.separator();
                     ui.heading("Lights");
                     lights_panel(

@@ -2,6 +2,9 @@
 //!
 //! One [`EditorCamera`] shows the chosen [`ViewMode`]; with [`SplitView`] on, it takes the left
 //! half of the view and a second camera ([`PlanCamera`]) shows the top plan in the right half.
+//! With [`StereoView`] on, a perspective view is seen by two eyes [`render::EYE_SEPARATION_M`]
+//! apart: the editor's camera is the left eye in the left half, [`RightEyeCamera`] the right eye
+//! in the right half (the split's plan gives way).
 //! Mouse: right button drag looks (centre, walk) or orbits (orbit) or pans (plans); the middle
 //! button pans; the wheel zooms (field of view at the centre, distance in the orbit, scale in
 //! the plans). The walk keeps the eye 1.6 m above the floor, moves with W/A/S/D (Shift: faster)
@@ -36,6 +39,7 @@ pub const BODY_HALF_WIDTH_M: f32 = 0.2;
 pub(crate) fn plugin(app: &mut App) {
     app.init_resource::<ViewMode>()
         .init_resource::<SplitView>()
+        .init_resource::<StereoView>()
         .init_resource::<Rig>()
         .add_systems(Startup, spawn_cameras)
         .add_systems(Update, match_gizmo_overlay)
@@ -116,6 +120,16 @@ impl ViewMode {
 #[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SplitView(pub bool);
 
+/// Whether the perspective views (centre, orbit, walk) are shown for two eyes side by side, the
+/// left eye on the left: a headset's side-by-side mode, or a phone in a viewer.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StereoView(pub bool);
+
+/// The right eye of [`StereoView`]: it shows what the editor's camera shows, from
+/// [`render::EYE_SEPARATION_M`] to its right; picking and the gizmo stay with the left eye.
+#[derive(Component, Debug)]
+pub struct RightEyeCamera;
+
 /// Where each view's camera is; kept across switches so a view comes back as it was left.
 #[derive(Resource, Debug, Clone, PartialEq)]
 pub struct Rig {
@@ -177,6 +191,19 @@ fn spawn_cameras(mut commands: Commands) {
         Tonemapping::None,
         Msaa::Off,
         PlanCamera,
+        Transform::default(),
+    ));
+    commands.spawn((
+        Camera3d::default(),
+        Camera {
+            order: 3,
+            is_active: false,
+            clear_color: ClearColorConfig::Custom(Color::linear_rgb(0.18, 0.18, 0.18)),
+            ..default()
+        },
+        Tonemapping::None,
+        Msaa::Off,
+        RightEyeCamera,
         Transform::default(),
     ));
 }
@@ -472,17 +499,28 @@ fn plan_pose(
 fn place_cameras(
     view: Res<ViewMode>,
     split: Res<SplitView>,
+    stereo: Res<StereoView>,
     rig: Res<Rig>,
     layouts: Query<&RoomLayout>,
     window: Single<&Window, With<PrimaryWindow>>,
     area: Option<Res<crate::ui::ViewArea>>,
     mut main: Query<
         (&mut Camera, &mut Transform, &mut Projection),
-        (With<EditorCamera>, Without<PlanCamera>),
+        (
+            With<EditorCamera>,
+            Without<PlanCamera>,
+            Without<RightEyeCamera>,
+        ),
     >,
-    mut plan: Query<(&mut Camera, &mut Transform, &mut Projection), With<PlanCamera>>,
+    mut plan: Query<
+        (&mut Camera, &mut Transform, &mut Projection),
+        (With<PlanCamera>, Without<RightEyeCamera>),
+    >,
+    mut right_eye: Query<(&mut Camera, &mut Transform, &mut Projection), With<RightEyeCamera>>,
     layout_drag: Res<crate::layout::LayoutDrag>,
 ) {
+    let stereo = stereo.0 && !view.is_plan();
+    let split = split.0 && !stereo;
     // While a wall or corner is dragged the plans keep the fit of the room it started from, so
     // the handle stays under the pointer.
     let layout = layout_drag
@@ -499,7 +537,7 @@ fn place_cameras(
     let (min, max) = ((min * scale).as_uvec2(), (max * scale).as_uvec2());
     let full = UVec2::new(window.physical_width(), window.physical_height());
     let size = max.min(full).saturating_sub(min).max(UVec2::ONE);
-    let main_size = if split.0 {
+    let main_size = if split || stereo {
         UVec2::new((size.x / 2).max(1), size.y)
     } else {
         size
@@ -527,19 +565,41 @@ fn place_cameras(
         }
         mode => plan_pose(mode, &rig, layout, aspect(main_size)),
     };
-    set_if_changed(&mut transform, t);
+    // Each eye half the separation to its side of where the view's camera would be.
+    let eye = |side: f32| {
+        let mut at = t;
+        at.translation += t.rotation * Vec3::X * (side * render::EYE_SEPARATION_M / 2.0);
+        at
+    };
+    set_if_changed(&mut transform, if stereo { eye(-1.0) } else { t });
     if !same_projection(&projection, &p) {
-        *projection = p;
+        *projection = p.clone();
     }
     set_viewport(&mut camera, min, main_size);
+    if let Ok((mut right, mut right_transform, mut right_projection)) = right_eye.single_mut() {
+        if right.is_active != stereo {
+            right.is_active = stereo;
+        }
+        if stereo {
+            set_if_changed(&mut right_transform, eye(1.0));
+            if !same_projection(&right_projection, &p) {
+                *right_projection = p;
+            }
+            set_viewport(
+                &mut right,
+                UVec2::new(min.x + main_size.x, min.y),
+                plan_size,
+            );
+        }
+    }
 
     let Ok((mut plan_camera, mut plan_transform, mut plan_projection)) = plan.single_mut() else {
         return;
     };
-    if plan_camera.is_active != split.0 {
-        plan_camera.is_active = split.0;
+    if plan_camera.is_active != split {
+        plan_camera.is_active = split;
     }
-    if split.0 {
+    if split {
         let (t, p) = plan_pose(ViewMode::Top, &rig, layout, aspect(plan_size));
         set_if_changed(&mut plan_transform, t);
         if !same_projection(&plan_projection, &p) {
@@ -602,7 +662,7 @@ fn skybox(
     lights: Res<SgLightBuffer>,
     cameras: Query<
         (Entity, Option<&bevy::core_pipeline::Skybox>),
-        Or<(With<EditorCamera>, With<PlanCamera>)>,
+        Or<(With<EditorCamera>, With<PlanCamera>, With<RightEyeCamera>)>,
     >,
 ) {
     let Some(cube) = &lights.environment else {

@@ -85,19 +85,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         None
     };
-    let lines = geometric
-        .as_ref()
-        .and_then(|g| room::build::lines_layout(&room.fit, g));
-    let verdict = match (&lines, args.layout) {
-        (Some(lines), LayoutChoice::Auto) => Some(choose_layout(&bundle, &room.fit.layout, lines)?),
-        _ => None,
+    let (chosen, verdict) = match args.layout {
+        LayoutChoice::Auto => manhattan::choose::automatic(&bundle, &room.fit, geometric.as_ref()),
+        LayoutChoice::Geometric => (
+            geometric
+                .as_ref()
+                .and_then(|g| room::build::lines_layout(&room.fit, g)),
+            None,
+        ),
+        LayoutChoice::Fit => (None, None),
     };
-    let take_lines = match args.layout {
-        LayoutChoice::Geometric => true,
-        LayoutChoice::Auto => verdict.is_some_and(|v| v.take_lines),
-        LayoutChoice::Fit => false,
-    };
-    if let Some(layout) = lines.filter(|_| take_lines) {
+    if let Some(layout) = chosen {
         room = room::rebuild_room(&bundle, &room.fit, &layout, &options)?;
         if args.layout == LayoutChoice::Geometric {
             println!(
@@ -151,23 +149,4 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-/// Scores the depth's fit and the lines' layout (`manhattan::choose`) on the bundle's depth and
-/// the lines of its photo (the aligned rgb.png `vispi infer` wrote).
-fn choose_layout(
-    bundle: &Bundle,
-    fit: &room::Layout,
-    lines: &room::Layout,
-) -> anyhow::Result<room::build::LayoutVerdict> {
-    let (Some(depth), Some(semantic)) = (&bundle.depth_m, &bundle.semantic) else {
-        anyhow::bail!("the bundle has no depth or semantics to choose a layout by");
-    };
-    let segments = match &bundle.rgb {
-        Some(rgb) => manhattan::as_is(&manhattan::pad(rgb.clone())?).segments,
-        None => Vec::new(),
-    };
-    Ok(manhattan::choose::choose(
-        fit, lines, depth, semantic, &segments,
-    ))
 }

@@ -56,16 +56,13 @@ type ViewCameras<'w, 's> = Query<
 /// How near the pointer must be to a handle, metres on the plan.
 const GRAB_M: f32 = 0.2;
 
-/// The document's layout: the file's correction, else the room's own.
+/// The document's layout: the file's correction, else the room's own (`RoomSource::automatic`).
 pub fn current_layout<'a>(
     document: &'a EditorDocument,
     source: Option<&'a RoomSource>,
 ) -> Option<&'a Layout> {
     let doc = document.doc.as_ref()?;
-    doc.file()
-        .layout
-        .as_ref()
-        .or(source.map(|s| &s.fitted.layout))
+    doc.file().layout.as_ref().or(source.map(|s| &s.automatic))
 }
 
 /// The handle under a plan point: a corner first, else a wall (between its ends).

@@ -649,6 +649,9 @@ fn panels(
                             .doc
                             .as_ref()
                             .is_some_and(|d| d.file().layout.is_some()),
+                        room_source
+                            .as_deref()
+                            .is_some_and(|s| s.automatic != s.fitted.layout),
                         &mut layout_wall,
                         &mut commands,
                     );
@@ -1180,12 +1183,13 @@ fn group_window(
 }
 
 /// The layout's fields: heights, corners (each removable), a split per wall, the doors and
-/// windows, and a reset to the layout fitted to the depth. Every change is a `SetLayout`; a
+/// windows, and a reset to the room's own layout (`RoomSource::automatic`). Every change is a `SetLayout`; a
 /// drag on a field is one edit.
 fn layout_panel(
     ui: &mut egui::Ui,
     layout: Option<&room::Layout>,
     corrected: bool,
+    from_lines: bool,
     wall: &mut usize,
     commands: &mut MessageWriter<EditorCommand>,
 ) {
@@ -1209,6 +1213,8 @@ fn layout_panel(
         if layout.manhattan { " (Manhattan)" } else { "" },
         if corrected {
             ", corrected"
+        } else if from_lines {
+            ", from the photo's lines"
         } else {
             ", as fitted"
         }
@@ -1301,7 +1307,7 @@ fn layout_panel(
                 }
             });
         });
-    if corrected && ui.button("Back to the fitted layout").clicked() {
+    if corrected && ui.button("Back to the layout as found").clicked() {
         commands.write(EditorCommand::SetLayout {
             layout: None,
             label: "Reset the layout".into(),

@@ -78,6 +78,41 @@ pub fn line_support(layout: &Layout, segments: &[Segment]) -> f64 {
     backed as f64 / BINS as f64
 }
 
+/// The lines' layout of a bundle (its `geometric-layout.ron`, `geometric`, at the depth fit's
+/// scale with the fit's openings: `room::build::lines_layout`) and how it weighs against the fit
+/// ([`choose`], on the bundle's depth and labels and the lines of its photo, the aligned rgb.png
+/// `vispi infer` wrote). `None` when the bundle lacks depth or labels or the lines' layout has no
+/// floor below the camera.
+pub fn weigh(
+    bundle: &pano::Bundle,
+    fit: &room::layout::LayoutFit,
+    geometric: &Layout,
+) -> Option<(Layout, LayoutVerdict)> {
+    let lines = room::build::lines_layout(fit, geometric)?;
+    let (depth, semantic) = (bundle.depth_m.as_ref()?, bundle.semantic.as_ref()?);
+    let segments = match &bundle.rgb {
+        Some(rgb) => crate::pad(rgb.clone())
+            .map(|p| crate::as_is(&p).segments)
+            .unwrap_or_default(),
+        None => Vec::new(),
+    };
+    let verdict = choose(&fit.layout, &lines, depth, semantic, &segments);
+    Some((lines, verdict))
+}
+
+/// What a room of `bundle` gets when nobody corrected it: the lines' layout when [`weigh`]
+/// prefers it, else `None` (the fit's); and the verdict, when there were lines to weigh.
+pub fn automatic(
+    bundle: &pano::Bundle,
+    fit: &room::layout::LayoutFit,
+    geometric: Option<&Layout>,
+) -> (Option<Layout>, Option<LayoutVerdict>) {
+    match geometric.and_then(|g| weigh(bundle, fit, g)) {
+        Some((lines, verdict)) => (verdict.take_lines.then_some(lines), Some(verdict)),
+        None => (None, None),
+    }
+}
+
 /// Scores the depth's `fit` and the `lines`' layout (both in the depth's scale and the aligned
 /// frame) against the bundle's `depth_m` and `semantic` and the photo's `segments`, and chooses.
 pub fn choose(

@@ -18,7 +18,7 @@
 //! |---|---|
 //! | schedule | `Update` |
 //! | sets | [`RoomSystems::Start`] then [`RoomSystems::Collect`], after `BundleSystems::Collect` |
-//! | reads | `SignalsReady` and [`RebuildRoom`] messages, the [`RoomConfig`] resource |
+//! | reads | `SignalsReady` and [`RebuildRoom`] messages, the [`RoomConfig`] resource, the bundle's `geometric-layout.ron` when there is one |
 //! | writes | the room entity (`Mesh3d`, `RoomLayout`, `RoomSurface`, `Transform`), `RoomCollision`, `RoomSource`, `RoomBuilt` / `RoomFailed` messages, `Mesh` and `Image` assets |
 
 use std::sync::Arc;
@@ -63,12 +63,15 @@ pub struct RebuildRoom {
     pub layout: Layout,
 }
 
-/// What the current room was built from: its bundle and the layout fitted to its depth (what a
-/// layout edit moves the depth from).
+/// What the current room was built from: its bundle, the layout fitted to its depth (what a
+/// layout edit moves the depth from), and the layout the room has when nobody corrected it: the
+/// fit's, or the photo's lines' (the bundle's `geometric-layout.ron`) where
+/// `manhattan::choose` finds them the better, as `vispi room` does.
 #[derive(Resource, Debug, Clone)]
 pub struct RoomSource {
     pub bundle: Arc<pano::Bundle>,
     pub fitted: room::layout::LayoutFit,
+    pub automatic: Layout,
 }
 
 /// The room's metric layout: floor, ceiling, walls, openings.
@@ -139,15 +142,24 @@ struct Built {
     collider: Result<RoomCollider, CollideError>,
     bundle: Arc<pano::Bundle>,
     fitted: room::layout::LayoutFit,
+    automatic: Layout,
+    verdict: Option<room::build::LayoutVerdict>,
 }
 
 impl Built {
-    fn new(room: Room, bundle: Arc<pano::Bundle>, fitted: room::layout::LayoutFit) -> Built {
+    fn new(
+        room: Room,
+        bundle: Arc<pano::Bundle>,
+        fitted: room::layout::LayoutFit,
+        automatic: Layout,
+    ) -> Built {
         Built {
             collider: RoomCollider::new(&room.fit.layout),
             room,
             bundle,
             fitted,
+            automatic,
+            verdict: None,
         }
     }
 }
@@ -192,14 +204,29 @@ fn start_builds(
         let bundle = ready.bundle.clone();
         let options = config.options.clone();
         let edited = config.layout.clone();
+        let lines_file = ready.dir.join(room::build::GEOMETRIC_LAYOUT_FILE);
         let task = pool.spawn(async move {
             let built = build_room(&bundle, &options)?;
             let fitted = built.fit.clone();
-            let room = match &edited {
+            // A bundle of `vispi infer` holds the lines' layout too: weighed as `vispi room`
+            // weighs it (a broken file is no layout).
+            let geometric = lines_file
+                .exists()
+                .then(|| room::build::read_layout(&lines_file).ok())
+                .flatten();
+            let (lines, verdict) =
+                manhattan::choose::automatic(&bundle, &fitted, geometric.as_ref());
+            let automatic = lines.unwrap_or_else(|| fitted.layout.clone());
+            let room = match edited
+                .as_ref()
+                .or((automatic != fitted.layout).then_some(&automatic))
+            {
                 Some(layout) => rebuild_room(&bundle, &fitted, layout, &options)?,
                 None => built,
             };
-            Ok(Built::new(room, bundle, fitted))
+            let mut done = Built::new(room, bundle, fitted, automatic);
+            done.verdict = verdict;
+            Ok(done)
         });
         commands.spawn(BuildTask(task));
     }
@@ -232,9 +259,10 @@ fn start_rebuilds(
     collision.0 = RoomCollider::new(&last.layout).ok();
     let (bundle, fitted) = (source.bundle.clone(), source.fitted.clone());
     let (layout, options) = (last.layout.clone(), config.options.clone());
+    let automatic = source.automatic.clone();
     let task = AsyncComputeTaskPool::get().spawn(async move {
         let room = rebuild_room(&bundle, &fitted, &layout, &options)?;
-        Ok(Built::new(room, bundle, fitted))
+        Ok(Built::new(room, bundle, fitted, automatic))
     });
     commands.spawn((BuildTask(task), Rebuilding));
 }
@@ -265,7 +293,9 @@ fn collect_builds(
         for old in &rooms {
             commands.entity(old).despawn();
         }
-        let report = Arc::new(RoomReport::new(&done.room));
+        let mut report = RoomReport::new(&done.room);
+        report.layout_choice = done.verdict;
+        let report = Arc::new(report);
         let (collider, collision_error) = match done.collider {
             Ok(collider) => (Some(collider), None),
             Err(error) => (None, Some(Arc::new(error))),
@@ -287,6 +317,7 @@ fn collect_builds(
         commands.insert_resource(RoomSource {
             bundle: done.bundle.clone(),
             fitted: done.fitted.clone(),
+            automatic: done.automatic.clone(),
         });
         built.write(RoomBuilt {
             entity: id,

@@ -136,3 +136,61 @@ fn a_new_room_replaces_the_old_and_a_failed_build_keeps_it() {
     );
     assert!(app.world().resource::<RoomCollision>().0.is_some());
 }
+
+/// A bundle with its lines' layout (`geometric-layout.ron`): the room gets the lines' walls when
+/// the photo's lines back them and not the depth's (here the depth is of a room 1.5 m wider and
+/// 1 m deeper than the photo's), and keeps the fit when the lines' layout is the wrong one; the
+/// report says both ways why, and `RoomSource::automatic` is what the room got.
+#[test]
+fn the_lines_layout_is_taken_where_the_photo_backs_it() {
+    let photo = BoxRoom::default();
+    let wider = BoxRoom {
+        max: photo.max + pano::glam::DVec3::new(1.5, 0.0, 0.0),
+        min: photo.min - pano::glam::DVec3::new(0.0, 0.0, 1.0),
+        ..BoxRoom::default()
+    };
+    let lines_of = |room: &BoxRoom| {
+        room::Layout::rect(
+            pano::glam::Vec2::new(room.min.x as f32, room.min.z as f32),
+            pano::glam::Vec2::new(room.max.x as f32, room.max.z as f32),
+            room.min.y as f32,
+            room.max.y as f32,
+        )
+    };
+    let dir = std::env::temp_dir().join(format!("vispi-room-bevy-lines-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(room::build::GEOMETRIC_LAYOUT_FILE);
+    let mut bundle = wider.render(512);
+    bundle.rgb = photo.render(512).rgb;
+    let max_x = |app: &App| {
+        let layout = &app.world().resource::<RoomSource>().automatic;
+        layout.walls.iter().map(|c| c.x).fold(f32::MIN, f32::max)
+    };
+    for (lines, take, x) in [(&photo, true, photo.max.x), (&wider, false, wider.max.x)] {
+        let mut app = app();
+        // Taken: the photo's room. Kept: the fit (the depth's wider room), when the lines'
+        // layout is that same wider room, which the photo's lines do not back.
+        std::fs::write(&file, room::build::layout_ron(&lines_of(lines)).unwrap()).unwrap();
+        app.world_mut().write_message(SignalsReady {
+            dir: dir.clone(),
+            bundle: Arc::new(bundle.clone()),
+        });
+        let built: RoomBuilt = Reader::new().wait(&mut app);
+        let verdict = built.report.layout_choice.expect("weighed");
+        assert_eq!(verdict.take_lines, take, "{verdict:?}");
+        assert!(
+            (f64::from(max_x(&app)) - x).abs() < 0.05,
+            "{} vs {x}",
+            max_x(&app)
+        );
+        let room_layout = app
+            .world()
+            .entity(built.entity)
+            .get::<RoomLayout>()
+            .unwrap()
+            .0
+            .clone();
+        assert_eq!(room_layout, app.world().resource::<RoomSource>().automatic);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -39,7 +39,8 @@ pub struct Args {
     pub json: bool,
     /// Which layout the room gets: the one fitted to the depth, the one the photo's lines gave
     /// (geometric-layout.ron, written by `vispi infer`), or (auto) the lines' where the photo's
-    /// lines back it far better than the fit, else the fit (plugins/manhattan/README.md)
+    /// lines back it far better than the fit at the depth's ceiling height, else the fit
+    /// (plugins/manhattan/README.md)
     #[arg(long, value_enum, default_value_t = LayoutChoice::Auto)]
     pub layout: LayoutChoice,
 }

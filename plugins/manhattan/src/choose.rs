@@ -15,7 +15,10 @@
 //! fewer directions, or hardly more than the fit is. Where the photo is real, the network's depth
 //! wanders, and a room whose boundaries are clear lines gets a lines' layout backed almost all
 //! round, far more than the fit. So the lines are taken when they back their layout in at least
-//! [`MIN_LINE_SUPPORT`] of the directions and in [`MIN_LINE_GAIN`] more of them than the fit.
+//! [`MIN_LINE_SUPPORT`] of the directions and in [`MIN_LINE_GAIN`] more of them than the fit,
+//! and their ceiling ratio agrees with the depth's within [`MAX_RATIO_LOG`]: a network that
+//! misplaces walls still measures the floor and the ceiling well, and lines that back a wrong
+//! room (a window's top read as the ceiling's edge) do so at a wrong ratio.
 
 use glam::DVec3;
 use room::Layout;
@@ -28,8 +31,12 @@ use crate::lines::{Segment, longitude};
 pub const LINE_TOLERANCE_RAD: f64 = std::f64::consts::PI / 180.0;
 /// The lines' layout is taken when its line support is at least this …
 pub const MIN_LINE_SUPPORT: f64 = 0.75;
-/// … and at least this much above the fit's.
+/// … and at least this much above the fit's, …
 pub const MIN_LINE_GAIN: f64 = 0.2;
+/// … and its ceiling ratio (ceiling height over camera height) within this log-ratio (28 %) of
+/// the depth's: the lines name ceiling-side walls only up to that ratio, so where it is far from
+/// the floor and ceiling the network measured, they named the wrong walls.
+pub const MAX_RATIO_LOG: f64 = 0.25;
 
 /// Share of the 360 one-degree directions around the camera in which a horizontal segment
 /// (any segment whose great circle does not pass near the zenith) lies, at that longitude,
@@ -126,12 +133,16 @@ pub fn choose(
         walls: layout.walls.len(),
         depth: room::planar::depth_support(layout, depth_m, semantic, 2),
         lines: line_support(layout, segments),
+        ceiling_ratio: f64::from(layout.ceiling_y / -layout.floor_y),
     };
     let (fit, lines) = (support(fit), support(lines));
+    let ratios_agree = (lines.ceiling_ratio / fit.ceiling_ratio).ln().abs() <= MAX_RATIO_LOG;
     LayoutVerdict {
         fit,
         lines,
-        take_lines: lines.lines >= MIN_LINE_SUPPORT && lines.lines - fit.lines >= MIN_LINE_GAIN,
+        take_lines: lines.lines >= MIN_LINE_SUPPORT
+            && lines.lines - fit.lines >= MIN_LINE_GAIN
+            && ratios_agree,
     }
 }
 
@@ -181,6 +192,14 @@ mod tests {
         // The same layout on both sides gains nothing.
         let same = choose(&truth, &truth, &planes.depth_m, &planes.semantic, &segments);
         assert!(!same.take_lines, "{same:?}");
+        // The same lines' room with its ceiling far higher than the depth's: refused.
+        let tall = Layout {
+            ceiling_y: 3.0,
+            ..truth.clone()
+        };
+        let refused = choose(&wrong, &tall, &planes.depth_m, &planes.semantic, &segments);
+        assert!(!refused.take_lines, "{refused:?}");
+        assert!((refused.lines.ceiling_ratio - 2.0).abs() < 1e-6);
         // No segments: the fit stays.
         let none = choose(&wrong, &truth, &planes.depth_m, &planes.semantic, &[]);
         assert!(!none.take_lines && none.lines.lines == 0.0);

@@ -117,6 +117,8 @@ pub struct LayoutSupport {
     /// Share of the directions around the camera whose floor or ceiling boundary a line of the
     /// photo backs.
     pub lines: f64,
+    /// The ceiling's height above the camera over the camera's above the floor.
+    pub ceiling_ratio: f64,
 }
 
 /// The depth's fit and the photo's lines' layout side by side, and which the room got.
@@ -268,10 +270,12 @@ impl std::fmt::Display for RoomReport {
         if let Some(c) = &self.layout_choice {
             let side = |name: &str, s: &LayoutSupport| {
                 format!(
-                    "{name} {} walls, {:.0} % of the depth, lines along {:.0} % of the directions",
+                    "{name} {} walls, {:.0} % of the depth, lines along {:.0} % of the \
+                     directions, ceiling {:.2}× the camera height",
                     s.walls,
                     100.0 * s.depth,
-                    100.0 * s.lines
+                    100.0 * s.lines,
+                    s.ceiling_ratio
                 )
             };
             writeln!(

@@ -486,7 +486,10 @@ fn panels(
                     ui.radio_value(&mut *view, mode, mode.label());
                 }
                 ui.separator();
-                ui.checkbox(&mut split.0, "Split: top plan beside the view");
+                ui.add_enabled(
+                    !stereo.0,
+                    egui::Checkbox::new(&mut split.0, "Split: top plan beside the view"),
+                );
                 ui.checkbox(&mut stereo.0, "Stereo: two eyes side by side");
             });
             ui.separator();
@@ -624,7 +627,11 @@ fn panels(
                             ui.selectable_value(&mut *view, mode, mode.label());
                         }
                     });
-                    ui.checkbox(&mut split.0, "Split with the top plan");
+                    ui.add_enabled(
+                        !stereo.0,
+                        egui::Checkbox::new(&mut split.0, "Split with the top plan"),
+                    )
+                    .on_disabled_hover_text("the stereo pair takes both halves");
                     ui.checkbox(&mut stereo.0, "Stereo (two eyes, 64 mm apart)")
                         .on_hover_text(
                             "centre, orbit and walk for a headset's side-by-side mode: left eye \

@@ -86,6 +86,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         None
     };
+    let choosing = Instant::now();
     let (chosen, verdict) = match args.layout {
         LayoutChoice::Auto => manhattan::choose::automatic(&bundle, &room.fit, geometric.as_ref()),
         LayoutChoice::Geometric => (
@@ -96,6 +97,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ),
         LayoutChoice::Fit => (None, None),
     };
+    let built_seconds = room.seconds;
     if let Some(layout) = chosen {
         room = room::rebuild_room(&bundle, &room.fit, &layout, &options)?;
         if args.layout == LayoutChoice::Geometric {
@@ -105,6 +107,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             );
         }
     }
+    // The choice (the photo's lines found and weighed, the mesh rebuilt when they win) apart
+    // from the build of the mesh and the fit.
+    let chose = choosing.elapsed().as_secs_f64();
+    room.seconds = built_seconds;
     let mut report = RoomReport::new(&room);
     report.layout_choice = verdict;
     let out = args.out.clone().unwrap_or_else(|| args.bundle.clone());
@@ -143,7 +149,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         print!("{report}");
         println!(
-            "load {loaded:.3} s, build {:.3} s, write {:.3} s; wrote {}",
+            "load {loaded:.3} s, build {:.3} s, choose {chose:.3} s, write {:.3} s; wrote {}",
             room.seconds,
             before_write.elapsed().as_secs_f64(),
             out.display()

@@ -23,14 +23,31 @@ pub(crate) fn plugin(app: &mut App) {
     app.add_systems(
         Update,
         (
-            (adopt_opened_scene, apply_commands)
+            (adopt_opened_scene, apply_commands, keep_also_selected)
                 .chain()
                 .in_set(EditorSystems::Apply),
-            (sync_world, settle_placed, focus_selection)
+            (
+                sync_world,
+                settle_placed,
+                focus_selection,
+                outline_selection,
+            )
                 .chain()
                 .in_set(EditorSystems::Sync),
         ),
     );
+}
+
+/// Pieces are selected along with a selected piece only: none with a light or nothing, and
+/// never the selected piece twice.
+fn keep_also_selected(selection: Res<Selection>, mut also: ResMut<crate::AlsoSelected>) {
+    match selection.piece() {
+        None if !also.0.is_empty() => also.0.clear(),
+        Some(primary) if also.0.contains(&primary) => {
+            also.0.remove(&primary);
+        }
+        _ => {}
+    }
 }
 
 /// A piece placed or duplicated that has not been set down yet (its size comes with its file).
@@ -116,6 +133,7 @@ pub(crate) fn apply_commands(
     mut commands: MessageReader<EditorCommand>,
     mut document: ResMut<EditorDocument>,
     mut selection: ResMut<Selection>,
+    mut also: ResMut<crate::AlsoSelected>,
     mut log: ResMut<EditorLog>,
     mut opens: MessageWriter<OpenScene>,
     settings: Res<EditorSettings>,
@@ -133,9 +151,29 @@ pub(crate) fn apply_commands(
                 }
                 Err(reason) => log.say(reason),
             },
-            EditorCommand::Select(index) => selection.0 = *index,
+            EditorCommand::Select(index) => {
+                selection.0 = *index;
+                also.0.clear();
+            }
+            EditorCommand::SelectAlso(index) => match selection.piece() {
+                None => {
+                    selection.0 = Some(Selected::Piece(*index));
+                    also.0.clear();
+                }
+                // The selected piece taken out: another of the selection takes its place.
+                Some(primary) if primary == *index => {
+                    selection.0 = also.0.pop_first().map(Selected::Piece);
+                }
+                Some(_) => {
+                    if !also.0.remove(index) {
+                        also.0.insert(*index);
+                    }
+                }
+            },
             _ if document.doc.is_none() => log.say("the scene is still opening"),
             EditorCommand::Undo => {
+                // The furniture list may change under the indices: one piece stays selected.
+                also.0.clear();
                 match document.doc.as_mut().and_then(Document::undo) {
                     Some(label) => log.say(format!("undid {label}")),
                     None => log.say("nothing to undo"),
@@ -143,6 +181,7 @@ pub(crate) fn apply_commands(
                 document.touch();
             }
             EditorCommand::Redo => {
+                also.0.clear();
                 match document.doc.as_mut().and_then(Document::redo) {
                     Some(label) => log.say(format!("redid {label}")),
                     None => log.say("nothing to redo"),
@@ -180,10 +219,17 @@ pub(crate) fn apply_commands(
                         })
                     }
                     Some(Selected::Piece(index)) => {
-                        let name = piece_label(&document, index);
-                        document.edit(&format!("Delete {name}"), |f| {
-                            if index < f.furniture.len() {
-                                f.furniture.remove(index);
+                        let all = also.pieces(&selection);
+                        let label = if all.len() > 1 {
+                            format!("Delete {} pieces", all.len())
+                        } else {
+                            format!("Delete {}", piece_label(&document, index))
+                        };
+                        document.edit(&label, |f| {
+                            for &i in all.iter().rev() {
+                                if i < f.furniture.len() {
+                                    f.furniture.remove(i);
+                                }
                             }
                         })
                     }
@@ -191,38 +237,51 @@ pub(crate) fn apply_commands(
                 };
                 if deleted {
                     selection.0 = None;
+                    also.0.clear();
                 }
             }
             EditorCommand::Duplicate => {
                 let Some(index) = selection.piece() else {
                     continue;
                 };
-                let Some(mut copy) = document
-                    .doc
-                    .as_ref()
-                    .and_then(|d| d.file().furniture.get(index).cloned())
-                else {
+                let Some(file) = document.doc.as_ref().map(|d| d.file()) else {
                     continue;
                 };
-                // Beside the original, along its right; collision settles it afterwards.
-                let pose = Pose::of(&copy);
-                let width = pieces
-                    .iter()
-                    .find(|p| p.3.index == index)
-                    .map_or(0.5, |p| (p.2.max.x - p.2.min.x) * pose.scale.x);
-                let shifted = Pose {
-                    translation: pose.translation + pose.rotation * Vec3::X * (width + 0.05),
-                    ..pose
+                // Each beside its original, along its right; collision settles them afterwards.
+                let copies: Vec<Piece> = also
+                    .pieces(&selection)
+                    .into_iter()
+                    .filter_map(|i| {
+                        let mut copy = file.furniture.get(i)?.clone();
+                        let pose = Pose::of(&copy);
+                        let width = pieces
+                            .iter()
+                            .find(|p| p.3.index == i)
+                            .map_or(0.5, |p| (p.2.max.x - p.2.min.x) * pose.scale.x);
+                        Pose {
+                            translation: pose.translation
+                                + pose.rotation * Vec3::X * (width + 0.05),
+                            ..pose
+                        }
+                        .write_to(&mut copy);
+                        Some(copy)
+                    })
+                    .collect();
+                let label = if copies.len() > 1 {
+                    format!("Duplicate {} pieces", copies.len())
+                } else {
+                    format!("Duplicate {}", piece_label(&document, index))
                 };
-                shifted.write_to(&mut copy);
-                let name = piece_label(&document, index);
-                let mut new_index = 0;
-                document.edit(&format!("Duplicate {name}"), |f| {
-                    f.furniture.push(copy);
-                    new_index = f.furniture.len() - 1;
+                let mut new = Vec::new();
+                document.edit(&label, |f| {
+                    for copy in copies {
+                        f.furniture.push(copy);
+                        new.push(f.furniture.len() - 1);
+                    }
                 });
-                selection.0 = Some(Selected::Piece(new_index));
-                document.settle = vec![new_index];
+                selection.0 = new.first().map(|&i| Selected::Piece(i));
+                also.0 = new.iter().skip(1).copied().collect();
+                document.settle = new;
             }
             EditorCommand::Place { asset, at_m } => {
                 let Some(doc) = document.doc.as_ref() else {
@@ -615,6 +674,30 @@ fn settle_placed(
                 }
             });
             document.touch();
+        }
+    }
+}
+
+/// Each piece of a selection of several gets a box drawn round it (the gizmo marks one only).
+fn outline_selection(
+    mut gizmos: Gizmos,
+    selection: Res<Selection>,
+    also: Res<crate::AlsoSelected>,
+    pieces: Query<(&ScenePiece, &Transform, &FurnitureBounds)>,
+) {
+    if also.0.is_empty() {
+        return;
+    }
+    let chosen = also.pieces(&selection);
+    for (piece, t, b) in &pieces {
+        if chosen.contains(&piece.index) {
+            let centre = t.transform_point((b.min + b.max) / 2.0);
+            let outline = Transform {
+                translation: centre,
+                rotation: t.rotation,
+                scale: (b.max - b.min) * t.scale,
+            };
+            gizmos.cube(outline, Color::srgb(1.0, 0.85, 0.1));
         }
     }
 }

@@ -25,6 +25,7 @@ fn apply_group_commands(
     mut commands: MessageReader<EditorCommand>,
     mut document: ResMut<EditorDocument>,
     mut selection: ResMut<Selection>,
+    mut also: ResMut<crate::AlsoSelected>,
     mut log: ResMut<EditorLog>,
     layouts: Query<&RoomLayout>,
     cameras: Query<&GlobalTransform, With<EditorCamera>>,
@@ -39,6 +40,7 @@ fn apply_group_commands(
                 place_group(
                     &mut document,
                     &mut selection,
+                    &mut also,
                     layouts.iter().next(),
                     path,
                     *wall,
@@ -82,6 +84,7 @@ fn save_group(
 fn place_group(
     document: &mut EditorDocument,
     selection: &mut Selection,
+    also: &mut crate::AlsoSelected,
     layout: Option<&RoomLayout>,
     path: &Path,
     wall: Option<usize>,
@@ -125,8 +128,10 @@ fn place_group(
     });
     document.settle = (first..first + n).collect();
     document.settle_slide = Some((anchor.rotation * Vec3::X, anchor.rotation * Vec3::Z));
+    // The group stays selected as a whole.
     if n > 0 {
         selection.0 = Some(Selected::Piece(first));
+        also.0 = (first + 1..first + n).collect();
     }
     Ok(format!("placed {n} pieces of {name}"))
 }

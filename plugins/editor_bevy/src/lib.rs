@@ -192,6 +192,22 @@ impl Selection {
     }
 }
 
+/// Pieces selected along with [`Selection`]'s piece (Ctrl+click in the outliner): Delete and
+/// Ctrl+D act on all of them, and the group dialog starts with them ticked; the gizmo moves the
+/// selected piece alone. Emptied by any other selection, and by undo, redo and opening (the
+/// furniture list may have changed under it).
+#[derive(Resource, Debug, Default, Clone, PartialEq, Eq)]
+pub struct AlsoSelected(pub std::collections::BTreeSet<usize>);
+
+impl AlsoSelected {
+    /// Every selected piece: the selection's and these, in order.
+    pub fn pieces(&self, selection: &Selection) -> Vec<usize> {
+        let mut all: std::collections::BTreeSet<usize> = self.0.clone();
+        all.extend(selection.piece());
+        all.into_iter().collect()
+    }
+}
+
 /// How the editor snaps and constrains.
 #[derive(Resource, Debug, Clone, PartialEq)]
 pub struct EditorSettings {
@@ -232,9 +248,11 @@ pub enum EditorCommand {
     /// Open another scene file, panorama or bundle.
     Open(PathBuf),
     Select(Option<Selected>),
-    /// Delete the selected piece or light.
+    /// Add piece `index` to the selection, or take it out ([`AlsoSelected`]).
+    SelectAlso(usize),
+    /// Delete the selected pieces or light.
     Delete,
-    /// Duplicate the selected piece, beside it.
+    /// Duplicate the selected pieces, each beside itself.
     Duplicate,
     /// Add a piece of `asset` standing at `at_m` (on the floor, facing the camera), or in front
     /// of the camera when `None`.
@@ -321,6 +339,7 @@ impl Plugin for EditorPlugin {
         app.add_message::<EditorCommand>()
             .init_resource::<EditorDocument>()
             .init_resource::<Selection>()
+            .init_resource::<AlsoSelected>()
             .init_resource::<EditorSettings>()
             .init_resource::<EditorLog>()
             .configure_sets(

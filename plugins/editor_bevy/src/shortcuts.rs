@@ -99,11 +99,12 @@ fn keyboard(
     }
 }
 
-/// A click on a piece selects it; a click on the room clears the selection. Clicks that start a
-/// gizmo drag are the gizmo's.
+/// A click on a piece selects it (Ctrl+click adds it to the selection or takes it out); a click
+/// on the room clears the selection. Clicks that start a gizmo drag are the gizmo's.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn click_to_select(
     mouse: Res<ButtonInput<MouseButton>>,
+    keys: Res<ButtonInput<KeyCode>>,
     gizmo: Res<TransformGizmoState>,
     window: Single<&Window, With<PrimaryWindow>>,
     cameras: Query<(&Camera, &GlobalTransform), With<EditorCamera>>,
@@ -137,5 +138,9 @@ pub(crate) fn click_to_select(
             .map(|p| Selected::Piece(p.index)),
         _ => None,
     };
-    commands.write(EditorCommand::Select(selected));
+    let ctrl = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight]);
+    match selected {
+        Some(Selected::Piece(index)) if ctrl => commands.write(EditorCommand::SelectAlso(index)),
+        _ => commands.write(EditorCommand::Select(selected)),
+    };
 }

@@ -840,3 +840,70 @@ fn stereo_shows_two_eyes_side_by_side_and_plans_keep_one_camera() {
     assert!(!right_on);
     assert_eq!(left_view.unwrap().physical_size, UVec2::new(800, 400));
 }
+
+/// Several pieces selected (Ctrl+click's command): one duplicate of each in one edit, clear of
+/// the originals, the copies selected; one delete of them all; a light's selection empties the
+/// set; undo leaves one piece selected.
+#[test]
+fn several_pieces_are_duplicated_and_deleted_as_one_edit() {
+    let path = scratch_scene("multi");
+    let mut app = app();
+    open(&mut app, &path);
+    let also = |app: &App| app.world().resource::<AlsoSelected>().0.clone();
+    // The rug (1), the bookshelf (5) and the plant (7); Ctrl+click on the rug again takes it
+    // out, and once more puts it back.
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(5))));
+    for i in [7, 1, 1, 1] {
+        command(&mut app, EditorCommand::SelectAlso(i));
+    }
+    assert_eq!(also(&app).into_iter().collect::<Vec<_>>(), vec![1, 7]);
+    let before = doc(&app).undo_labels().count();
+    command(&mut app, EditorCommand::Duplicate);
+    run_until(&mut app, "the copies", |app| {
+        pieces(app).len() == 12 && pieces(app).iter().all(|p| p.2.is_some())
+    });
+    for _ in 0..3 {
+        app.update();
+    }
+    assert_eq!(doc(&app).undo_labels().count(), before + 1);
+    assert_eq!(doc(&app).undo_labels().next(), Some("Duplicate 3 pieces"));
+    // Copies of 1, 5 and 7, in that order, each clear of its original.
+    let all = pieces(&mut app);
+    let collider = |i: usize| {
+        commands::piece_collider(&all[i].1, &all[i].2.unwrap_or_else(|| panic!()))
+            .unwrap_or_else(|| panic!())
+    };
+    for (copy, original) in [(9, 1), (10, 5), (11, 7)] {
+        assert_eq!(
+            doc(&app).file().furniture[copy].asset,
+            doc(&app).file().furniture[original].asset
+        );
+        // The rug lies under other pieces: only the standing pieces' copies must be clear.
+        if original != 1 {
+            assert!(
+                collider(copy).penetration(&collider(original)).is_none(),
+                "copy {copy} overlaps {original}"
+            );
+        }
+    }
+    assert_eq!(
+        app.world().resource::<Selection>().0,
+        Some(Selected::Piece(9))
+    );
+    assert_eq!(also(&app).into_iter().collect::<Vec<_>>(), vec![10, 11]);
+    command(&mut app, EditorCommand::Delete);
+    run_until(&mut app, "the copies gone", |app| pieces(app).len() == 9);
+    assert_eq!(doc(&app).undo_labels().next(), Some("Delete 3 pieces"));
+    assert!(also(&app).is_empty() && app.world().resource::<Selection>().0.is_none());
+    // A light selected: no pieces with it.
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(2))));
+    command(&mut app, EditorCommand::SelectAlso(3));
+    command(&mut app, EditorCommand::Select(Some(Selected::Light(0))));
+    assert!(also(&app).is_empty());
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(2))));
+    command(&mut app, EditorCommand::SelectAlso(3));
+    command(&mut app, EditorCommand::Undo);
+    assert!(also(&app).is_empty());
+    assert_eq!(pieces(&mut app).len(), 12);
+    let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
+}

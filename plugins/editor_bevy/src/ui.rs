@@ -284,6 +284,7 @@ struct PanelState<'w> {
 struct PanelWorld<'w, 's> {
     document: Res<'w, EditorDocument>,
     selection: Res<'w, Selection>,
+    also: Res<'w, crate::AlsoSelected>,
     log: Res<'w, EditorLog>,
     pipeline: Res<'w, Pipeline>,
     pieces: Query<
@@ -341,6 +342,7 @@ fn panels(
     let PanelWorld {
         document,
         selection,
+        also,
         log,
         pipeline,
         mut pieces,
@@ -461,8 +463,9 @@ fn panels(
                     let path = d.scene().folder().join("group.ron");
                     let path = path.display().to_string();
                     if ui.button("Save pieces as a group…").clicked() {
+                        let chosen = also.pieces(&selection);
                         let picked = (0..d.file().furniture.len())
-                            .map(|i| selection.piece() == Some(i))
+                            .map(|i| chosen.contains(&i))
                             .collect();
                         prompt.group = Some(GroupPrompt {
                             save: true,
@@ -525,9 +528,18 @@ fn panels(
                             } else {
                                 name
                             };
-                            let selected = selection.piece() == Some(index);
-                            if ui.selectable_label(selected, text).clicked() {
-                                commands.write(EditorCommand::Select(Some(Selected::Piece(index))));
+                            let selected =
+                                selection.piece() == Some(index) || also.0.contains(&index);
+                            let r = ui
+                                .selectable_label(selected, text)
+                                .on_hover_text("Ctrl+click: add to the selection, or take out");
+                            if r.clicked() {
+                                if ui.input(|i| i.modifiers.command) {
+                                    commands.write(EditorCommand::SelectAlso(index));
+                                } else {
+                                    commands
+                                        .write(EditorCommand::Select(Some(Selected::Piece(index))));
+                                }
                             }
                         }
                     }
@@ -579,6 +591,13 @@ fn panels(
                         (Some(d), Some(Selected::Piece(index)))
                             if index < d.file().furniture.len() =>
                         {
+                            if !also.0.is_empty() {
+                                ui.strong(format!(
+                                    "{} pieces selected: Delete and Ctrl+D act on all; the \
+                                     fields and the gizmo on this one",
+                                    also.0.len() + 1
+                                ));
+                            }
                             inspector(ui, d, index, &mut pieces, &mut commands);
                         }
                         (_, Some(Selected::Light(index))) => {

@@ -330,6 +330,16 @@ pub(crate) fn apply_commands(
                 // A drag that ended where it began changes nothing, but the world must return.
                 document.touch();
             }
+            EditorCommand::SetPoses { poses, label } => {
+                document.edit(label, |f| {
+                    for (index, pose) in poses {
+                        if let Some(piece) = f.furniture.get_mut(*index) {
+                            pose.write_to(piece);
+                        }
+                    }
+                });
+                document.touch();
+            }
             EditorCommand::SnapToWall => {
                 let Some(index) = selection.piece() else {
                     continue;

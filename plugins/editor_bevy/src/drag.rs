@@ -8,6 +8,11 @@
 //! and its parts' `GlobalTransform`s up to date itself, since propagation has already run. When
 //! the button is released the piece drops onto its support and the whole drag becomes one
 //! [`EditorCommand::SetPose`].
+//!
+//! The other selected pieces ([`crate::AlsoSelected`]) follow the dragged one rigidly: moved by
+//! its move, turned about its centre by its turn (a scale is its own). The dragged piece
+//! collides with everything but them; on release each of them is pushed out of the room's walls
+//! and the furniture left behind, and the drag is one [`EditorCommand::SetPoses`].
 
 use bevy::gizmos::transform_gizmo::{
     TransformGizmoMode, TransformGizmoSettings, TransformGizmoState, TransformGizmoSystems,
@@ -20,7 +25,7 @@ use room_bevy::RoomCollision;
 use scene_bevy::ScenePiece;
 
 use crate::commands::{other_colliders, piece_collider};
-use crate::{EditorCommand, EditorDocument, EditorSettings, EditorSystems};
+use crate::{AlsoSelected, EditorCommand, EditorDocument, EditorSettings, EditorSystems};
 
 pub(crate) fn plugin(app: &mut App) {
     app.init_resource::<Drag>()
@@ -47,6 +52,28 @@ pub struct Drag {
     /// Its pose when the drag began and the last pose that collided with nothing.
     pub start: Transform,
     pub valid: Transform,
+    /// The other selected pieces, with their poses when the drag began.
+    pub followers: Vec<(Entity, usize, Transform)>,
+}
+
+/// Where a follower goes when the dragged piece went from `start` to `now`.
+fn follow(
+    start: &Transform,
+    now: &Transform,
+    mode: Option<TransformGizmoMode>,
+    at: &Transform,
+) -> Transform {
+    match mode {
+        Some(TransformGizmoMode::Scale) => *at,
+        _ => {
+            let turn = now.rotation * start.rotation.inverse();
+            Transform {
+                translation: now.translation + turn * (at.translation - start.translation),
+                rotation: turn * at.rotation,
+                scale: at.scale,
+            }
+        }
+    }
 }
 
 /// The editor's snapping settings are the gizmo's.
@@ -66,6 +93,7 @@ pub(crate) fn constrain_drag(
     settings: Res<EditorSettings>,
     room: Res<RoomCollision>,
     document: Res<EditorDocument>,
+    also: Res<AlsoSelected>,
     mut drag: ResMut<Drag>,
     mut pieces: Query<(
         Entity,
@@ -82,15 +110,25 @@ pub(crate) fn constrain_drag(
         && let Some(entity) = state.entity
     {
         if drag.entity != Some(entity) {
+            let followers = pieces
+                .iter()
+                .filter(|(e, .., p, _)| *e != entity && also.0.contains(&p.index))
+                .map(|(e, t, .., p, _)| (e, p.index, *t))
+                .collect();
             *drag = Drag {
                 entity: Some(entity),
                 mode: Some(gizmo.mode),
                 start: state.start_transform,
                 valid: state.start_transform,
+                followers,
             };
         }
+        let group: Vec<Entity> = drag.followers.iter().map(|f| f.0).collect();
         let others = {
-            let all = pieces.iter().map(|(e, t, _, b, _, _)| (e, t, b));
+            let all = pieces
+                .iter()
+                .filter(|(e, ..)| !group.contains(e))
+                .map(|(e, t, _, b, _, _)| (e, t, b));
             other_colliders(all, entity)
         };
         let Ok((_, mut transform, mut global, bounds, _, children)) = pieces.get_mut(entity) else {
@@ -111,6 +149,23 @@ pub(crate) fn constrain_drag(
         for child in children.into_iter().flatten() {
             if let Ok((local, mut g)) = parts.get_mut(*child) {
                 *g = global.mul_transform(*local);
+            }
+        }
+        let (start, mode) = (drag.start, drag.mode);
+        for (follower, _, at) in &drag.followers {
+            let Ok((_, mut transform, mut global, _, _, children)) = pieces.get_mut(*follower)
+            else {
+                continue;
+            };
+            let moved = follow(&start, &constrained, mode, at);
+            if *transform != moved {
+                *transform = moved;
+            }
+            *global = GlobalTransform::from(moved);
+            for child in children.into_iter().flatten() {
+                if let Ok((local, mut g)) = parts.get_mut(*child) {
+                    *g = global.mul_transform(*local);
+                }
             }
         }
         return;
@@ -143,14 +198,42 @@ pub(crate) fn constrain_drag(
         Some(TransformGizmoMode::Scale) => "Scale",
         _ => "Move",
     };
-    commands.write(EditorCommand::SetPose {
-        index: piece.index,
-        pose: Pose {
-            translation: end.translation,
-            rotation: end.rotation,
-            scale: end.scale,
-        },
-        label: format!("{verb} {name}"),
+    let pose = |t: &Transform| Pose {
+        translation: t.translation,
+        rotation: t.rotation,
+        scale: t.scale,
+    };
+    if drag.followers.is_empty() {
+        commands.write(EditorCommand::SetPose {
+            index: piece.index,
+            pose: pose(&end),
+            label: format!("{verb} {name}"),
+        });
+        return;
+    }
+    // The followers where the dragged piece's end takes them, each pushed out of the walls and
+    // of the furniture that stayed.
+    let group: Vec<Entity> = drag.followers.iter().map(|f| f.0).collect();
+    let stayed: Vec<room::collide::Collider> = pieces
+        .iter()
+        .filter(|(e, ..)| *e != entity && !group.contains(e))
+        .filter_map(|(_, t, _, b, _, _)| piece_collider(t, b))
+        .collect();
+    let mut poses = vec![(piece.index, pose(&end))];
+    for (follower, index, at) in &drag.followers {
+        let mut t = follow(&drag.start, &end, drag.mode, at);
+        if settings.collide
+            && let Ok((.., bounds, _, _)) = pieces.get(*follower)
+            && let Some(c) = piece_collider(&t, bounds)
+            && let Ok((fix, _)) = placement::resolve(room.0.as_ref(), &c, &stayed)
+        {
+            t.translation += fix;
+        }
+        poses.push((*index, pose(&t)));
+    }
+    commands.write(EditorCommand::SetPoses {
+        label: format!("{verb} {} pieces", poses.len()),
+        poses,
     });
 }
 

@@ -192,9 +192,9 @@ impl Selection {
     }
 }
 
-/// Pieces selected along with [`Selection`]'s piece (Ctrl+click in the outliner): Delete and
-/// Ctrl+D act on all of them, and the group dialog starts with them ticked; the gizmo moves the
-/// selected piece alone. Emptied by any other selection, and by undo, redo and opening (the
+/// Pieces selected along with [`Selection`]'s piece (Ctrl+click in the view or the outliner):
+/// Delete and Ctrl+D act on all of them, the group dialog starts with them ticked, and they
+/// follow a gizmo drag of the selected piece. Emptied by any other selection, and by undo, redo and opening (the
 /// furniture list may have changed under it).
 #[derive(Resource, Debug, Default, Clone, PartialEq, Eq)]
 pub struct AlsoSelected(pub std::collections::BTreeSet<usize>);
@@ -264,6 +264,11 @@ pub enum EditorCommand {
     SetPose {
         index: usize,
         pose: Pose,
+        label: String,
+    },
+    /// Set several pieces' poses as one edit named `label` (a drag of a selection).
+    SetPoses {
+        poses: Vec<(usize, Pose)>,
         label: String,
     },
     /// Turn the selected piece's back to the nearest wall.

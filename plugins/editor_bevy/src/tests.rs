@@ -843,7 +843,7 @@ fn stereo_shows_two_eyes_side_by_side_and_plans_keep_one_camera() {
 
 /// Several pieces selected (Ctrl+click's command): one duplicate of each in one edit, clear of
 /// the originals, the copies selected; one delete of them all; a light's selection empties the
-/// set; undo leaves one piece selected.
+/// set; a drag of one moves the other with it as one edit; undo leaves one piece selected.
 #[test]
 fn several_pieces_are_duplicated_and_deleted_as_one_edit() {
     let path = scratch_scene("multi");
@@ -900,10 +900,26 @@ fn several_pieces_are_duplicated_and_deleted_as_one_edit() {
     command(&mut app, EditorCommand::SelectAlso(3));
     command(&mut app, EditorCommand::Select(Some(Selected::Light(0))));
     assert!(also(&app).is_empty());
-    command(&mut app, EditorCommand::Select(Some(Selected::Piece(2))));
-    command(&mut app, EditorCommand::SelectAlso(3));
+    command(&mut app, EditorCommand::Undo);
+    assert_eq!(pieces(&mut app).len(), 12);
+    // The coffee table follows a drag of the sofa: both 30 cm along +X, one edit.
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(3))));
+    command(&mut app, EditorCommand::SelectAlso(2));
+    let before: Vec<Vec3> = pieces(&mut app).iter().map(|p| p.1.translation).collect();
+    let sofa = piece_entity(&mut app, 3);
+    drag(&mut app, sofa, before[3] + Vec3::new(0.3, 0.0, 0.0));
+    let after: Vec<Vec3> = pieces(&mut app).iter().map(|p| p.1.translation).collect();
+    let moved = |i: usize| after[i] - before[i];
+    assert!((moved(3).x - 0.3).abs() < 0.02, "sofa {}", moved(3));
+    assert!(
+        (moved(2) - moved(3)).length() < 0.02,
+        "table {} sofa {}",
+        moved(2),
+        moved(3)
+    );
+    assert!(moved(4).length() < 1e-4, "the armchair stays");
+    assert_eq!(doc(&app).undo_labels().next(), Some("Move 2 pieces"));
     command(&mut app, EditorCommand::Undo);
     assert!(also(&app).is_empty());
-    assert_eq!(pieces(&mut app).len(), 12);
     let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
 }

@@ -593,8 +593,8 @@ fn panels(
                         {
                             if !also.0.is_empty() {
                                 ui.strong(format!(
-                                    "{} pieces selected: Delete and Ctrl+D act on all; the \
-                                     fields and the gizmo on this one",
+                                    "{} pieces selected: Delete, Ctrl+D and the gizmo act on \
+                                     all; the fields on this one",
                                     also.0.len() + 1
                                 ));
                             }

@@ -318,6 +318,7 @@ pub(crate) fn apply_commands(
                     new_index = f.furniture.len() - 1;
                 });
                 selection.0 = Some(Selected::Piece(new_index));
+                also.0.clear();
                 document.settle = vec![new_index];
             }
             EditorCommand::SetPose { index, pose, label } => {

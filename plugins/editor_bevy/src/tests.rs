@@ -921,5 +921,16 @@ fn several_pieces_are_duplicated_and_deleted_as_one_edit() {
     assert_eq!(doc(&app).undo_labels().next(), Some("Move 2 pieces"));
     command(&mut app, EditorCommand::Undo);
     assert!(also(&app).is_empty());
+    // A piece placed from the browser is the selection alone.
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(3))));
+    command(&mut app, EditorCommand::SelectAlso(2));
+    command(
+        &mut app,
+        EditorCommand::Place {
+            asset: workspace().join("assets/furniture/chair.glb"),
+            at_m: None,
+        },
+    );
+    assert!(also(&app).is_empty());
     let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
 }

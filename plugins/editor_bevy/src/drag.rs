@@ -95,14 +95,7 @@ pub(crate) fn constrain_drag(
     document: Res<EditorDocument>,
     also: Res<AlsoSelected>,
     mut drag: ResMut<Drag>,
-    mut pieces: Query<(
-        Entity,
-        &mut Transform,
-        &mut GlobalTransform,
-        &FurnitureBounds,
-        &ScenePiece,
-        Option<&Children>,
-    )>,
+    mut pieces: Pieces,
     mut parts: Query<(&Transform, &mut GlobalTransform), Without<ScenePiece>>,
     mut commands: MessageWriter<EditorCommand>,
 ) {
@@ -123,15 +116,8 @@ pub(crate) fn constrain_drag(
                 followers,
             };
         }
-        let group: Vec<Entity> = drag.followers.iter().map(|f| f.0).collect();
-        let others = {
-            let all = pieces
-                .iter()
-                .filter(|(e, ..)| !group.contains(e))
-                .map(|(e, t, _, b, _, _)| (e, t, b));
-            other_colliders(all, entity)
-        };
-        let Ok((_, mut transform, mut global, bounds, _, children)) = pieces.get_mut(entity) else {
+        let others = still_colliders(&pieces, entity, &drag.followers);
+        let Ok((_, transform, _, bounds, _, _)) = pieces.get(entity) else {
             return;
         };
         let proposed = *transform;
@@ -141,32 +127,10 @@ pub(crate) fn constrain_drag(
             proposed
         };
         drag.valid = constrained;
-        if *transform != constrained {
-            *transform = constrained;
-        }
-        // Propagation already ran this frame: the piece is a root, its parts its children.
-        *global = GlobalTransform::from(constrained);
-        for child in children.into_iter().flatten() {
-            if let Ok((local, mut g)) = parts.get_mut(*child) {
-                *g = global.mul_transform(*local);
-            }
-        }
-        let (start, mode) = (drag.start, drag.mode);
+        put(&mut pieces, &mut parts, entity, constrained);
         for (follower, _, at) in &drag.followers {
-            let Ok((_, mut transform, mut global, _, _, children)) = pieces.get_mut(*follower)
-            else {
-                continue;
-            };
-            let moved = follow(&start, &constrained, mode, at);
-            if *transform != moved {
-                *transform = moved;
-            }
-            *global = GlobalTransform::from(moved);
-            for child in children.into_iter().flatten() {
-                if let Ok((local, mut g)) = parts.get_mut(*child) {
-                    *g = global.mul_transform(*local);
-                }
-            }
+            let moved = follow(&drag.start, &constrained, drag.mode, at);
+            put(&mut pieces, &mut parts, *follower, moved);
         }
         return;
     }
@@ -213,12 +177,7 @@ pub(crate) fn constrain_drag(
     }
     // The followers where the dragged piece's end takes them, each pushed out of the walls and
     // of the furniture that stayed.
-    let group: Vec<Entity> = drag.followers.iter().map(|f| f.0).collect();
-    let stayed: Vec<room::collide::Collider> = pieces
-        .iter()
-        .filter(|(e, ..)| *e != entity && !group.contains(e))
-        .filter_map(|(_, t, _, b, _, _)| piece_collider(t, b))
-        .collect();
+    let stayed = still_colliders(&pieces, entity, &drag.followers);
     let mut poses = vec![(piece.index, pose(&end))];
     for (follower, index, at) in &drag.followers {
         let mut t = follow(&drag.start, &end, drag.mode, at);
@@ -235,6 +194,56 @@ pub(crate) fn constrain_drag(
         label: format!("{verb} {} pieces", poses.len()),
         poses,
     });
+}
+
+/// The pieces a drag moves and collides with.
+type Pieces<'w, 's> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static mut Transform,
+        &'static mut GlobalTransform,
+        &'static FurnitureBounds,
+        &'static ScenePiece,
+        Option<&'static Children>,
+    ),
+>;
+
+/// The colliders of the pieces a drag of `entity` with `followers` leaves where they are.
+fn still_colliders(
+    pieces: &Pieces,
+    entity: Entity,
+    followers: &[(Entity, usize, Transform)],
+) -> Vec<room::collide::Collider> {
+    let moving = |e: Entity| e == entity || followers.iter().any(|f| f.0 == e);
+    pieces
+        .iter()
+        .filter(|(e, ..)| !moving(*e))
+        .filter_map(|(_, t, _, b, _, _)| piece_collider(t, b))
+        .collect()
+}
+
+/// Puts piece `entity` at `to`, its `GlobalTransform` and its parts' too: propagation already
+/// ran this frame (the piece is a root, its parts its children).
+fn put(
+    pieces: &mut Pieces,
+    parts: &mut Query<(&Transform, &mut GlobalTransform), Without<ScenePiece>>,
+    entity: Entity,
+    to: Transform,
+) {
+    let Ok((_, mut transform, mut global, _, _, children)) = pieces.get_mut(entity) else {
+        return;
+    };
+    if *transform != to {
+        *transform = to;
+    }
+    *global = GlobalTransform::from(to);
+    for child in children.into_iter().flatten() {
+        if let Ok((local, mut g)) = parts.get_mut(*child) {
+            *g = global.mul_transform(*local);
+        }
+    }
 }
 
 /// Where the piece may be, given the pose the gizmo proposes.

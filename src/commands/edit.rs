@@ -52,7 +52,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         path: args
             .path
             .clone()
-            .unwrap_or_else(|| PathBuf::from("scenes/demo.ron")),
+            .unwrap_or_else(|| editor_bevy::shipped("scenes/demo.ron")),
         screenshot: args.screenshot.clone(),
         frames: args.frames,
         size: (args.size.0, args.size.1).into(),

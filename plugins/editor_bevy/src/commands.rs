@@ -397,6 +397,7 @@ pub(crate) fn apply_commands(
             EditorCommand::SetLight { .. }
             | EditorCommand::AddLight
             | EditorCommand::RefitLights { .. }
+            | EditorCommand::RunAgain
             | EditorCommand::SaveGroup { .. }
             | EditorCommand::PlaceGroup { .. } => {}
             EditorCommand::SetMaterial {

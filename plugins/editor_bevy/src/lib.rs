@@ -27,6 +27,9 @@
 //!   document's lights; the file takes its own copy of the lights it opened with at the first.
 //! * **Groups** (`groups`): pieces saved as a `scene::group` file posed from the wall behind
 //!   them, placed against a wall of another room and slid to where they are clear.
+//! * **Pipeline** (`pipeline`): the stages of opening as they finish, the signals as thumbnails,
+//!   and the first stage run again (the photograph inferred, or the bundle read, again) after it
+//!   changed on disk: the room is rebuilt, the user's lights, furniture and layout edits stay.
 //! * **Panels** ([`ui`], egui): file, pipeline, asset browser, outliner, inspector (exact fields
 //!   in metres and degrees, material overrides), lights, views, history.
 //! * **Shortcuts**: Ctrl+Z, Ctrl+Shift+Z (and Ctrl+Y), Ctrl+S, Ctrl+Shift+S, Delete, Ctrl+D, F,
@@ -36,8 +39,8 @@
 //! |---|---|
 //! | schedule | `Update`; the drag constraint in `PostUpdate` after the gizmo |
 //! | sets | [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] in `PostUpdate` |
-//! | reads | `SceneReady` / `SceneFailed`, `SignalsReady`, `LightsFitted`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `TransformGizmoState`, keyboard and mouse |
-//! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`] and `FitLights` messages |
+//! | reads | `SceneReady` / `SceneFailed`, `SignalsReady`, `InferenceDone` / `InferenceFailed`, `BundleFailed`, `RoomBuilt`, `LightsFitted`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `TransformGizmoState`, keyboard and mouse |
+//! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`], `FitLights`, `OpenBundle` and `RunInference` messages |
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -54,6 +57,7 @@ pub mod drag;
 mod groups;
 pub mod layout;
 mod lights;
+mod pipeline;
 mod shortcuts;
 pub mod ui;
 pub mod views;
@@ -98,6 +102,23 @@ pub struct EditorDocument {
     opening: bool,
     /// The label of the last mergeable edit, and when it came.
     merging: Option<(String, Instant)>,
+}
+
+/// A file or folder that ships with VISPI (`assets/furniture`, `scenes/demo.ron`), wherever the
+/// editor is started from: in the working folder when it is there, else beside the executable,
+/// else in the source tree the executable was built from (as the shipped model is found).
+pub fn shipped(relative: &str) -> std::path::PathBuf {
+    let beside_exe = std::env::current_exe()
+        .ok()
+        .and_then(|exe| exe.parent().map(|dir| dir.join(relative)));
+    let source_tree = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(relative);
+    [Some(relative.into()), beside_exe, Some(source_tree)]
+        .into_iter()
+        .flatten()
+        .find(|p: &std::path::PathBuf| p.exists())
+        .map_or_else(|| relative.into(), |p| p.canonicalize().unwrap_or(p))
 }
 
 /// A colour picked by dragging is one edit while its changes come closer than this.
@@ -288,6 +309,9 @@ pub enum EditorCommand {
     },
     /// Add a light under the ceiling above the camera.
     AddLight,
+    /// Run the first stage again: infer the photograph again, or read the bundle again from disk;
+    /// the room is rebuilt from the new signals, and the lights and furniture stay.
+    RunAgain,
     /// Fit the lights to the photograph again, with at most this many lights; one edit.
     RefitLights {
         max_lights: usize,
@@ -365,6 +389,7 @@ impl Plugin for EditorPlugin {
                 groups::plugin,
                 layout::plugin,
                 views::plugin,
+                pipeline::plugin,
             ));
     }
 }

@@ -12,6 +12,7 @@ use scene_bevy::{OpenScene, ScenePiece};
 use sg_material::{SgLightBuffer, SgMaterial};
 
 use super::*;
+use crate::pipeline::Pipeline;
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -933,4 +934,67 @@ fn several_pieces_are_duplicated_and_deleted_as_one_edit() {
     );
     assert!(also(&app).is_empty());
     let _ = std::fs::remove_dir_all(path.parent().unwrap_or(Path::new("/nonexistent")));
+}
+
+/// Issue 8, item 2: the pipeline's first stage run again. The bundle on disk changed (its depth
+/// 25 % farther, as a re-inference might give): "Read the signals again" rebuilds the room from
+/// it, keeps the lights and the furniture, and makes no edit; a bundle gone from disk is a
+/// message and changes nothing.
+#[test]
+fn the_bundle_read_again_rebuilds_the_room_and_keeps_the_user_s_work() {
+    let path = scratch_scene("again");
+    let dir = path
+        .parent()
+        .unwrap_or_else(|| panic!("no folder"))
+        .join("bundle");
+    let demo = pano::BundleDir::open(workspace().join("assets/bundles/demo"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut bundle = pano::Bundle::load_all(&demo).unwrap_or_else(|e| panic!("{e}"));
+    let target = pano::BundleDir::create(&dir).unwrap_or_else(|e| panic!("{e}"));
+    bundle.save(&target).unwrap_or_else(|e| panic!("{e}"));
+    let mut scene = scene::Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.file.source = PathBuf::from("bundle");
+    scene.save().unwrap_or_else(|e| panic!("{e}"));
+
+    let mut app = app();
+    open(&mut app, &path);
+    let lights = world_lights(&mut app);
+    let before = pieces(&mut app);
+    let edits = doc(&app).undo_labels().count();
+    let width = room_mesh_max_x(&mut app);
+
+    if let Some(depth) = bundle.depth_m.as_mut() {
+        depth.data_mut().iter_mut().for_each(|d| *d *= 1.25);
+    }
+    bundle.save(&target).unwrap_or_else(|e| panic!("{e}"));
+    command(&mut app, EditorCommand::RunAgain);
+    assert!(app.world().resource::<Pipeline>().running.is_some());
+    run_until(&mut app, "the room from the new signals", |app| {
+        app.world().resource::<Pipeline>().running.is_none() && room_mesh_max_x(app) > 1.2 * width
+    });
+    let wider = room_mesh_max_x(&mut app);
+    assert!((wider / width - 1.25).abs() < 0.05, "{width} → {wider}");
+    assert!(same_lights(&world_lights(&mut app), &lights));
+    let after = pieces(&mut app);
+    assert_eq!(after.len(), before.len());
+    for (a, b) in after.iter().zip(&before) {
+        assert_eq!(a.1, b.1, "piece {} moved", a.0);
+    }
+    assert_eq!(doc(&app).undo_labels().count(), edits);
+    assert!(!doc(&app).is_dirty());
+
+    std::fs::remove_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    command(&mut app, EditorCommand::RunAgain);
+    run_until(&mut app, "the failure", |app| {
+        app.world().resource::<Pipeline>().running.is_none()
+    });
+    assert!(
+        app.world()
+            .resource::<EditorLog>()
+            .last()
+            .ends_with("nothing changed"),
+        "{}",
+        app.world().resource::<EditorLog>().last()
+    );
+    assert_eq!(room_mesh_max_x(&mut app), wider);
 }

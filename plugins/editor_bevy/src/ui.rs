@@ -3,7 +3,6 @@
 //! the only state they change directly is their own (view, split, snapping settings).
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use bevy::ecs::system::SystemParam;
 use bevy::gizmos::transform_gizmo::{
@@ -14,12 +13,11 @@ use bevy::window::PrimaryWindow;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 use editor::pose::Pose;
 use furniture_bevy::{FurnitureBounds, FurnitureMissing};
-use inference_bevy::InferenceDone;
-use lighting_bevy::{LightsFitted, SgLight};
-use pano_bevy::SignalsReady;
-use room_bevy::{RoomBuilt, RoomLayout};
-use scene_bevy::{OpenScene, SceneLight, ScenePiece};
+use lighting_bevy::SgLight;
+use room_bevy::RoomLayout;
+use scene_bevy::{SceneLight, ScenePiece};
 
+use crate::pipeline::{Pipeline, Thumbnails};
 use crate::views::{EditorCamera, PlanCamera, SplitView, StereoView, ViewMode, wall_labels};
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, Selected, Selection};
 
@@ -29,12 +27,9 @@ pub struct EditorUiPlugin;
 
 impl Plugin for EditorUiPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Pipeline>()
-            .init_resource::<Thumbnails>()
-            .init_resource::<Browser>()
+        app.init_resource::<Browser>()
             .init_resource::<Prompt>()
             .init_resource::<LightPanel>()
-            .add_systems(Update, follow_pipeline)
             .add_systems(EguiPrimaryContextPass, panels);
     }
 }
@@ -44,68 +39,6 @@ impl Plugin for EditorUiPlugin {
 pub struct ViewArea {
     pub min: Vec2,
     pub max: Vec2,
-}
-
-/// The stages of opening the current scene, as they finished.
-#[derive(Resource, Debug)]
-pub struct Pipeline {
-    pub started: Instant,
-    pub stages: Vec<(String, String)>,
-}
-
-impl Default for Pipeline {
-    fn default() -> Self {
-        Pipeline {
-            started: Instant::now(),
-            stages: Vec::new(),
-        }
-    }
-}
-
-/// Width of a signal's preview, pixels; it is drawn at half that and at full size on hover.
-const THUMBNAIL_WIDTH: u32 = 256;
-
-/// Previews of the current bundle's signals (`pano::preview`) for the pipeline panel: made when
-/// the signals arrive, handed to egui the next time the panels draw.
-#[derive(Resource, Default)]
-struct Thumbnails {
-    pending: Vec<(pano::Signal, pano::Plane<[u8; 3]>)>,
-    shown: Vec<(pano::Signal, egui::TextureHandle)>,
-}
-
-impl Thumbnails {
-    /// Uploads what is pending to `ctx`.
-    fn upload(&mut self, ctx: &egui::Context) {
-        for (signal, picture) in self.pending.drain(..) {
-            let (w, h) = picture.size();
-            let bytes: Vec<u8> = picture.data().iter().flatten().copied().collect();
-            let image = egui::ColorImage::from_rgb([w as usize, h as usize], &bytes);
-            let name = format!("signal {}", signal.file_name());
-            let texture = ctx.load_texture(name, image, egui::TextureOptions::LINEAR);
-            self.shown.push((signal, texture));
-        }
-    }
-
-    /// The previews two to a row, each named by its file; hovering shows it larger.
-    fn show(&self, ui: &mut egui::Ui) {
-        let small = egui::vec2(THUMBNAIL_WIDTH as f32 / 2.0, THUMBNAIL_WIDTH as f32 / 4.0);
-        let large = egui::vec2(2.0 * THUMBNAIL_WIDTH as f32, THUMBNAIL_WIDTH as f32);
-        egui::Grid::new("signal-previews").show(ui, |ui| {
-            for (i, (signal, texture)) in self.shown.iter().enumerate() {
-                let sized = egui::load::SizedTexture::from_handle(texture);
-                ui.vertical(|ui| {
-                    ui.add(egui::Image::from_texture(sized).fit_to_exact_size(small))
-                        .on_hover_ui(|ui| {
-                            ui.add(egui::Image::from_texture(sized).fit_to_exact_size(large));
-                        });
-                    ui.small(signal.file_name());
-                });
-                if i % 2 == 1 {
-                    ui.end_row();
-                }
-            }
-        });
-    }
 }
 
 /// The asset browser's folders and their GLB/glTF files.
@@ -122,7 +55,7 @@ struct Browser {
 impl Default for Browser {
     fn default() -> Self {
         Browser {
-            folders: vec![PathBuf::from("assets/furniture")],
+            folders: vec![crate::shipped("assets/furniture")],
             files: Vec::new(),
             new_folder: String::new(),
             scanned: false,
@@ -190,77 +123,6 @@ struct GroupPrompt {
 enum PromptKind {
     Open,
     SaveAs,
-}
-
-fn follow_pipeline(
-    mut pipeline: ResMut<Pipeline>,
-    mut thumbnails: ResMut<Thumbnails>,
-    mut opens: MessageReader<OpenScene>,
-    mut signals: MessageReader<SignalsReady>,
-    mut inferred: MessageReader<InferenceDone>,
-    mut built: MessageReader<RoomBuilt>,
-    mut fitted: MessageReader<LightsFitted>,
-) {
-    let at = |p: &Pipeline| format!("{:.1} s", p.started.elapsed().as_secs_f32());
-    for open in opens.read() {
-        *pipeline = Pipeline::default();
-        let what = if open.unsaved.is_some() {
-            "new scene"
-        } else {
-            "scene"
-        };
-        pipeline
-            .stages
-            .push((format!("{what} {}", open.path.display()), "opening".into()));
-    }
-    for done in inferred.read() {
-        let total: f32 = done.timings.iter().map(|(_, d)| d.as_secs_f32()).sum();
-        let line = format!("inference ({}) {total:.2} s", done.provider);
-        let when = at(&pipeline);
-        pipeline.stages.push((line, when));
-    }
-    for s in signals.read() {
-        *thumbnails = Thumbnails {
-            pending: pano::Signal::ALL
-                .into_iter()
-                .filter_map(|signal| {
-                    pano::preview::preview(&s.bundle, signal, THUMBNAIL_WIDTH).map(|p| (signal, p))
-                })
-                .collect(),
-            shown: Vec::new(),
-        };
-        let when = at(&pipeline);
-        pipeline
-            .stages
-            .push((format!("signals {}", s.dir.display()), when));
-    }
-    for f in fitted.read() {
-        let line = match &f.result {
-            Ok(fit) => {
-                let stage = &fit.stages[fit.chosen.min(fit.stages.len().saturating_sub(1))];
-                let secs: f64 = fit.stages.iter().map(|s| s.seconds).sum();
-                format!(
-                    "light fit: {} lights, RMSE {:.4}, {secs:.2} s",
-                    stage.lights, stage.sample_rmse
-                )
-            }
-            Err(err) => format!("light fit failed: {err}"),
-        };
-        let when = at(&pipeline);
-        pipeline.stages.push((line, when));
-    }
-    for b in built.read() {
-        let r = &b.report;
-        let line = format!(
-            "room: {} walls, {} triangles, depth error {:.3} m, {:.2} s",
-            r.walls.len(),
-            r.triangles,
-            r.depth_error_m,
-            r.seconds
-        );
-        let when = at(&pipeline);
-        pipeline.stages.push((line, when));
-    }
 }
 
 /// What the panels change besides the document: view, snapping, their own state.
@@ -366,6 +228,8 @@ fn panels(
             .max_rect(ctx.viewport_rect()),
     );
     let doc = document.doc.as_ref();
+    // Whether the scene stands on a bundle folder (read again) or a photograph (inferred again).
+    let source_kind = doc.map(|d| d.scene().resolve(&d.file().source).is_dir());
     let title = doc.map_or_else(
         || "opening…".to_owned(),
         |d| {
@@ -685,6 +549,29 @@ fn panels(
                     ui.heading("Pipeline");
                     for (stage, when) in &pipeline.stages {
                         ui.label(format!("{when}  {stage}"));
+                    }
+                    if let Some(running) = &pipeline.running {
+                        ui.horizontal(|ui| {
+                            ui.spinner();
+                            ui.label(running);
+                        });
+                    }
+                    let again = match source_kind {
+                        Some(true) => "Read the signals again",
+                        _ => "Infer the photograph again",
+                    };
+                    if ui
+                        .add_enabled(
+                            doc.is_some() && pipeline.running.is_none(),
+                            egui::Button::new(again),
+                        )
+                        .on_hover_text(
+                            "after the photograph or the bundle changed on disk: the room is \
+                             rebuilt from the new signals; lights and furniture stay",
+                        )
+                        .clicked()
+                    {
+                        commands.write(EditorCommand::RunAgain);
                     }
                     if ui
                         .add_enabled(doc.is_some(), egui::Button::new("Fit the lights again"))
@@ -1339,64 +1226,5 @@ fn layout_panel(
             label: "Reset the layout".into(),
             merge: false,
         });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::sync::Arc;
-
-    /// Signals arriving make one preview per signal the bundle holds; egui gets them once.
-    #[test]
-    fn signals_become_previews_in_the_pipeline_panel() {
-        let mut app = App::new();
-        app.add_plugins(MinimalPlugins)
-            .add_message::<OpenScene>()
-            .add_message::<SignalsReady>()
-            .add_message::<InferenceDone>()
-            .add_message::<RoomBuilt>()
-            .add_message::<LightsFitted>()
-            .init_resource::<Pipeline>()
-            .init_resource::<Thumbnails>()
-            .add_systems(Update, follow_pipeline);
-        let bundle = pano::Bundle {
-            rgb: Some(pano::Plane::filled(512, 256, [200, 100, 50])),
-            depth_m: Some(pano::Plane::filled(512, 256, 2.0)),
-            semantic: Some(pano::Plane::filled(512, 256, pano::nyu40::WALL)),
-            ..pano::Bundle::default()
-        };
-        app.world_mut().write_message(SignalsReady {
-            dir: PathBuf::from("bundle"),
-            bundle: Arc::new(bundle),
-        });
-        app.update();
-        let thumbnails = app.world().resource::<Thumbnails>();
-        let made: Vec<_> = thumbnails
-            .pending
-            .iter()
-            .map(|(s, p)| (*s, p.size()))
-            .collect();
-        let size = (THUMBNAIL_WIDTH, THUMBNAIL_WIDTH / 2);
-        assert_eq!(
-            made,
-            vec![
-                (pano::Signal::Rgb, size),
-                (pano::Signal::Depth, size),
-                (pano::Signal::Semantic, size)
-            ]
-        );
-        assert!(
-            app.world().resource::<Pipeline>().stages[0]
-                .0
-                .contains("signals bundle")
-        );
-        let ctx = egui::Context::default();
-        let mut thumbnails = app.world_mut().resource_mut::<Thumbnails>();
-        thumbnails.upload(&ctx);
-        thumbnails.upload(&ctx);
-        assert!(thumbnails.pending.is_empty());
-        assert_eq!(thumbnails.shown.len(), 3);
-        assert_eq!(thumbnails.shown[0].1.size(), [512 / 2, 256 / 2]);
     }
 }

@@ -128,3 +128,313 @@ fn bad_paths_are_refused_before_a_window_opens() {
     let run = vispi(&["edit", &scene, "--screenshot", &dir.path("shot.jpg")]);
     assert_bad_input(&run, &["shot.jpg", "expected a .png"]);
 }
+
+/// An X server of the test's own (`Xvfb -displayfd`), so xdotool can reach the window; stopped
+/// when dropped.
+struct Display {
+    server: std::process::Child,
+    name: String,
+}
+
+impl Display {
+    fn start() -> Display {
+        use std::io::BufRead;
+        let mut server = Command::new("Xvfb")
+            .args([
+                "-displayfd",
+                "1",
+                "-screen",
+                "0",
+                "1280x720x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("Xvfb runs (installed by .ci/setup)");
+        let mut line = String::new();
+        std::io::BufReader::new(server.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let number: u32 = line.trim().parse().expect("Xvfb prints its display number");
+        Display {
+            server,
+            name: format!(":{number}"),
+        }
+    }
+
+    /// Runs xdotool on this display: real X input events, as a mouse and a keyboard give.
+    fn xdotool(&self, args: &[&str]) {
+        let status = Command::new("xdotool")
+            .args(args)
+            .env("DISPLAY", &self.name)
+            .status()
+            .expect("xdotool runs (installed by .ci/setup)");
+        assert!(status.success(), "xdotool {args:?}");
+    }
+
+    /// `vispi edit ARGS` on this display, run to its end (a scripted screenshot): the exit code
+    /// and stderr.
+    fn edit(&self, args: &[&str]) -> (i32, String) {
+        let out = Command::new(env!("CARGO_BIN_EXE_vispi"))
+            .arg("edit")
+            .args(args)
+            .env("DISPLAY", &self.name)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(
+            !stderr.contains("panicked"),
+            "the editor panicked: {stderr}"
+        );
+        (out.status.code().unwrap_or(-1), stderr)
+    }
+
+    /// Ctrl+`key` typed into the editor's window, which gets the keyboard first (there is no
+    /// window manager to give it). Ctrl is held for a second around the key, as a hand holds it:
+    /// a software-rendered frame takes up to a second, and a chord pressed and let go within
+    /// one frame is a key without Ctrl by the time the frame reads it.
+    fn ctrl(&self, key: &str) {
+        self.xdotool(&[
+            "search",
+            "--onlyvisible",
+            "--name",
+            ".",
+            "windowfocus",
+            "--sync",
+        ]);
+        self.xdotool(&["keydown", "ctrl"]);
+        pause(1.0);
+        self.xdotool(&["keydown", key]);
+        pause(1.0);
+        self.xdotool(&["keyup", key]);
+        pause(0.5);
+        self.xdotool(&["keyup", "ctrl"]);
+    }
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        let _ = self.server.kill();
+        let _ = self.server.wait();
+    }
+}
+
+/// The editor running on a display, its log lines arriving on a channel; killed when dropped.
+struct Editor {
+    child: std::process::Child,
+    lines: std::sync::mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl Editor {
+    fn start(display: &Display, args: &[&str]) -> Editor {
+        use std::io::BufRead;
+        let mut child = Command::new(env!("CARGO_BIN_EXE_vispi"))
+            .arg("edit")
+            .args(args)
+            .env("DISPLAY", &display.name)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let stderr = child.stderr.take().unwrap();
+        let (send, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                if send.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Editor {
+            child,
+            lines,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Waits (two minutes at most) for a log line containing `what`.
+    fn wait_for(&mut self, what: &str) {
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+        loop {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            match self.lines.recv_timeout(left) {
+                Ok(line) => {
+                    assert!(!line.contains("panicked"), "the editor panicked: {line}");
+                    let found = line.contains(what);
+                    self.seen.push(line);
+                    if found {
+                        return;
+                    }
+                }
+                Err(_) => panic!(
+                    "no {what:?} from the editor; it said:\n{}",
+                    self.seen.join("\n")
+                ),
+            }
+        }
+    }
+}
+
+impl Drop for Editor {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn pause(seconds: f64) {
+    std::thread::sleep(std::time::Duration::from_secs_f64(seconds));
+}
+
+/// Issue 8, item 10, with real input: the mouse (xdotool, through X, winit and Bevy's input, into
+/// Bevy's transform gizmo) drags the selected sofa by its X arrow in the top view; a second drag
+/// far past the wall leaves it against the wall; Ctrl+Z (the keyboard) undoes that drag alone;
+/// Ctrl+S saves each state, which is read back from the file.
+#[test]
+fn the_mouse_drags_the_sofa_by_the_gizmo_against_the_wall_and_the_keyboard_undoes_it() {
+    let dir = Scratch::new("edit-drag");
+    let scene = dir.path("scene.ron");
+    let sofa = repo("assets/furniture/sofa.glb");
+    let start = [1.2f32, -1.68, -0.8];
+    std::fs::write(
+        &scene,
+        format!(
+            "(version: 1, source: {:?}, furniture: [(asset: {sofa:?}, translation_m: ({}, {}, {}))])",
+            repo("assets/bundles/demo"),
+            start[0],
+            start[1],
+            start[2],
+        ),
+    )
+    .unwrap();
+    let display = Display::start();
+    let view = ["--view", "top", "--size", "1280x720"];
+
+    // A scene that does not parse opens the window, shows why, and the scripted run exits 2
+    // naming the line and column.
+    let broken = dir.path("broken.ron");
+    std::fs::write(
+        &broken,
+        "(version: 1, source: \"x\", furniture: [(asset: \"a.glb\", translation_m: [1, 2, 3])])",
+    )
+    .unwrap();
+    let shot = dir.path("broken.png");
+    let (code, err) = display.edit(&[&broken, "--screenshot", &shot, "--frames", "2"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("broken.ron:1:"), "{err}");
+
+    // Where the gizmo's X arrow is drawn: the pixels in its colour (Bevy's COLOR_X, sRGB
+    // (1, 0, 0.49)) that selecting the sofa added to the top view.
+    let (plain, selected) = (dir.path("plain.png"), dir.path("selected.png"));
+    let shot = |path: &str, extra: &[&str]| {
+        let args: Vec<&str> = [scene.as_str(), "--screenshot", path, "--frames", "6"]
+            .into_iter()
+            .chain(view)
+            .chain(extra.iter().copied())
+            .collect();
+        let (code, err) = display.edit(&args);
+        assert_eq!(code, 0, "{err}");
+        image::open(path).unwrap().to_rgb8()
+    };
+    let (a, b) = (shot(&plain, &[]), shot(&selected, &["--select", "0"]));
+    let (mut sum, mut count) = ((0.0, 0.0), 0u32);
+    for (x, y, p) in b.enumerate_pixels() {
+        let [r, g, bl] = p.0;
+        let magenta = r > 180 && g < 90 && (70..=190).contains(&bl);
+        if magenta && (380..990).contains(&x) && a.get_pixel(x, y) != p {
+            sum = (sum.0 + f64::from(x), sum.1 + f64::from(y));
+            count += 1;
+        }
+    }
+    assert!(
+        count > 30,
+        "no X arrow found in {selected} ({count} pixels)"
+    );
+    let (ax, ay) = (
+        (sum.0 / f64::from(count)).round() as i32,
+        (sum.1 / f64::from(count)).round() as i32,
+    );
+
+    let mut editor = Editor::start(
+        &display,
+        &[&[scene.as_str(), "--select", "0"], &view[..]].concat(),
+    );
+    editor.wait_for("open: 1 pieces");
+    pause(3.0);
+    let saved = |editor: &mut Editor| -> [f32; 3] {
+        display.ctrl("s");
+        editor.wait_for("saved");
+        scene::Scene::load(Path::new(&scene))
+            .unwrap()
+            .file
+            .furniture[0]
+            .translation_m
+    };
+    // Press on the arrow, move right in steps (the top view has +X to the right), let go.
+    let drag = |from: i32, to: i32| {
+        display.xdotool(&["mousemove", &from.to_string(), &ay.to_string()]);
+        pause(1.5);
+        display.xdotool(&["mousedown", "1"]);
+        pause(1.5);
+        for i in 1..=6 {
+            let x = from + (to - from) * i / 6;
+            display.xdotool(&["mousemove", &x.to_string(), &ay.to_string()]);
+            pause(0.8);
+        }
+        pause(1.0);
+        display.xdotool(&["mouseup", "1"]);
+        pause(2.0);
+    };
+    drag(ax, ax + 120);
+    let moved = saved(&mut editor);
+    assert!(
+        moved[0] > start[0] + 0.1,
+        "the drag did not move the sofa: {moved:?}"
+    );
+    assert!(
+        (moved[2] - start[2]).abs() < 0.01,
+        "the X arrow moved it in z: {moved:?}"
+    );
+    assert!(
+        (moved[1] - start[1]).abs() < 0.02,
+        "off the floor: {moved:?}"
+    );
+
+    // Far past the +X wall: the sofa stops against it.
+    drag(ax + 120, 1270);
+    let against = saved(&mut editor);
+    let room = Scratch::new("edit-drag-room");
+    let run = common::vispi(&[
+        "room",
+        repo("assets/bundles/demo").to_str().unwrap(),
+        "-o",
+        &room.path(""),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let layout = room::build::read_layout(&room.join("layout.ron")).unwrap();
+    let wall_x = layout.walls.iter().map(|c| c.x).fold(f32::MIN, f32::max);
+    let (_, hi) = furniture::Model::load(&sofa).unwrap().bounds();
+    let front = against[0] + hi.x;
+    assert!(
+        front <= wall_x + 0.01 && front >= wall_x - 0.1,
+        "the sofa's side at x = {front:.3} m, the wall at {wall_x:.3} m"
+    );
+    assert!((against[2] - start[2]).abs() < 0.01, "{against:?}");
+
+    // Ctrl+Z undoes the second drag as one edit, and only it.
+    display.ctrl("z");
+    pause(2.0);
+    let undone = saved(&mut editor);
+    for k in 0..3 {
+        assert!(
+            (undone[k] - moved[k]).abs() < 1e-3,
+            "undo gave {undone:?}, not {moved:?}"
+        );
+    }
+}

@@ -76,7 +76,9 @@ struct Script {
     /// Frames counted since the scene opened (or failed); `None` before.
     counted: Option<u32>,
     taken: bool,
-    failure: Option<String>,
+    /// Why the scene did not open; shared with [`run`], which outlives the app (the window's
+    /// runner takes the app out of its `App` and drops it on exit).
+    failure: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 /// The editor app for `options`, ready to run.
@@ -148,7 +150,7 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
             frames: options.frames,
             counted: None,
             taken: false,
-            failure: None,
+            failure: default(),
         })
         .add_systems(Last, scripted_screenshot);
     }
@@ -188,11 +190,12 @@ fn when_open(
 /// Opens the window and runs until it is closed (or the scripted screenshot is saved).
 pub fn run(options: &EditOptions) -> Result<(), EditError> {
     let mut app = editor_app(options)?;
-    let exit = app.run();
     let failure = app
-        .world_mut()
-        .get_resource_mut::<Script>()
-        .and_then(|mut s| s.failure.take());
+        .world()
+        .get_resource::<Script>()
+        .map(|s| s.failure.clone());
+    let exit = app.run();
+    let failure = failure.and_then(|f| f.lock().ok().and_then(|mut f| f.take()));
     if let Some(reason) = failure {
         return Err(EditError::Scene(reason));
     }
@@ -213,7 +216,9 @@ fn scripted_screenshot(
         script.counted = Some(0);
     }
     if let Some(f) = failed.read().last() {
-        script.failure = Some(f.error.to_string());
+        if let Ok(mut failure) = script.failure.lock() {
+            *failure = Some(f.error.to_string());
+        }
         script.counted.get_or_insert(0);
     }
     let Some(counted) = script.counted.as_mut() else {

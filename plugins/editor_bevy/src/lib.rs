@@ -351,8 +351,11 @@ pub struct EditorLog {
 }
 
 impl EditorLog {
+    /// Shows `line` in the status bar; it also goes to stderr, for a terminal and for scripts that wait on it.
     pub fn say(&mut self, line: impl Into<String>) {
-        self.lines.push(line.into());
+        let line = line.into();
+        eprintln!("{line}");
+        self.lines.push(line);
         if self.lines.len() > 200 {
             self.lines.remove(0);
         }

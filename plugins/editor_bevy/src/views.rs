@@ -16,7 +16,9 @@
 use bevy::camera::visibility::RenderLayers;
 use bevy::camera::{ScalingMode, Viewport};
 use bevy::core_pipeline::tonemapping::Tonemapping;
-use bevy::gizmos::transform_gizmo::TransformGizmoCamera;
+use bevy::gizmos::transform_gizmo::{
+    TransformGizmoCamera, TransformGizmoFocus, TransformGizmoSettings,
+};
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
@@ -42,7 +44,6 @@ pub(crate) fn plugin(app: &mut App) {
         .init_resource::<StereoView>()
         .init_resource::<Rig>()
         .add_systems(Startup, spawn_cameras)
-        .add_systems(Update, match_gizmo_overlay)
         .add_systems(
             Update,
             (
@@ -56,6 +57,7 @@ pub(crate) fn plugin(app: &mut App) {
                     place_cameras,
                     skybox,
                     draw_layout,
+                    match_gizmo_overlay,
                 )
                     .chain(),
             )
@@ -208,15 +210,26 @@ fn spawn_cameras(mut commands: Commands) {
     ));
 }
 
+/// Bevy's screen-size factor of the gizmo: its size in metres is this times its distance from a
+/// perspective camera.
+const GIZMO_SCREEN_SCALE: f32 = 0.1;
+
 /// The gizmo's overlay camera (Bevy's, order 1, its own render layer) draws into the same
 /// texture as the main camera only when their settings match; otherwise it clears its own and
 /// covers the view. The views are plain (not HDR: the photo's 8-bit pixels pass unchanged either
 /// way), without MSAA and tone mapping, and so is it.
+///
+/// Bevy 0.19's gizmo copies the main camera's transform and viewport to its overlay but not its
+/// projection, and sizes itself by distance: in a plan (orthographic, the camera 50 m up) it was
+/// drawn in perspective away from the piece, and its view-plane handle covered the whole view,
+/// so no arrow could be grabbed. The overlay gets the main camera's projection here, and in a
+/// plan the size factor is set for the gizmo to take the share of the view it takes in the
+/// perspective views (at 75°).
 #[allow(clippy::type_complexity)]
 fn match_gizmo_overlay(
     mut commands: Commands,
     mut overlays: Query<
-        (Entity, &Msaa, &mut Camera),
+        (Entity, &Msaa, &mut Camera, &mut Projection),
         (
             With<Camera3d>,
             With<RenderLayers>,
@@ -225,14 +238,39 @@ fn match_gizmo_overlay(
             Without<bevy_egui::PrimaryEguiContext>,
         ),
     >,
+    main: Query<(&Projection, &GlobalTransform), With<EditorCamera>>,
+    focus: Query<&GlobalTransform, With<TransformGizmoFocus>>,
+    mut settings: ResMut<TransformGizmoSettings>,
 ) {
-    for (entity, msaa, mut camera) in &mut overlays {
+    let Ok((projection, eye)) = main.single() else {
+        return;
+    };
+    for (entity, msaa, mut camera, mut overlay) in &mut overlays {
         if *msaa != Msaa::Off {
             commands
                 .entity(entity)
                 .insert((Msaa::Off, Tonemapping::None));
             camera.clear_color = ClearColorConfig::None;
         }
+        if !same_projection(&overlay, projection) {
+            *overlay = projection.clone();
+        }
+    }
+    let factor = match (projection, focus.iter().next()) {
+        (Projection::Orthographic(ortho), Some(piece)) => {
+            let visible_m = ortho.area.height();
+            let distance_m = eye.translation().distance(piece.translation());
+            let share = GIZMO_SCREEN_SCALE / (2.0 * (75f32.to_radians() / 2.0).tan());
+            if distance_m > 1e-3 && visible_m > 0.0 {
+                share * visible_m / distance_m
+            } else {
+                GIZMO_SCREEN_SCALE
+            }
+        }
+        _ => GIZMO_SCREEN_SCALE,
+    };
+    if settings.screen_scale_factor != factor {
+        settings.screen_scale_factor = factor;
     }
 }
 

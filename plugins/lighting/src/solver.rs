@@ -9,9 +9,12 @@
 //! step is solved on the rest and the trial point is clamped into the box. Damping follows
 //! Marquardt (`μ·diag(JᵀJ)`, so parameters of every unit are treated alike) with Nielsen's update
 //! of `μ` (Nielsen 1999, "Damping parameter in Marquardt's method", IMM-REP-1999-05). A step is
-//! taken only when it lowers the cost, so the cost never increases. Every trial point gets its
-//! normal equations at once (they include the cost): most steps are taken, and a taken step needs
-//! them anyway, so a separate cost evaluation would only add work.
+//! taken only when it lowers the cost, so the cost never increases. A trial point after a taken
+//! step gets its normal equations at once (they include the cost): most such steps are taken
+//! too, and a taken step needs them anyway. After a refused step the next trial is costed first
+//! (no Jacobian), and its normal equations follow only if it is taken: a new light's start is
+//! often refused several times in a row while `μ` grows (measured: every start of the first and
+//! third stage of a three-light fit refused all four of its trials).
 
 /// What a problem gives the solver.
 pub trait LeastSquares {
@@ -36,7 +39,8 @@ pub struct Settings {
 pub struct Solution {
     pub x: Vec<f64>,
     pub cost: f64,
-    /// Evaluations of the normal equations (each also gives the cost).
+    /// Passes over the residuals: the normal equations (which give the cost too) or, for a
+    /// trial after a refused step, the cost alone.
     pub evaluations: usize,
     pub iterations: usize,
 }
@@ -92,6 +96,7 @@ pub fn minimise(
     let mut x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lo[i], hi[i])).collect();
     let (mut cost, mut h, mut g) = problem.normal_equations(&x, active);
     let mut evaluations = 1;
+    let mut refused = false;
     let mut mu = 1e-3;
     let mut nu = 2.0;
     let mut iterations = 0;
@@ -141,10 +146,20 @@ pub fn minimise(
             predicted -= g[i] * step[i] + 0.5 * step[i] * hs;
         }
         // The normal equations at the trial point, not just its cost: most steps are taken, and
-        // then the Jacobian there is needed anyway (the cost is the same number either way).
-        let (trial_cost, trial_h, trial_g) = problem.normal_equations(&trial, active);
-        evaluations += 1;
-        if trial_cost < cost && trial_cost.is_finite() {
+        // then the Jacobian there is needed anyway. After a refusal, the cost alone first says
+        // whether they are needed.
+        let taken = |c: f64| c < cost && c.is_finite();
+        let worth = !refused || {
+            evaluations += 1;
+            taken(problem.cost(&trial))
+        };
+        let normal = worth.then(|| {
+            evaluations += 1;
+            problem.normal_equations(&trial, active)
+        });
+        let accepted = normal.filter(|(c, _, _)| taken(*c));
+        refused = accepted.is_none();
+        if let Some((trial_cost, trial_h, trial_g)) = accepted {
             let gain = if predicted > 0.0 {
                 (cost - trial_cost) / predicted
             } else {

@@ -351,7 +351,8 @@ pub struct EditorLog {
 }
 
 impl EditorLog {
-    /// Shows `line` in the status bar; it also goes to stderr, for a terminal and for scripts that wait on it.
+    /// Shows `line` in the status bar; it also goes to stderr, for a terminal and for scripts
+    /// that wait on it.
     pub fn say(&mut self, line: impl Into<String>) {
         let line = line.into();
         eprintln!("{line}");

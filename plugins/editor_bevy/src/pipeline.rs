@@ -48,6 +48,14 @@ impl Default for Pipeline {
     }
 }
 
+impl Pipeline {
+    /// Adds a finished stage, stamped with the time since the scene began opening.
+    fn push(&mut self, line: String) {
+        let when = format!("{:.1} s", self.started.elapsed().as_secs_f32());
+        self.stages.push((line, when));
+    }
+}
+
 /// Width of a signal's preview, pixels; it is drawn at half that and at full size on hover.
 pub(crate) const THUMBNAIL_WIDTH: u32 = 256;
 
@@ -91,13 +99,6 @@ impl Thumbnails {
                 }
             }
         });
-    }
-}
-
-impl Pipeline {
-    fn push(&mut self, line: String) {
-        let when = format!("{:.1} s", self.started.elapsed().as_secs_f32());
-        self.stages.push((line, when));
     }
 }
 

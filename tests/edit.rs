@@ -1,6 +1,7 @@
-//! `vispi edit` in a real window: Xvfb (an X server without a screen) and Mesa's software
-//! Vulkan, both installed by `.ci/setup`. The demo scene opens, a chair is placed (the command a
-//! click in the asset browser sends), a screenshot is taken and checked.
+//! `vispi edit` in a real window: Xvfb (an X server without a screen, one per test) and Mesa's
+//! software Vulkan, both installed by `.ci/setup`. The demo scene opens, a chair is placed (the
+//! command a click in the asset browser sends), a screenshot is taken and checked; the mouse and
+//! the keyboard (xdotool) drag a piece by the gizmo, save and undo.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
 
@@ -15,26 +16,10 @@ fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// Runs `vispi edit ARGS` under `xvfb-run` at 1280×720; the exit code and stderr.
-fn edit_in_window(args: &[&str]) -> (i32, String) {
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x720x24"])
-        .arg(env!("CARGO_BIN_EXE_vispi"))
-        .arg("edit")
-        .args(args)
-        .output()
-        .expect("xvfb-run runs (installed by .ci/setup)");
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(
-        !stderr.contains("panicked"),
-        "the editor panicked: {stderr}"
-    );
-    (out.status.code().unwrap_or(-1), stderr)
-}
-
 #[test]
 fn the_editor_opens_the_demo_places_a_chair_and_shows_it() {
     let dir = Scratch::new("edit-window");
+    let display = Display::start();
     let scene = dir.path("scene.ron");
     std::fs::write(
         &scene,
@@ -52,7 +37,7 @@ fn the_editor_opens_the_demo_places_a_chair_and_shows_it() {
         .into_iter()
         .chain(common)
         .collect();
-    let (code, err) = edit_in_window(&args);
+    let (code, err) = display.edit(&args);
     assert_eq!(code, 0, "{err}");
     let args: Vec<&str> = [
         scene.as_str(),
@@ -64,7 +49,7 @@ fn the_editor_opens_the_demo_places_a_chair_and_shows_it() {
     .into_iter()
     .chain(common)
     .collect();
-    let (code, err) = edit_in_window(&args);
+    let (code, err) = display.edit(&args);
     assert_eq!(code, 0, "{err}");
     let (a, b) = (
         image::open(&plain).unwrap().to_rgb8(),

@@ -13,7 +13,7 @@ use inference_bevy::{InferenceDone, InferenceFailed, RunInference};
 use lighting_bevy::LightsFitted;
 use pano_bevy::{BundleFailed, OpenBundle, SignalsReady};
 use room_bevy::RoomBuilt;
-use scene_bevy::{CurrentScene, OpenScene};
+use scene_bevy::{CurrentScene, OpenScene, SignalSource};
 
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems};
 
@@ -24,7 +24,9 @@ pub(crate) fn plugin(app: &mut App) {
             Update,
             (
                 run_again.in_set(EditorSystems::Apply),
-                follow_pipeline.after(EditorSystems::Sync),
+                (follow_pipeline, note_source)
+                    .chain()
+                    .after(EditorSystems::Sync),
             ),
         );
 }
@@ -36,6 +38,8 @@ pub struct Pipeline {
     pub stages: Vec<(String, String)>,
     /// What is running again, while it runs.
     pub running: Option<String>,
+    /// Where the current scene's signals come from (what running again does).
+    pub source: Option<SignalSource>,
 }
 
 impl Default for Pipeline {
@@ -44,6 +48,7 @@ impl Default for Pipeline {
             started: Instant::now(),
             stages: Vec::new(),
             running: None,
+            source: None,
         }
     }
 }
@@ -106,7 +111,6 @@ impl Thumbnails {
 fn run_again(
     mut commands: MessageReader<EditorCommand>,
     document: Res<EditorDocument>,
-    scene: Option<Res<CurrentScene>>,
     mut pipeline: ResMut<Pipeline>,
     mut log: ResMut<EditorLog>,
     mut bundles: MessageWriter<OpenBundle>,
@@ -116,7 +120,7 @@ fn run_again(
         if !matches!(command, EditorCommand::RunAgain) {
             continue;
         }
-        let Some(scene) = scene.as_deref().filter(|_| !document.opening) else {
+        let Some(source) = pipeline.source.clone().filter(|_| !document.opening) else {
             log.say("the scene is still opening");
             continue;
         };
@@ -124,16 +128,10 @@ fn run_again(
             log.say(format!("already {running}"));
             continue;
         }
-        let source = scene.0.resolve(&scene.0.file.source);
-        let running = if source.is_dir() {
-            bundles.write(OpenBundle::all(&source));
-            format!("reading the signals of {} again", source.display())
-        } else {
-            inferences.write(RunInference {
-                panorama: source.clone(),
-                out: None,
-            });
-            format!("inferring {} again", source.display())
+        source.request(&mut bundles, &mut inferences);
+        let running = match &source {
+            SignalSource::Bundle(dir) => format!("reading the signals of {} again", dir.display()),
+            SignalSource::Photograph(photo) => format!("inferring {} again", photo.display()),
         };
         log.say(format!("{running}…"));
         pipeline.push(running.clone());
@@ -193,7 +191,7 @@ fn follow_pipeline(
         .read()
         .map(|f| f.error.to_string())
         .chain(inference_failed.read().map(|f| f.error.to_string()));
-    for reason in failures.collect::<Vec<_>>() {
+    for reason in failures {
         if pipeline.running.take().is_some() {
             log.say(format!("{reason}; nothing changed"));
             pipeline.push(format!("failed: {reason}"));
@@ -223,6 +221,16 @@ fn follow_pipeline(
             r.seconds
         );
         pipeline.push(line);
+    }
+}
+
+/// Keeps [`Pipeline::source`] to the current scene: once a scene is there, and again when it
+/// changes (a new scene, or the scene saved elsewhere), not every frame.
+fn note_source(scene: Option<Res<CurrentScene>>, mut pipeline: ResMut<Pipeline>) {
+    if let Some(scene) = scene
+        && (scene.is_changed() || pipeline.source.is_none())
+    {
+        pipeline.source = Some(SignalSource::of(&scene.0));
     }
 }
 

@@ -228,8 +228,6 @@ fn panels(
             .max_rect(ctx.viewport_rect()),
     );
     let doc = document.doc.as_ref();
-    // Whether the scene stands on a bundle folder (read again) or a photograph (inferred again).
-    let source_kind = doc.map(|d| d.scene().resolve(&d.file().source).is_dir());
     let title = doc.map_or_else(
         || "opening…".to_owned(),
         |d| {
@@ -556,8 +554,8 @@ fn panels(
                             ui.label(running);
                         });
                     }
-                    let again = match source_kind {
-                        Some(true) => "Read the signals again",
+                    let again = match pipeline.source {
+                        Some(scene_bevy::SignalSource::Bundle(_)) => "Read the signals again",
                         _ => "Infer the photograph again",
                     };
                     if ui

@@ -156,7 +156,7 @@ impl Default for Rig {
         Rig {
             yaw: 0.0,
             pitch: 0.0,
-            fov_deg: 75.0,
+            fov_deg: EYE_FOV_DEG,
             orbit_target: Vec3::new(0.0, -1.0, 0.0),
             orbit_distance_m: 5.0,
             orbit_yaw: 0.6,
@@ -210,6 +210,9 @@ fn spawn_cameras(mut commands: Commands) {
     ));
 }
 
+/// The vertical field of view of the centre view when it opens and of the walk, degrees.
+const EYE_FOV_DEG: f32 = 75.0;
+
 /// Bevy's screen-size factor of the gizmo: its size in metres is this times its distance from a
 /// perspective camera.
 const GIZMO_SCREEN_SCALE: f32 = 0.1;
@@ -224,7 +227,7 @@ const GIZMO_SCREEN_SCALE: f32 = 0.1;
 /// drawn in perspective away from the piece, and its view-plane handle covered the whole view,
 /// so no arrow could be grabbed. The overlay gets the main camera's projection here, and in a
 /// plan the size factor is set for the gizmo to take the share of the view it takes in the
-/// perspective views (at 75°).
+/// perspective views (at [`EYE_FOV_DEG`]).
 #[allow(clippy::type_complexity)]
 fn match_gizmo_overlay(
     mut commands: Commands,
@@ -260,7 +263,7 @@ fn match_gizmo_overlay(
         (Projection::Orthographic(ortho), Some(piece)) => {
             let visible_m = ortho.area.height();
             let distance_m = eye.translation().distance(piece.translation());
-            let share = GIZMO_SCREEN_SCALE / (2.0 * (75f32.to_radians() / 2.0).tan());
+            let share = GIZMO_SCREEN_SCALE / (2.0 * (EYE_FOV_DEG.to_radians() / 2.0).tan());
             if distance_m > 1e-3 && visible_m > 0.0 {
                 share * visible_m / distance_m
             } else {
@@ -591,7 +594,7 @@ fn place_cameras(
         ViewMode::Centre => (Transform::from_rotation(look), perspective(rig.fov_deg)),
         ViewMode::Walk => (
             Transform::from_translation(rig.walker).with_rotation(look),
-            perspective(75.0),
+            perspective(EYE_FOV_DEG),
         ),
         ViewMode::Orbit => {
             let rotation = Quat::from_euler(EulerRot::YXZ, rig.orbit_yaw, rig.orbit_pitch, 0.0);

@@ -5,9 +5,9 @@
 //! [`SceneFailed`] and changes nothing), removes the previous scene's lights and furniture, and
 //! asks the other plugins for the rest, by their messages and components:
 //!
-//! * the source: a signal bundle folder is opened (`OpenBundle`), a photograph is inferred
-//!   (`RunInference`); either ends in `SignalsReady`, and the room plugin builds the room from
-//!   it, scaled to the scene's camera height when the scene sets one;
+//! * the source ([`SignalSource`]): a signal bundle folder is opened (`OpenBundle`), a
+//!   photograph is inferred (`RunInference`); either ends in `SignalsReady`, and the room plugin
+//!   builds the room from it, scaled to the scene's camera height when the scene sets one;
 //! * the lights: the scene's own, else the bundle's `lights.ron`, else a fit (`FitLights`) once
 //!   the signals are there;
 //! * the furniture: one entity a piece, with its transform and a `FurnitureAsset` that the
@@ -99,6 +99,45 @@ pub struct SceneFailed {
 #[derive(Resource, Debug, Clone)]
 pub struct CurrentScene(pub Scene);
 
+/// Where a scene's signals come from: a bundle folder is read, a photograph is inferred.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SignalSource {
+    Bundle(PathBuf),
+    Photograph(PathBuf),
+}
+
+impl SignalSource {
+    /// The source of `scene`, resolved against its folder.
+    pub fn of(scene: &Scene) -> SignalSource {
+        let source = scene.resolve(&scene.file.source);
+        if source.is_dir() {
+            SignalSource::Bundle(source)
+        } else {
+            SignalSource::Photograph(source)
+        }
+    }
+
+    /// Asks for the signals: the bundle plugin opens a folder, the inference plugin infers a
+    /// photograph (writing no bundle); either ends in `SignalsReady`.
+    pub fn request(
+        &self,
+        bundles: &mut MessageWriter<OpenBundle>,
+        inferences: &mut MessageWriter<RunInference>,
+    ) {
+        match self {
+            SignalSource::Bundle(dir) => {
+                bundles.write(OpenBundle::all(dir));
+            }
+            SignalSource::Photograph(panorama) => {
+                inferences.write(RunInference {
+                    panorama: panorama.clone(),
+                    out: None,
+                });
+            }
+        }
+    }
+}
+
 /// A piece of the current scene: its index in `SceneFile::furniture`.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ScenePiece {
@@ -184,14 +223,7 @@ fn open_scenes(
     }
     config.options.layout.camera_height_m = scene.file.camera_height_m.map(f64::from);
     config.layout = scene.file.layout.clone();
-    if source.is_dir() {
-        bundles.write(OpenBundle::all(&source));
-    } else {
-        inferences.write(RunInference {
-            panorama: source,
-            out: None,
-        });
-    }
+    SignalSource::of(&scene).request(&mut bundles, &mut inferences);
     let mut opening = Opening {
         path: request.path.clone(),
         ..default()

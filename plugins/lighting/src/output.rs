@@ -17,11 +17,14 @@
 //! image, their mean) is of the Rec. 709 luma of the sRGB images over the whole grid, emitters and
 //! pixels without geometry included (the model renders those black).
 //!
-//! **approx.exr** holds half floats (linear R, G, B, uncompressed scan lines), written here
-//! directly in the OpenEXR file layout rather than through the `exr` crate, whose writer took
-//! 0.3 s for a 4096×2048 image: half precision (11 significant bits, relative error ≤ 4.9e-4) is
-//! OpenEXR's native pixel type and finer than the 8-bit preview by a factor of eight at mid grey;
-//! the fitted model itself is no better than about 5 % (its RMSE).
+//! **approx.exr** holds half floats (linear R, G, B, scan lines RLE-compressed, a block a row),
+//! written here directly in the OpenEXR file layout rather than through the `exr` crate, whose
+//! writer took 0.3 s for a 4096×2048 image: half precision (11 significant bits, relative error
+//! ≤ 4.9e-4) is OpenEXR's native pixel type and finer than the 8-bit preview by a factor of eight
+//! at mid grey; the fitted model itself is no better than about 5 % (its RMSE). Each row is
+//! compressed by the thread that renders it ([`exr_rle_block`]). RLE is OpenEXR's cheapest
+//! lossless compression: the model is smooth, so a 4096×2048 file shrinks to about a third
+//! (18 MB, not 50 MB), and the time it takes is won back in writing (crate README).
 
 // The per-chunk loops index their lanes across several arrays, the form the compiler vectorises.
 #![allow(clippy::needless_range_loop)]
@@ -462,6 +465,11 @@ fn shade(
     }
 }
 
+thread_local! {
+    /// Each thread's buffer for a row's byte-split halves ([`render_row`]), kept between rows.
+    static SPLIT_ROW: std::cell::Cell<Vec<u8>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
 /// What every row of the pass shares.
 struct Pass<'a> {
     scene: &'a Scene<'a>,
@@ -472,14 +480,20 @@ struct Pass<'a> {
     step: usize,
 }
 
-/// One row of the pass: the chosen lighting into `png_row` (3 bytes a pixel) and `exr_row` (the
-/// row's OpenEXR block: y, byte count, then B, G, R halves), when given (non-empty), and on a
-/// metric row every lighting's measures. Compiled for AVX2 as well as the baseline, chosen at run
+/// One row of the pass: the chosen lighting into `png_row` (3 bytes a pixel) and `exr_block` (the
+/// row's OpenEXR block: y, byte count, then the row's B, G, R halves, RLE-compressed, see
+/// [`exr_rle_block`]), when `png_row` is given (non-empty), and on a metric row every lighting's
+/// measures. Compiled for AVX2 as well as the baseline, chosen at run
 /// time (the `multiversion` crate): the kernels below are inlined here, so they get eight lanes
 /// where the CPU has them. The two versions compute the same numbers (no fused multiply–add is
 /// written, and the compiler does not contract).
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
-fn render_row<'a>(pass: &Pass<'a>, y: usize, png_row: &mut [u8], exr_row: &mut [u8]) -> RowMetrics {
+fn render_row<'a>(
+    pass: &Pass<'a>,
+    y: usize,
+    png_row: &mut [u8],
+    exr_block: &mut Vec<u8>,
+) -> RowMetrics {
     let (scene, prepared, step) = (pass.scene, pass.prepared, pass.step);
     let srgb8 = render::Srgb8Table::get();
     let wu = scene.width;
@@ -491,17 +505,15 @@ fn render_row<'a>(pass: &Pass<'a>, y: usize, png_row: &mut [u8], exr_row: &mut [
     if metric_row {
         metrics.stages = vec![RowMeasure::default(); prepared.len()];
     }
-    let image = pass
-        .chosen
-        .filter(|_| !png_row.is_empty() && exr_row.len() >= 8 + 6 * wu);
+    let image = pass.chosen.filter(|_| png_row.len() >= 3 * wu);
     // With a grid step of 1 the image pass measures too; otherwise the grid has its own.
     let measure_in_image = metric_row && step == 1 && image.is_some();
     if let Some(c) = image {
-        exr_row[..4].copy_from_slice(&(y as i32).to_le_bytes());
-        exr_row[4..8].copy_from_slice(&((6 * wu) as i32).to_le_bytes());
-        let (_, halves) = exr_row.split_at_mut(8);
-        let (b_half, rest) = halves.split_at_mut(2 * wu);
-        let (g_half, r_half) = rest.split_at_mut(2 * wu);
+        // The row's halves byte-split as OpenEXR's RLE wants them: every low byte (B, G, R
+        // planes in that order), then every high byte.
+        let mut split = SPLIT_ROW.take();
+        split.resize(6 * wu, 0);
+        let (low, high) = split.split_at_mut(3 * wu);
         let columns: Vec<usize> = (0..wu).collect();
         for (x0, xs) in (0..wu).step_by(CHUNK).zip(columns.chunks(CHUNK)) {
             scene.fill(y, xs, measure_in_image, &mut chunk);
@@ -533,12 +545,16 @@ fn render_row<'a>(pass: &Pass<'a>, y: usize, png_row: &mut [u8], exr_row: &mut [
                     px[a] = srgb8.code(radiance[a][i]);
                 }
             }
-            for (plane, a) in [(&mut *r_half, 0), (&mut *g_half, 1), (&mut *b_half, 2)] {
-                for (i, v) in plane[2 * x0..2 * (x0 + n)].chunks_exact_mut(2).enumerate() {
-                    v.copy_from_slice(&half[a][i].to_le_bytes());
+            for (plane, a) in [(2, 0), (1, 1), (0, 2)] {
+                let at = plane * wu + x0;
+                let lanes = low[at..at + n].iter_mut().zip(&mut high[at..at + n]);
+                for ((lo, hi), h) in lanes.zip(&half[a]) {
+                    [*lo, *hi] = h.to_le_bytes();
                 }
             }
         }
+        exr_rle_block(y, &mut split, exr_block);
+        SPLIT_ROW.set(split);
     }
     if metric_row && !measure_in_image {
         let columns: Vec<usize> = (0..wu).step_by(step).collect();
@@ -563,8 +579,9 @@ pub struct Rendered {
     /// The complete bytes of `approx.png` (8-bit sRGB, fast deflate, the Sub filter), or why it
     /// could not be encoded; empty when no image was asked for.
     pub png: Result<Vec<u8>, String>,
-    /// The complete bytes of `approx.exr`; empty when no image was asked for.
-    pub exr: Vec<u8>,
+    /// The bytes of `approx.exr` in pieces, to be written in order: the header and the offset
+    /// table, then one block a row ([`exr_file`]); empty when no image was asked for.
+    pub exr: Vec<Vec<u8>>,
     /// Per lighting given, in order.
     pub metrics: Vec<Metrics>,
 }
@@ -593,26 +610,11 @@ pub fn render_and_measure(
     let (gw, gh) = (wu.div_ceil(step), hu.div_ceil(step));
     let chosen = chosen.filter(|&c| c < stages.len());
     let image = chosen.is_some();
-    let exr_header = exr_header(w, h);
-    let block = 8 + 6 * wu;
     let mut srgb8 = if image {
         vec![0u8; 3 * wu * hu]
     } else {
         Vec::new()
     };
-    let mut exr = if image {
-        let mut bytes = vec![0u8; exr_header.len() + 8 * hu + block * hu];
-        bytes[..exr_header.len()].copy_from_slice(&exr_header);
-        for y in 0..hu {
-            let offset = (exr_header.len() + 8 * hu + y * block) as u64;
-            bytes[exr_header.len() + 8 * y..][..8].copy_from_slice(&offset.to_le_bytes());
-        }
-        bytes
-    } else {
-        Vec::new()
-    };
-    let data_start = exr_header.len() + 8 * hu;
-
     let pass = Pass {
         scene: &scene,
         prepared: &prepared,
@@ -620,6 +622,7 @@ pub fn render_and_measure(
         step,
     };
     let mut png: Result<Vec<u8>, String> = Ok(Vec::new());
+    let mut exr_blocks: Vec<Vec<u8>> = Vec::new();
     let rows: Vec<RowMetrics> = if image {
         // Bands of rows in order, each rendered in parallel; a thread of its own encodes the PNG
         // from the finished bands meanwhile, so the (serial) deflate overlaps the rendering.
@@ -628,17 +631,19 @@ pub fn render_and_measure(
             let (send, receive) = std::sync::mpsc::channel::<&[u8]>();
             let encoder = scope.spawn(move || encode_png(w, h, receive));
             let mut rows = Vec::with_capacity(hu);
-            let bands = srgb8
-                .chunks_mut(band_rows * 3 * wu)
-                .zip(exr[data_start..].chunks_mut(band_rows * block));
-            for (b, (png_band, exr_band)) in bands.enumerate() {
-                rows.par_extend(
-                    png_band
-                        .par_chunks_mut(3 * wu)
-                        .zip(exr_band.par_chunks_mut(block))
-                        .enumerate()
-                        .map(|(i, (p, e))| render_row(&pass, b * band_rows + i, p, e)),
-                );
+            exr_blocks.reserve(hu);
+            for (b, png_band) in srgb8.chunks_mut(band_rows * 3 * wu).enumerate() {
+                let (band_metrics, band_blocks): (Vec<RowMetrics>, Vec<Vec<u8>>) = png_band
+                    .par_chunks_mut(3 * wu)
+                    .enumerate()
+                    .map(|(i, p)| {
+                        let mut block = Vec::new();
+                        let metrics = render_row(&pass, b * band_rows + i, p, &mut block);
+                        (metrics, block)
+                    })
+                    .unzip();
+                rows.extend(band_metrics);
+                exr_blocks.extend(band_blocks);
                 // The receiver only ends early on an encoding error, reported below.
                 let _ = send.send(png_band);
             }
@@ -652,8 +657,13 @@ pub fn render_and_measure(
         (0..hu)
             .into_par_iter()
             .filter(|y| y.is_multiple_of(step))
-            .map(|y| render_row(&pass, y, &mut [], &mut []))
+            .map(|y| render_row(&pass, y, &mut [], &mut Vec::new()))
             .collect()
+    };
+    let exr = if image {
+        exr_file(w, h, exr_blocks)
+    } else {
+        Vec::new()
     };
     let grid: Vec<&RowMetrics> = rows.iter().filter(|r| !r.target_luma.is_empty()).collect();
     debug_assert_eq!(grid.len(), gh);
@@ -705,9 +715,142 @@ pub fn evaluate(bundle: &Bundle, lighting: &Lighting) -> Metrics {
         .unwrap_or(Metrics::NAN)
 }
 
-/// The header and the start of the offset table of a single-part scan-line OpenEXR file of
-/// `B, G, R` half channels, uncompressed, `w × h` (OpenEXR file layout: magic, version 2, the
-/// required attributes, a zero byte).
+/// A single-part scan-line OpenEXR file of `B, G, R` half channels, `w × h`, RLE-compressed
+/// (compression 1), one block a row, in pieces: the header with the offset table, then the rows'
+/// blocks (each from [`exr_rle_block`]) in order, as they are (not copied into one buffer).
+fn exr_file(w: u32, h: u32, blocks: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+    let mut head = exr_header(w, h);
+    let mut offset = head.len() + 8 * blocks.len();
+    for block in &blocks {
+        head.extend_from_slice(&(offset as u64).to_le_bytes());
+        offset += block.len();
+    }
+    std::iter::once(head).chain(blocks).collect()
+}
+
+/// Row `y`'s OpenEXR block into `out` (cleared first): `y`, the byte count, the data. `split` is
+/// the row's B, G, R half planes byte-split (every low byte, then every high byte), the
+/// reordering of OpenEXR's RLE compression; it is used as scratch. The data is that compression: the split bytes as
+/// differences of neighbours plus 128, in runs (a count `n − 1` in 2..=127, then the byte repeated
+/// `n` times) and literal groups (`−n`, then the `n` bytes); or, where that would not be smaller,
+/// the halves as they are (little-endian planes), which is how OpenEXR readers tell the two apart.
+/// The fitted model is smooth, so the high bytes barely change along a row: a 4096×2048 file is
+/// about a third of its uncompressed size.
+fn exr_rle_block(y: usize, split: &mut [u8], out: &mut Vec<u8>) {
+    let n = split.len();
+    // Differences in place (each byte less the one before it, as it was).
+    let mut before = split.first().copied().unwrap_or(0);
+    for v in split.iter_mut().skip(1) {
+        let now = *v;
+        *v = now.wrapping_sub(before).wrapping_add(128);
+        before = now;
+    }
+    out.clear();
+    out.reserve(8 + n + n / 127 + 1);
+    out.extend_from_slice(&(y as i32).to_le_bytes());
+    out.extend_from_slice(&[0; 4]);
+    rle_tokens(split, out);
+    if out.len() - 8 >= n {
+        // Not smaller: the bytes back from their differences, stored as they are.
+        let mut sum = split.first().copied().unwrap_or(0);
+        for v in split.iter_mut().skip(1) {
+            sum = sum.wrapping_add(*v).wrapping_sub(128);
+            *v = sum;
+        }
+        out.truncate(8);
+        let (low, high) = split.split_at(n / 2);
+        for (&lo, &hi) in low.iter().zip(high) {
+            out.extend_from_slice(&[lo, hi]);
+        }
+    }
+    let size = (out.len() - 8) as i32;
+    out[4..8].copy_from_slice(&size.to_le_bytes());
+}
+
+/// OpenEXR's RLE tokens of `bytes` appended to `out` ([`exr_rle_block`]): every run of three or
+/// more equal bytes (up to 128 a token), the bytes between as literal groups of up to 127. The
+/// scans go eight bytes at a time.
+fn rle_tokens(bytes: &[u8], out: &mut Vec<u8>) {
+    fn literals(group: &[u8], out: &mut Vec<u8>) {
+        for part in group.chunks(127) {
+            out.push((part.len() as i8).wrapping_neg() as u8);
+            out.extend_from_slice(part);
+        }
+    }
+    let n = bytes.len();
+    let mut pending = 0;
+    let mut start = next_triple(bytes, 0);
+    while start < n {
+        let value = bytes[start];
+        let end = run_end(bytes, start + 3, value);
+        literals(&bytes[pending..start], out);
+        let mut k = start;
+        while end - k >= 3 {
+            let len = (end - k).min(128);
+            out.extend_from_slice(&[(len - 1) as u8, value]);
+            k += len;
+        }
+        // One or two bytes of a run over 128 are left to the next literal group.
+        pending = k;
+        start = next_triple(bytes, end);
+    }
+    literals(&bytes[pending..], out);
+}
+
+fn word(bytes: &[u8], at: usize) -> u64 {
+    let mut w = [0u8; 8];
+    w.copy_from_slice(&bytes[at..at + 8]);
+    u64::from_le_bytes(w)
+}
+
+const ONES: u64 = 0x0101_0101_0101_0101;
+const HIGHS: u64 = 0x8080_8080_8080_8080;
+
+/// The first `k ≥ from` where `bytes[k..k + 3]` are equal, or `bytes.len()`. Eight starts at a
+/// time: byte `b` of `(x₀ ⊕ x₁) | (x₁ ⊕ x₂)` (the words at `k`, `k + 1`, `k + 2`) is zero where a
+/// triple starts at `k + b`, and the lowest zero byte of a word `v` is the lowest set high bit of
+/// `(v − 0x01…01) & ¬v & 0x80…80`.
+fn next_triple(bytes: &[u8], from: usize) -> usize {
+    let n = bytes.len();
+    let mut k = from;
+    while k + 10 <= n {
+        let (x0, x1, x2) = (word(bytes, k), word(bytes, k + 1), word(bytes, k + 2));
+        let v = (x0 ^ x1) | (x1 ^ x2);
+        let zero = v.wrapping_sub(ONES) & !v & HIGHS;
+        if zero != 0 {
+            return k + (zero.trailing_zeros() / 8) as usize;
+        }
+        k += 8;
+    }
+    while k + 3 <= n {
+        if bytes[k] == bytes[k + 1] && bytes[k + 1] == bytes[k + 2] {
+            return k;
+        }
+        k += 1;
+    }
+    n
+}
+
+/// The first `k ≥ from` where `bytes[k] ≠ value`, or `bytes.len()`; eight at a time.
+fn run_end(bytes: &[u8], from: usize, value: u8) -> usize {
+    let n = bytes.len();
+    let splat = ONES * u64::from(value);
+    let mut k = from;
+    while k + 8 <= n {
+        let x = word(bytes, k) ^ splat;
+        if x != 0 {
+            return k + (x.trailing_zeros() / 8) as usize;
+        }
+        k += 8;
+    }
+    while k < n && bytes[k] == value {
+        k += 1;
+    }
+    k
+}
+
+/// The header of [`exr_file`] (OpenEXR file layout: magic, version 2, the required attributes,
+/// a zero byte).
 fn exr_header(w: u32, h: u32) -> Vec<u8> {
     let mut out: Vec<u8> = Vec::new();
     out.extend(20_000_630i32.to_le_bytes());
@@ -731,7 +874,7 @@ fn exr_header(w: u32, h: u32) -> Vec<u8> {
     }
     channels.push(0);
     attribute("channels", "chlist", &channels);
-    attribute("compression", "compression", &[0]);
+    attribute("compression", "compression", &[1]); // RLE
     let window: Vec<u8> = [0i32, 0, w as i32 - 1, h as i32 - 1]
         .iter()
         .flat_map(|v| v.to_le_bytes())
@@ -881,12 +1024,18 @@ pub fn write_images(png: &Path, exr: &Path, rendered: &Rendered) -> Result<(), L
     if rendered.exr.is_empty() {
         return Err(size_mismatch(exr));
     }
-    let write = |path: &Path, bytes: &[u8]| {
+    let write = |path: &Path, pieces: &[&[u8]]| {
         image_io::write_atomically(path, |tmp| {
-            std::fs::write(tmp, bytes).map_err(|e| e.to_string())
+            let mut file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
+            let mut out = std::io::BufWriter::with_capacity(1 << 20, &mut file);
+            for piece in pieces {
+                out.write_all(piece).map_err(|e| e.to_string())?;
+            }
+            out.flush().map_err(|e| e.to_string())
         })
     };
-    let (a, b) = rayon::join(|| write(png, png_bytes), || write(exr, &rendered.exr));
+    let exr_pieces: Vec<&[u8]> = rendered.exr.iter().map(Vec::as_slice).collect();
+    let (a, b) = rayon::join(|| write(png, &[png_bytes]), || write(exr, &exr_pieces));
     a?;
     b?;
     Ok(())
@@ -976,7 +1125,7 @@ mod tests {
             .all_channels()
             .first_valid_layer()
             .all_attributes()
-            .from_buffered(std::io::Cursor::new(&rendered.exr))
+            .from_buffered(std::io::Cursor::new(rendered.exr.concat()))
             .unwrap();
         let channels = &image.layer_data.channel_data.list;
         let names: Vec<String> = channels.iter().map(|c| c.name.to_string()).collect();
@@ -1026,6 +1175,126 @@ mod tests {
         assert!((m.ssim - ssim).abs() < 1e-4, "{} vs {ssim}", m.ssim);
         // Measuring without rendering the images gives the same numbers.
         assert_eq!(evaluate(&bundle, &lighting), m);
+    }
+
+    /// OpenEXR's RLE tokens decoded (a count `c ≥ 0`: the next byte `c + 1` times; `c < 0`: the
+    /// next `−c` bytes), with the limits every reader keeps checked.
+    fn unpack_rle(tokens: &[u8]) -> Vec<u8> {
+        let (mut out, mut at) = (Vec::new(), 0);
+        while at < tokens.len() {
+            let count = tokens[at] as i8;
+            if count < 0 {
+                let n = usize::from(count.unsigned_abs());
+                assert!(n <= 127, "a literal group of {n}");
+                out.extend_from_slice(&tokens[at + 1..at + 1 + n]);
+                at += 1 + n;
+            } else {
+                assert!(count >= 2, "a run of {} bytes", count + 1);
+                out.extend(std::iter::repeat_n(tokens[at + 1], count as usize + 1));
+                at += 2;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn rle_tokens_round_trip_at_every_boundary() {
+        let mut cases: Vec<Vec<u8>> = vec![vec![], vec![7], vec![7, 7], vec![7, 7, 7]];
+        for n in [127, 128, 129, 130, 131, 255, 256, 257, 1000] {
+            cases.push(vec![9; n]);
+            cases.push((0..n).map(|i| (i * 37 % 251) as u8).collect());
+            // Pairs never make a run; a third equal byte every so often does.
+            cases.push((0..n).map(|i| (i / 2) as u8).collect());
+            cases.push((0..n).map(|i| (i / 3) as u8).collect());
+            let mut mixed = vec![1u8; n];
+            mixed.extend((0..n).map(|i| i as u8));
+            mixed.extend(vec![2u8; n + 1]);
+            cases.push(mixed);
+        }
+        for bytes in &cases {
+            let mut tokens = Vec::new();
+            rle_tokens(bytes, &mut tokens);
+            assert_eq!(&unpack_rle(&tokens), bytes, "{bytes:?}");
+        }
+        // A constant kilobyte is eight run tokens; distinct bytes cost one count per 127.
+        let mut tokens = Vec::new();
+        rle_tokens(&[5; 1024], &mut tokens);
+        assert_eq!(tokens.len(), 16);
+        tokens.clear();
+        rle_tokens(&cases[5], &mut tokens);
+        assert_eq!(tokens.len(), 127 + 1);
+    }
+
+    /// The blocks of [`exr_file`] read back with the `exr` crate, bit for bit, whatever a row
+    /// holds: one value (runs past 128), noise (stored as it is, RLE being no smaller), a ramp, and
+    /// stretches of noise between runs.
+    #[test]
+    fn rle_exr_files_read_back_bit_for_bit() {
+        let (w, h) = (300usize, 4usize);
+        let mut state = 0x2545_f491_u32;
+        let mut noise = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state % 0x7BFF) as u16
+        };
+        // planes[y][plane][x]: B, G, R halves.
+        let planes: Vec<[Vec<u16>; 3]> = (0..h)
+            .map(|y| {
+                std::array::from_fn(|plane| {
+                    (0..w)
+                        .map(|x| match y {
+                            0 => 0x3C00 + plane as u16,
+                            1 => noise(),
+                            2 => 0x3000 + x as u16,
+                            _ if (x / 150) % 2 == plane % 2 => 0x3555,
+                            _ => noise(),
+                        })
+                        .collect()
+                })
+            })
+            .collect();
+        let blocks: Vec<Vec<u8>> = planes
+            .iter()
+            .enumerate()
+            .map(|(y, row)| {
+                let mut split = vec![0u8; 6 * w];
+                let (low, high) = split.split_at_mut(3 * w);
+                for (plane, values) in row.iter().enumerate() {
+                    for (x, v) in values.iter().enumerate() {
+                        [low[plane * w + x], high[plane * w + x]] = v.to_le_bytes();
+                    }
+                }
+                let mut block = Vec::new();
+                exr_rle_block(y, &mut split, &mut block);
+                block
+            })
+            .collect();
+        let data = |y: usize| blocks[y].len() - 8;
+        assert!(data(0) < 64, "a constant row takes {} bytes", data(0));
+        assert_eq!(data(1), 6 * w, "noise is stored as it is");
+        assert!(data(2) < 100, "a ramp takes {} bytes", data(2));
+        assert!(data(3) < 6 * w);
+
+        use exr::prelude::{ReadChannels as _, ReadLayers as _};
+        let file = exr_file(w as u32, h as u32, blocks).concat();
+        let image = exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(std::io::Cursor::new(file))
+            .unwrap();
+        for (plane, channel) in image.layer_data.channel_data.list.iter().enumerate() {
+            let exr::prelude::FlatSamples::F16(values) = &channel.sample_data else {
+                panic!("{} is not half", channel.name);
+            };
+            for (i, v) in values.iter().enumerate() {
+                let (y, x) = (i / w, i % w);
+                assert_eq!(v.to_bits(), planes[y][plane][x], "{} at ({x}, {y})", channel.name);
+            }
+        }
     }
 
     /// A bundle wider than the metric grid is measured on every `f`-th pixel of every `f`-th row.

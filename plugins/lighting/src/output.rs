@@ -483,10 +483,10 @@ struct Pass<'a> {
 /// One row of the pass: the chosen lighting into `png_row` (3 bytes a pixel) and `exr_block` (the
 /// row's OpenEXR block: y, byte count, then the row's B, G, R halves, RLE-compressed, see
 /// [`exr_rle_block`]), when `png_row` is given (non-empty), and on a metric row every lighting's
-/// measures. Compiled for AVX2 as well as the baseline, chosen at run
-/// time (the `multiversion` crate): the kernels below are inlined here, so they get eight lanes
-/// where the CPU has them. The two versions compute the same numbers (no fused multiply–add is
-/// written, and the compiler does not contract).
+/// measures. Compiled for AVX2 as well as the baseline, chosen at run time (the `multiversion`
+/// crate): the kernels below are inlined here, so they get eight lanes where the CPU has them.
+/// The two versions compute the same numbers (no fused multiply–add is written, and the compiler
+/// does not contract).
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 fn render_row<'a>(
     pass: &Pass<'a>,
@@ -730,12 +730,12 @@ fn exr_file(w: u32, h: u32, blocks: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
 
 /// Row `y`'s OpenEXR block into `out` (cleared first): `y`, the byte count, the data. `split` is
 /// the row's B, G, R half planes byte-split (every low byte, then every high byte), the
-/// reordering of OpenEXR's RLE compression; it is used as scratch. The data is that compression: the split bytes as
-/// differences of neighbours plus 128, in runs (a count `n − 1` in 2..=127, then the byte repeated
-/// `n` times) and literal groups (`−n`, then the `n` bytes); or, where that would not be smaller,
-/// the halves as they are (little-endian planes), which is how OpenEXR readers tell the two apart.
-/// The fitted model is smooth, so the high bytes barely change along a row: a 4096×2048 file is
-/// about a third of its uncompressed size.
+/// reordering of OpenEXR's RLE compression, and is used as scratch. The data is that compression:
+/// the split bytes as differences of neighbours plus 128, in runs (a count `n − 1` in 2..=127,
+/// then the byte repeated `n` times) and literal groups (`−n`, then the `n` bytes); or, where that
+/// would not be smaller, the halves as they are (little-endian planes), which is how OpenEXR
+/// readers tell the two apart. The fitted model is smooth, so the high bytes barely change along
+/// a row: a 4096×2048 file is about a third of its uncompressed size.
 fn exr_rle_block(y: usize, split: &mut [u8], out: &mut Vec<u8>) {
     let n = split.len();
     // Differences in place (each byte less the one before it, as it was).
@@ -1118,22 +1118,10 @@ mod tests {
         }
         assert!(off * 1000 < exact.len() * 3, "{off} codes off by one");
 
-        use exr::prelude::{ReadChannels as _, ReadLayers as _};
-        let image = exr::prelude::read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .all_channels()
-            .first_valid_layer()
-            .all_attributes()
-            .from_buffered(std::io::Cursor::new(rendered.exr.concat()))
-            .unwrap();
-        let channels = &image.layer_data.channel_data.list;
-        let names: Vec<String> = channels.iter().map(|c| c.name.to_string()).collect();
+        let channels = read_halves(rendered.exr.concat());
+        let names: Vec<&str> = channels.iter().map(|(name, _)| name.as_str()).collect();
         assert_eq!(names, ["B", "G", "R"]);
-        for (c, a) in channels.iter().zip([2, 1, 0]) {
-            let exr::prelude::FlatSamples::F16(values) = &c.sample_data else {
-                panic!("{} is not half", c.name);
-            };
+        for ((_, values), a) in channels.iter().zip([2, 1, 0]) {
             for (v, e) in values.iter().zip(&exact) {
                 let (v, e) = (v.to_f32(), e[a]);
                 assert!((v - e).abs() <= 1e-3 * e.abs() + 1e-6, "{v} vs {e}");
@@ -1175,6 +1163,27 @@ mod tests {
         assert!((m.ssim - ssim).abs() < 1e-4, "{} vs {ssim}", m.ssim);
         // Measuring without rendering the images gives the same numbers.
         assert_eq!(evaluate(&bundle, &lighting), m);
+    }
+
+    /// The channels of an OpenEXR file read by the `exr` crate: name and half samples each.
+    fn read_halves(file: Vec<u8>) -> Vec<(String, Vec<exr::prelude::f16>)> {
+        use exr::prelude::{ReadChannels as _, ReadLayers as _};
+        let image = exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(std::io::Cursor::new(file))
+            .unwrap();
+        let channels = image.layer_data.channel_data.list;
+        channels
+            .into_iter()
+            .map(|c| match c.sample_data {
+                exr::prelude::FlatSamples::F16(values) => (c.name.to_string(), values),
+                _ => panic!("{} is not half", c.name),
+            })
+            .collect()
     }
 
     /// OpenEXR's RLE tokens decoded (a count `c ≥ 0`: the next byte `c + 1` times; `c < 0`: the
@@ -1276,23 +1285,11 @@ mod tests {
         assert!(data(2) < 100, "a ramp takes {} bytes", data(2));
         assert!(data(3) < 6 * w);
 
-        use exr::prelude::{ReadChannels as _, ReadLayers as _};
-        let file = exr_file(w as u32, h as u32, blocks).concat();
-        let image = exr::prelude::read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .all_channels()
-            .first_valid_layer()
-            .all_attributes()
-            .from_buffered(std::io::Cursor::new(file))
-            .unwrap();
-        for (plane, channel) in image.layer_data.channel_data.list.iter().enumerate() {
-            let exr::prelude::FlatSamples::F16(values) = &channel.sample_data else {
-                panic!("{} is not half", channel.name);
-            };
+        let channels = read_halves(exr_file(w as u32, h as u32, blocks).concat());
+        for (plane, (name, values)) in channels.iter().enumerate() {
             for (i, v) in values.iter().enumerate() {
                 let (y, x) = (i / w, i % w);
-                assert_eq!(v.to_bits(), planes[y][plane][x], "{} at ({x}, {y})", channel.name);
+                assert_eq!(v.to_bits(), planes[y][plane][x], "{name} at ({x}, {y})");
             }
         }
     }

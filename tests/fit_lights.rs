@@ -53,6 +53,19 @@ fn fits_a_box_room_and_writes_every_file() {
         let keys: Vec<&String> = stage.as_object().unwrap().keys().collect();
         assert_eq!(keys.len(), 5, "{keys:?}");
     }
+    let samples = &report["samples"];
+    assert_eq!(samples["drawn"].as_u64(), Some(512), "{report}");
+    let count = |key: &str| samples[key].as_u64().unwrap();
+    assert_eq!(
+        count("usable") + count("no_geometry") + count("emitters") + count("clipped"),
+        512,
+        "{report}"
+    );
+    assert!(
+        count("usable") > 256 && !run.stdout.contains("warning"),
+        "{}",
+        run.stdout
+    );
     // One point light lights the box room: the fit keeps one.
     assert_eq!(report["chosen"].as_u64(), Some(1), "{report}");
     let chosen = &stages[0];
@@ -64,6 +77,46 @@ fn fits_a_box_room_and_writes_every_file() {
     );
     let img = image::open(out.join("approx.png")).unwrap();
     assert_eq!((img.width(), img.height()), (128, 64));
+}
+
+/// An overexposed photograph: most pixels clipped. The fit runs on what is left, and says so.
+#[test]
+fn a_mostly_clipped_bundle_is_fitted_with_a_warning_and_counted_in_the_report() {
+    let dir = Scratch::new("fit-clipped");
+    let mut bundle = BoxRoom::default().render(128);
+    let empty = bundle.empty.as_mut().unwrap();
+    let (w, h) = empty.size();
+    for y in 0..h {
+        for x in 0..w {
+            if (x + y) % 4 != 0 {
+                let mut c = empty.get(x, y);
+                c[1] = 255;
+                empty.set(x, y, c);
+            }
+        }
+    }
+    bundle.save(&BundleDir::open(&*dir).unwrap()).unwrap();
+    let run = vispi(&[
+        "fit-lights",
+        &dir.path(""),
+        "--samples",
+        "512",
+        "--max-lights",
+        "1",
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    assert!(
+        run.stdout.contains("warning: the fit used"),
+        "{}",
+        run.stdout
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fit-report.json")).unwrap())
+            .unwrap();
+    let clipped = report["samples"]["clipped"].as_u64().unwrap();
+    assert!((300..=420).contains(&clipped), "{report}");
+    let rmse = report["stages"][0]["rmse"].as_f64().unwrap();
+    assert!(rmse.is_finite(), "{report}");
 }
 
 #[test]

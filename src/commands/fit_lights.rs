@@ -114,7 +114,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         })
         .collect();
     let chosen_lights = result.stages[result.chosen].lights;
-    let report = serde_json::json!({ "stages": stages, "chosen": chosen_lights });
+    let skipped = data.skipped;
+    let report = serde_json::json!({
+        "stages": stages,
+        "chosen": chosen_lights,
+        "samples": {
+            "drawn": args.samples,
+            "usable": data.samples.len(),
+            "no_geometry": skipped.no_geometry,
+            "emitters": skipped.emitters,
+            "clipped": skipped.clipped,
+        },
+    });
     let write = || -> Result<(), lighting::LightingError> {
         output::write_text(
             &out.join(pano::bundle::LIGHTS_FILE),
@@ -129,11 +140,24 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let cpu_written = cpu_seconds();
 
     println!(
-        "{} samples ({} usable), lights started at {} pixels",
+        "{} samples ({} usable; skipped: {} without geometry, {} windows or lamps, {} clipped), \
+         lights started at {} pixels",
         args.samples,
         data.samples.len(),
+        skipped.no_geometry,
+        skipped.emitters,
+        skipped.clipped,
         data.candidate_source
     );
+    if 2 * data.samples.len() < args.samples {
+        println!(
+            "warning: the fit used {} of {} sampled pixels; it describes those, and the rmse of \
+             the panorama, which counts every reflecting pixel, clipped ones included, can be far \
+             above the sample rmse",
+            data.samples.len(),
+            args.samples
+        );
+    }
     println!("| lights | seconds | rmse (sRGB) | ssim | evaluations | sample rmse | |");
     println!("|---|---|---|---|---|---|---|");
     for (i, (s, m)) in result.stages.iter().zip(metrics).enumerate() {

@@ -107,8 +107,21 @@ pub struct FitData {
     pub candidates: Vec<Candidate>,
     /// Where the candidates came from: "window/lamp", "ceiling" or "upper view".
     pub candidate_source: &'static str,
+    /// The sampled pixels left out of `samples`, by reason.
+    pub skipped: Skipped,
     pub bounds_min: DVec3,
     pub bounds_max: DVec3,
+}
+
+/// How many sampled pixels the fit could not use, and why.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Skipped {
+    /// Unknown depth or normal.
+    pub no_geometry: usize,
+    /// Windows and lamps: they emit, and the model only reflects.
+    pub emitters: usize,
+    /// A channel at 255 in `empty.png`: clipped, so its true value is unknown.
+    pub clipped: usize,
 }
 
 /// Options of [`fit`].
@@ -207,14 +220,19 @@ impl FitData {
         let label = |x, y| bundle.semantic.as_ref().map_or(0, |s| s.get(x, y));
 
         let mut kept = Vec::with_capacity(samples);
-        let mut seen_geometry = 0usize;
+        let mut skipped = Skipped::default();
         for (x, y) in pano::sample::stratified_pixels(&eq, samples, seed) {
             let Some((point, normal)) = pixel_geometry(bundle, &eq, x, y) else {
+                skipped.no_geometry += 1;
                 continue;
             };
-            seen_geometry += 1;
             let target = empty.get(x, y);
-            if is_emitter(label(x, y)) || target.iter().any(|&c| c >= SATURATED) {
+            if is_emitter(label(x, y)) {
+                skipped.emitters += 1;
+                continue;
+            }
+            if target.iter().any(|&c| c >= SATURATED) {
+                skipped.clipped += 1;
                 continue;
             }
             kept.push(Sample {
@@ -231,12 +249,12 @@ impl FitData {
         if kept.is_empty() {
             let reason = if samples == 0 {
                 "no samples were asked for".to_owned()
-            } else if seen_geometry == 0 {
+            } else if skipped.no_geometry == samples {
                 format!("none of {samples} sampled pixels has known depth and normal")
             } else {
                 format!(
-                    "all {seen_geometry} sampled pixels with known geometry are windows, lamps or \
-                     clipped"
+                    "all {} sampled pixels with known geometry are windows, lamps or clipped",
+                    samples - skipped.no_geometry
                 )
             };
             return Err(LightingError::NoUsableSamples { reason });
@@ -295,6 +313,7 @@ impl FitData {
             samples: kept,
             candidates,
             candidate_source: source,
+            skipped,
             bounds_min: lo - DVec3::splat(ROOM_MARGIN_M),
             bounds_max: hi + DVec3::splat(ROOM_MARGIN_M),
         })

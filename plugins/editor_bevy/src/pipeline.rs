@@ -202,10 +202,20 @@ fn follow_pipeline(
             Ok(fit) => {
                 let stage = &fit.stages[fit.chosen.min(fit.stages.len().saturating_sub(1))];
                 let secs: f64 = fit.stages.iter().map(|s| s.seconds).sum();
-                format!(
+                let mut line = format!(
                     "light fit: {} lights, RMSE {:.4}, {secs:.2} s",
                     stage.lights, stage.sample_rmse
-                )
+                );
+                let s = f.skipped;
+                let drawn = f.usable + s.no_geometry + s.emitters + s.clipped;
+                if 2 * f.usable < drawn {
+                    line += &format!(
+                        "; only {} of {drawn} samples usable ({} clipped, {} windows or lamps, \
+                         {} without geometry)",
+                        f.usable, s.clipped, s.emitters, s.no_geometry
+                    );
+                }
+                line
             }
             Err(err) => format!("light fit failed: {err}"),
         };
@@ -240,9 +250,7 @@ mod tests {
     use std::path::PathBuf;
     use std::sync::Arc;
 
-    /// Signals arriving make one preview per signal the bundle holds; egui gets them once.
-    #[test]
-    fn signals_become_previews_in_the_pipeline_panel() {
+    fn pipeline_app() -> App {
         let mut app = App::new();
         app.add_plugins(MinimalPlugins)
             .add_message::<OpenScene>()
@@ -256,6 +264,61 @@ mod tests {
             .init_resource::<Pipeline>()
             .init_resource::<Thumbnails>()
             .add_systems(Update, follow_pipeline);
+        app
+    }
+
+    /// A fit on a mostly clipped photograph says how few samples it could use; a normal one
+    /// does not.
+    #[test]
+    fn a_fit_that_used_few_samples_says_so_in_the_pipeline() {
+        let mut app = pipeline_app();
+        let stage = lighting::fit::Stage {
+            lights: 1,
+            seconds: 0.01,
+            sample_rmse: 0.05,
+            evaluations: 40,
+            accepted: true,
+            params: Vec::new(),
+            lighting: lighting::Lighting {
+                lights: Vec::new(),
+                ambient: lighting::Ambient::Constant([0.5; 3]),
+            },
+        };
+        let result = Arc::new(lighting::FitResult {
+            stages: vec![stage],
+            chosen: 0,
+            ambient_only_rmse: 0.1,
+        });
+        let skipped = lighting::Skipped {
+            no_geometry: 0,
+            emitters: 23,
+            clipped: 821,
+        };
+        for (usable, skipped) in [(180, skipped), (1000, lighting::Skipped::default())] {
+            app.world_mut().write_message(LightsFitted {
+                result: Ok(result.clone()),
+                usable,
+                skipped,
+            });
+            app.update();
+        }
+        let stages = &app.world().resource::<Pipeline>().stages;
+        let lines: Vec<&str> = stages.iter().map(|(line, _)| line.as_str()).collect();
+        assert_eq!(lines.len(), 2, "{lines:?}");
+        assert!(
+            lines[0].ends_with(
+                "only 180 of 1024 samples usable (821 clipped, 23 windows or lamps, 0 without \
+                 geometry)"
+            ),
+            "{lines:?}"
+        );
+        assert!(!lines[1].contains("usable"), "{lines:?}");
+    }
+
+    /// Signals arriving make one preview per signal the bundle holds; egui gets them once.
+    #[test]
+    fn signals_become_previews_in_the_pipeline_panel() {
+        let mut app = pipeline_app();
         let bundle = pano::Bundle {
             rgb: Some(pano::Plane::filled(512, 256, [200, 100, 50])),
             depth_m: Some(pano::Plane::filled(512, 256, 2.0)),

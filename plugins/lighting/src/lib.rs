@@ -96,5 +96,5 @@ pub mod solver;
 pub mod specular;
 
 pub use error::LightingError;
-pub use fit::{FitData, FitOptions, FitResult, fit};
+pub use fit::{FitData, FitOptions, FitResult, Skipped, fit};
 pub use model::{Ambient, Lighting, SgLight};

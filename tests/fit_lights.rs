@@ -106,7 +106,7 @@ fn a_mostly_clipped_bundle_is_fitted_with_a_warning_and_counted_in_the_report() 
     ]);
     assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
     assert!(
-        run.stdout.contains("warning: the fit used"),
+        run.stdout.contains(" of 512 samples usable ("),
         "{}",
         run.stdout
     );

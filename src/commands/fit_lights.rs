@@ -149,13 +149,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         skipped.clipped,
         data.candidate_source
     );
-    if 2 * data.samples.len() < args.samples {
+    if let Some(warning) = skipped.warning(data.samples.len()) {
         println!(
-            "warning: the fit used {} of {} sampled pixels; it describes those, and the rmse of \
-             the panorama, which counts every reflecting pixel, clipped ones included, can be far \
-             above the sample rmse",
-            data.samples.len(),
-            args.samples
+            "warning: {warning}; the fit describes those, and the panorama's rmse, which counts \
+             every reflecting pixel, clipped ones included, can be far above the sample rmse"
         );
     }
     println!("| lights | seconds | rmse (sRGB) | ssim | evaluations | sample rmse | |");

@@ -206,14 +206,8 @@ fn follow_pipeline(
                     "light fit: {} lights, RMSE {:.4}, {secs:.2} s",
                     stage.lights, stage.sample_rmse
                 );
-                let s = f.skipped;
-                let drawn = f.usable + s.no_geometry + s.emitters + s.clipped;
-                if 2 * f.usable < drawn {
-                    line += &format!(
-                        "; only {} of {drawn} samples usable ({} clipped, {} windows or lamps, \
-                         {} without geometry)",
-                        f.usable, s.clipped, s.emitters, s.no_geometry
-                    );
+                if let Some(warning) = f.skipped.warning(f.usable) {
+                    line += &format!("; {warning}");
                 }
                 line
             }

@@ -124,6 +124,27 @@ pub struct Skipped {
     pub clipped: usize,
 }
 
+impl Skipped {
+    pub fn total(&self) -> usize {
+        self.no_geometry + self.emitters + self.clipped
+    }
+
+    /// When more were skipped than the `usable` ones, a line to show the user saying so (the fit
+    /// then describes the few pixels it saw; the panorama's RMSE counts the others).
+    pub fn warning(&self, usable: usize) -> Option<String> {
+        (self.total() > usable).then(|| {
+            format!(
+                "only {usable} of {} samples usable ({} clipped, {} windows or lamps, {} without \
+                 geometry)",
+                usable + self.total(),
+                self.clipped,
+                self.emitters,
+                self.no_geometry
+            )
+        })
+    }
+}
+
 /// Options of [`fit`].
 #[derive(Clone, Copy, Debug)]
 pub struct FitOptions {

@@ -63,7 +63,7 @@ fn a_fit_spawns_one_entity_per_light_and_the_next_replaces_them() {
     let fitted = wait_for_fit(&mut app);
     // Every sampled pixel is either used or counted as skipped.
     let s = fitted.skipped;
-    assert_eq!(fitted.usable + s.no_geometry + s.emitters + s.clipped, 512);
+    assert_eq!(fitted.usable + s.total(), 512);
     assert!(fitted.usable > 256, "{} usable, {s:?}", fitted.usable);
     let result = fitted.result.expect("the box room fits");
     let chosen = result.chosen_lighting().lights.len();

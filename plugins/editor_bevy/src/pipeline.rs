@@ -206,7 +206,7 @@ fn follow_pipeline(
                     "light fit: {} lights, RMSE {:.4}, {secs:.2} s",
                     stage.lights, stage.sample_rmse
                 );
-                if let Some(warning) = f.skipped.warning(f.usable) {
+                if let Some(warning) = fit.skipped.warning(fit.usable) {
                     line += &format!("; {warning}");
                 }
                 line
@@ -278,21 +278,21 @@ mod tests {
                 ambient: lighting::Ambient::Constant([0.5; 3]),
             },
         };
-        let result = Arc::new(lighting::FitResult {
-            stages: vec![stage],
-            chosen: 0,
-            ambient_only_rmse: 0.1,
-        });
         let skipped = lighting::Skipped {
             no_geometry: 0,
             emitters: 23,
             clipped: 821,
         };
         for (usable, skipped) in [(180, skipped), (1000, lighting::Skipped::default())] {
-            app.world_mut().write_message(LightsFitted {
-                result: Ok(result.clone()),
+            let result = lighting::FitResult {
+                stages: vec![stage.clone()],
+                chosen: 0,
+                ambient_only_rmse: 0.1,
                 usable,
                 skipped,
+            };
+            app.world_mut().write_message(LightsFitted {
+                result: Ok(Arc::new(result)),
             });
             app.update();
         }

@@ -186,6 +186,9 @@ pub struct FitResult {
     /// Index into `stages` of the chosen one.
     pub chosen: usize,
     pub ambient_only_rmse: f64,
+    /// The samples the fit used, and those it could not ([`FitData`]).
+    pub usable: usize,
+    pub skipped: Skipped,
 }
 
 impl FitResult {
@@ -905,6 +908,8 @@ pub fn fit(data: &FitData, options: &FitOptions) -> FitResult {
         stages,
         chosen: chosen.unwrap_or(0),
         ambient_only_rmse,
+        usable: data.samples.len(),
+        skipped: data.skipped,
     }
 }
 

@@ -23,7 +23,7 @@ use std::sync::Arc;
 
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
-use lighting::{FitData, FitOptions, FitResult, LightingError, Skipped};
+use lighting::{FitData, FitOptions, FitResult, LightingError};
 
 /// Adds the fit's messages, resource and systems.
 #[derive(Debug, Default)]
@@ -51,9 +51,6 @@ pub struct FitLights {
 #[derive(Message, Debug, Clone)]
 pub struct LightsFitted {
     pub result: Result<Arc<FitResult>, Arc<LightingError>>,
-    /// The sampled pixels the fit used, and those it could not (zero when it did not run).
-    pub usable: usize,
-    pub skipped: Skipped,
 }
 
 /// A spherical-Gaussian light; its position is the entity's `Transform` translation.
@@ -126,7 +123,7 @@ impl SgLight {
 
 /// A fit in flight.
 #[derive(Component)]
-struct FitTask(Task<Result<(FitResult, usize, Skipped), LightingError>>);
+struct FitTask(Task<Result<FitResult, LightingError>>);
 
 impl Plugin for LightingPlugin {
     fn build(&self, app: &mut App) {
@@ -148,8 +145,7 @@ fn start_fits(mut commands: Commands, mut requests: MessageReader<FitLights>) {
         let request = request.clone();
         let task = pool.spawn(async move {
             let data = FitData::from_bundle(&request.bundle, request.samples, request.seed)?;
-            let result = lighting::fit(&data, &request.options);
-            Ok((result, data.samples.len(), data.skipped))
+            Ok(lighting::fit(&data, &request.options))
         });
         commands.spawn(FitTask(task));
     }
@@ -168,7 +164,7 @@ fn collect_fits(
         };
         commands.entity(entity).despawn();
         match outcome {
-            Ok((result, usable, skipped)) => {
+            Ok(result) => {
                 for old in &fitted {
                     commands.entity(old).despawn();
                 }
@@ -180,15 +176,11 @@ fn collect_fits(
                 ambient.0 = lighting.ambient.clone();
                 done.write(LightsFitted {
                     result: Ok(Arc::new(result)),
-                    usable,
-                    skipped,
                 });
             }
             Err(err) => {
                 done.write(LightsFitted {
                     result: Err(Arc::new(err)),
-                    usable: 0,
-                    skipped: Skipped::default(),
                 });
             }
         }

@@ -61,11 +61,11 @@ fn a_fit_spawns_one_entity_per_light_and_the_next_replaces_them() {
         enabled: true,
     });
     let fitted = wait_for_fit(&mut app);
-    // Every sampled pixel is either used or counted as skipped.
-    let s = fitted.skipped;
-    assert_eq!(fitted.usable + s.total(), 512);
-    assert!(fitted.usable > 256, "{} usable, {s:?}", fitted.usable);
     let result = fitted.result.expect("the box room fits");
+    // Every sampled pixel is either used or counted as skipped.
+    let s = result.skipped;
+    assert_eq!(result.usable + s.total(), 512);
+    assert!(result.usable > 256, "{} usable, {s:?}", result.usable);
     let chosen = result.chosen_lighting().lights.len();
     assert!(chosen >= 1);
     app.update();

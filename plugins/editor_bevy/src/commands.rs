@@ -220,11 +220,7 @@ pub(crate) fn apply_commands(
                     }
                     Some(Selected::Piece(index)) => {
                         let all = also.pieces(&selection);
-                        let label = if all.len() > 1 {
-                            format!("Delete {} pieces", all.len())
-                        } else {
-                            format!("Delete {}", piece_label(&document, index))
-                        };
+                        let label = edit_label("Delete", &document, index, all.len());
                         document.edit(&label, |f| {
                             for &i in all.iter().rev() {
                                 if i < f.furniture.len() {
@@ -267,11 +263,7 @@ pub(crate) fn apply_commands(
                         Some(copy)
                     })
                     .collect();
-                let label = if copies.len() > 1 {
-                    format!("Duplicate {} pieces", copies.len())
-                } else {
-                    format!("Duplicate {}", piece_label(&document, index))
-                };
+                let label = edit_label("Duplicate", &document, index, copies.len());
                 let mut new = Vec::new();
                 document.edit(&label, |f| {
                     for copy in copies {
@@ -469,6 +461,16 @@ fn remember(recent: &mut Option<Vec<PathBuf>>, path: &Path) -> Option<String> {
         .map(|err| format!("cannot update {}: {err}", file.display()));
     *recent = Some(list);
     failed
+}
+
+/// The undo label of `verb` on `count` pieces, the selected one `index` among them: its name when
+/// it is alone.
+fn edit_label(verb: &str, document: &EditorDocument, index: usize, count: usize) -> String {
+    if count > 1 {
+        format!("{verb} {count} pieces")
+    } else {
+        format!("{verb} {}", piece_label(document, index))
+    }
 }
 
 fn piece_label(document: &EditorDocument, index: usize) -> String {

@@ -215,8 +215,8 @@ impl Selection {
 
 /// Pieces selected along with [`Selection`]'s piece (Ctrl+click in the view or the outliner):
 /// Delete and Ctrl+D act on all of them, the group dialog starts with them ticked, and they
-/// follow a gizmo drag of the selected piece. Emptied by any other selection, and by undo, redo and opening (the
-/// furniture list may have changed under it).
+/// follow a gizmo drag of the selected piece. Emptied by any other selection, and by undo, redo
+/// and opening (the furniture list may have changed under it).
 #[derive(Resource, Debug, Default, Clone, PartialEq, Eq)]
 pub struct AlsoSelected(pub std::collections::BTreeSet<usize>);
 

@@ -214,8 +214,8 @@ fn open_scenes(
         Ok(scene) => scene,
         Err(err) => return fail(&mut failed, err.into()),
     };
-    let source = scene.resolve(&scene.file.source);
     if scene.source_missing {
+        let source = scene.resolve(&scene.file.source);
         return fail(&mut failed, OpenError::NoSource(source));
     }
     for entity in &old {

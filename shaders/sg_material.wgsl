@@ -5,6 +5,9 @@
 //   SG_LIGHTS    the number of lights in the buffer, a constant loop bound
 //   SG_SPECULAR  GGX specular of each light by the warped-SG method
 //   SG_TEXTURE   the base colour times an sRGB texture at UV 0
+//   SG_PROJECTED (with SG_TEXTURE) the texture is an equirectangular panorama taken at the world
+//                origin: each fragment samples it in its own direction from there (the room),
+//                at mip 0, so the seam where u wraps does not pick a coarse level
 //   SG_ENVIRONMENT  (with SG_SPECULAR) the photograph's cube map reflected, in place of the
 //                lights' specular lobes: a level of its mip chain by roughness, weighted by
 //                Schlick's Fresnel with the roughness-aware grazing term
@@ -85,12 +88,20 @@ fn visibility(light: SgLight, x: vec3<f32>, n: vec3<f32>, frag_xy: vec2<f32>) ->
 
 // What the furniture's ellipsoids do to the photographed room at `x` (normal `n`):
 // * `x`: the fraction of the ambient light they leave. Each occludes cos θ · (r/d)², a sphere's
-//   occlusion with d in units of its radius (all of it inside), faded out by (4 − d²)²/9
+//   occlusion with d in units of its radius (at most all of it), faded out by (4 − d²)²/9
 //   towards two radii: a contact shadow, since furniture is mostly open (legs, frames) where a
-//   solid ellipsoid would darken the room far away. The fractions they leave multiply.
+//   solid ellipsoid would darken the room far away. A point inside a piece's own box (a wall
+//   the piece was pushed into, a bump of a depth mesh it stands in) is not darkened by it. The
+//   fractions they leave multiply, and never go below CONTACT_KEEP: under a sofa a real room
+//   is dim, not black.
 // * `y`: how much of the lights' shadows to keep, 1 within one radius of a piece, fading to 0 at
 //   three. Fitted lights sit where the fit to the photo's shading put them, not where lamps
 //   are, and the long shadows they throw across a room land where the photo shows none.
+const CONTACT_KEEP: f32 = 0.4;
+// The box inside its contact ellipsoid, in the ellipsoid's unit frame: 1 / OCCLUDER_INFLATION
+// (`sg_material::OCCLUDER_INFLATION` = 1.2).
+const BOX_IN_UNIT: f32 = 0.8333333;
+
 fn contact(x: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     var open = 1.0;
     var near = 0.0;
@@ -109,16 +120,16 @@ fn contact(x: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
         );
         let d2 = dot(p, p);
         // Past three radii a piece does nothing here; most of a room is past all of them.
-        if d2 >= 9.0 {
+        if d2 >= 9.0 || all(abs(p) <= vec3<f32>(BOX_IN_UNIT)) {
             continue;
         }
         let cosine = max(dot(n, normalize(-offset)), 0.0);
         let fade = clamp((4.0 - d2) / 3.0, 0.0, 1.0);
-        let occluded = select(cosine / d2 * fade * fade, 1.0, d2 <= 1.0);
+        let occluded = cosine / max(d2, 1e-6) * fade * fade;
         open *= 1.0 - clamp(occluded, 0.0, 1.0);
         near = max(near, (9.0 - d2) / 8.0);
     }
-    return vec2<f32>(open, near);
+    return vec2<f32>(max(open, CONTACT_KEEP), near);
 }
 
 // What a surface of normal `n` seen from `v` reflects of the photograph. Bevy's cube lookups
@@ -133,12 +144,25 @@ fn environment_reflection(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return seen * fresnel;
 }
 
+// The equirectangular coordinate of the direction from the world origin to `x` (VISPI's mapping:
+// longitude atan2(x, −z), column W/2 along −Z, row 0 up).
+fn equirect_uv(x: vec3<f32>) -> vec2<f32> {
+    let d = normalize(x);
+    let longitude = atan2(d.x, -d.z);
+    let latitude = asin(clamp(d.y, -1.0, 1.0));
+    return vec2<f32>(longitude / (2.0 * 3.14159265358979) + 0.5, 0.5 - latitude / 3.14159265358979);
+}
+
 @fragment
 fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @location(0) vec4<f32> {
     var base = surface.base_colour;
 #ifdef SG_TEXTURE
+#ifdef SG_PROJECTED
+    base *= textureSampleLevel(colour_texture, colour_sampler, equirect_uv(in.world_position.xyz), 0.0);
+#else
 #ifdef VERTEX_UVS_A
     base *= textureSample(colour_texture, colour_sampler, in.uv);
+#endif
 #endif
 #endif
 #ifdef SG_UNLIT
@@ -155,7 +179,10 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     for (var i = 0; i < 9; i++) {
         sh[i] = sg_lights.ambient[i].xyz;
     }
-    let ambient = sg_sh2(sh, n);
+    // The fitted ambient, never below its floor (`lighting::Ambient::shading`): faces turned
+    // where the fit saw no surface are dim, not black.
+    let floor = vec3<f32>(sg_lights.ambient[0].w, sg_lights.ambient[1].w, sg_lights.ambient[2].w);
+    let ambient = max(sg_sh2(sh, n), floor);
 #ifdef SG_UNLIT
     let around = contact(x, n);
     var irradiance = ambient * around.x;
@@ -198,8 +225,14 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     }
     // Differential rendering: the photo darkened where inserted objects take light away.
     let ratio = select(vec3<f32>(1.0), irradiance / unshadowed, unshadowed > vec3<f32>(1e-6));
+#ifdef SG_DEBUG
+    return vec4<f32>(ratio.r, around.x, around.y, 1.0);
+#endif
     return vec4<f32>(base.rgb * clamp(ratio, vec3<f32>(0.0), vec3<f32>(1.0)), base.a);
 #else
+#ifdef SG_DEBUG
+    return vec4<f32>(ambient.r * 10.0 + 0.5, (irradiance.r - ambient.r) * 10.0, 0.5 + 0.5 * n.y, 1.0);
+#endif
     return vec4<f32>(base.rgb * irradiance + specular, base.a);
 #endif
 }

@@ -227,3 +227,76 @@ fn stereo_puts_the_right_eye_to_the_right() {
     );
     assert!(err(-best) > err(best), "{errors:.2?}");
 }
+
+/// A rug on the planar floor is seen whole from above: in the top view every pixel of its
+/// footprint changes, where on the bumpy depth mesh parts of it sank under the floor.
+#[test]
+fn a_rug_on_the_planar_floor_is_seen_whole_from_above() {
+    let dir = Scratch::new("render-rug");
+    let top = |furniture: &str, name: &str| {
+        let scene = demo_scene(&dir, furniture);
+        let text = std::fs::read_to_string(&scene).unwrap();
+        std::fs::write(
+            &scene,
+            text.replacen("(version: 1,", "(version: 1, geometry: planar,", 1),
+        )
+        .unwrap();
+        let out = dir.path(name);
+        let run = vispi(&[
+            "render", &scene, "--view", "top", "--size", "320x320", "-o", &out,
+        ]);
+        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+        read_rgb(&out)
+    };
+    let layout = room_layout();
+    let rug = format!(
+        "(asset: {:?}, translation_m: (0.5, {}, 0.3))",
+        repo("assets/furniture/rug.glb"),
+        layout.floor_y
+    );
+    let (bare, staged) = (top("", "bare.png"), top(&rug, "rug.png"));
+    let changed: Vec<bool> = bare
+        .pixels()
+        .zip(staged.pixels())
+        .map(|(a, b)| a != b)
+        .collect();
+    // The rug's footprint is the largest block of changed pixels; its interior (the changed
+    // pixels' bounding box shrunk by two pixels a side) must be changed throughout.
+    let (w, h) = bare.dimensions();
+    let at = |x: u32, y: u32| changed[(y * w + x) as usize];
+    let (mut lo, mut hi) = ((w, h), (0, 0));
+    for y in 0..h {
+        for x in 0..w {
+            if at(x, y) {
+                lo = (lo.0.min(x), lo.1.min(y));
+                hi = (hi.0.max(x), hi.1.max(y));
+            }
+        }
+    }
+    assert!(
+        hi.0 > lo.0 + 10 && hi.1 > lo.1 + 10,
+        "the rug is not in the view"
+    );
+    let (mut inside, mut seen) = (0, 0);
+    for y in lo.1 + 2..hi.1 - 1 {
+        for x in lo.0 + 2..hi.0 - 1 {
+            inside += 1;
+            seen += usize::from(at(x, y));
+        }
+    }
+    eprintln!("rug: {seen} of {inside} pixels of its footprint seen");
+    assert_eq!(seen, inside, "parts of the rug are hidden under the floor");
+}
+
+/// The demo bundle's layout as `vispi room` finds it.
+fn room_layout() -> room::Layout {
+    let dir = Scratch::new("render-rug-room");
+    let run = vispi(&[
+        "room",
+        repo("assets/bundles/demo").to_str().unwrap(),
+        "-o",
+        &dir.path(""),
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    room::build::read_layout(Path::new(&dir.path("layout.ron"))).unwrap()
+}

@@ -43,10 +43,6 @@ fn builds_a_box_room_and_writes_every_file() {
         assert!(on_x && on_z, "corner ({x}, {z}) is not a corner of the box");
     }
     let triangles = report["triangles"].as_u64().unwrap() as usize;
-    assert!(
-        triangles > 0 && triangles < 2 * 256 * 128 / 4,
-        "{triangles} triangles"
-    );
     for key in ["depth_error_m", "seconds"] {
         let v = report[key].as_f64().unwrap();
         assert!(v.is_finite() && v >= 0.0, "{key} = {v}");
@@ -63,9 +59,14 @@ fn builds_a_box_room_and_writes_every_file() {
         .next()
         .unwrap();
     let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+    // The box's planes: two triangles a wall, the floor and the ceiling in four each (around
+    // the point below and above the camera); the file refines them for linear UVs.
+    assert_eq!(report["geometry"]["used"], "planar", "{report}");
+    assert_eq!(triangles, 16, "{report}");
+    let gltf_triangles = report["gltf_triangles"].as_u64().unwrap() as usize;
     assert_eq!(
         reader.read_indices().unwrap().into_u32().count(),
-        3 * triangles
+        3 * gltf_triangles
     );
     assert!(reader.read_tex_coords(0).is_some() && reader.read_normals().is_some());
     assert_eq!((images[0].width, images[0].height), (256, 128));
@@ -101,11 +102,26 @@ fn camera_height_rescales_the_room() {
 fn triangle_budget_is_respected_or_refused() {
     let dir = Scratch::new("room-budget");
     box_bundle(&dir, 128);
-    let run = vispi(&["room", &dir.path(""), "--max-triangles", "3000", "--json"]);
+    let run = vispi(&[
+        "room",
+        &dir.path(""),
+        "--geometry",
+        "depth",
+        "--max-triangles",
+        "3000",
+        "--json",
+    ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let report: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert!(report["triangles"].as_u64().unwrap() <= 3000, "{report}");
-    let run = vispi(&["room", &dir.path(""), "--max-triangles", "10"]);
+    let run = vispi(&[
+        "room",
+        &dir.path(""),
+        "--geometry",
+        "depth",
+        "--max-triangles",
+        "10",
+    ]);
     assert_bad_input(&run, &["triangles"]);
     let run = vispi(&["room", &dir.path(""), "--max-triangles", "0"]);
     assert_bad_input(&run, &["--max-triangles 0"]);
@@ -227,4 +243,61 @@ fn layout_choice_between_the_fit_and_the_lines() {
         run.stdout
     );
     assert!((x_max(&run, "geo") - (room.max.x + 1.0)).abs() < 0.02);
+}
+
+/// `--geometry`: the box room is drawn as its planes (auto and planar) or its depth mesh with a
+/// backing behind it (depth); a layout that cannot be planes gets the depth mesh, with why.
+#[test]
+fn geometry_choice_and_bad_layouts() {
+    let dir = Scratch::new("room-geometry");
+    box_bundle(&dir, 128);
+    let root = dir.path("");
+    let report = |args: &[&str]| -> serde_json::Value {
+        let mut all = vec!["room", &root, "--json"];
+        all.extend_from_slice(args);
+        let run = vispi(&all);
+        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+        serde_json::from_str(&run.stdout).unwrap()
+    };
+    for (args, used, asked) in [
+        (&[][..], "planar", "auto"),
+        (&["--geometry", "planar"][..], "planar", "planar"),
+        (&["--geometry", "depth"][..], "depth", "depth"),
+    ] {
+        let r = report(args);
+        assert_eq!(r["geometry"]["used"], used, "{args:?}: {r}");
+        assert_eq!(r["geometry"]["asked"], asked, "{args:?}: {r}");
+        let triangles = r["triangles"].as_u64().unwrap();
+        if used == "planar" {
+            assert_eq!(triangles, 16);
+        } else {
+            assert!(triangles > 100, "{triangles}");
+        }
+    }
+    // A layout from the lines that crosses itself, one of zero height and one with a NaN corner.
+    let good = ::room::Layout::rect(
+        pano::glam::Vec2::new(-1.0, -1.0),
+        pano::glam::Vec2::new(1.0, 1.0),
+        -1.6,
+        1.0,
+    );
+    let mut crossing = good.clone();
+    crossing.walls.swap(1, 2);
+    let flat = ::room::Layout {
+        ceiling_y: -1.6,
+        ..good.clone()
+    };
+    let mut nan = good.clone();
+    nan.walls[0].x = f32::NAN;
+    for (bad, why) in [(crossing, "cross"), (flat, "ceiling"), (nan, "corner 0")] {
+        let text = ::room::build::layout_ron(&bad).unwrap();
+        std::fs::write(dir.join("geometric-layout.ron"), text).unwrap();
+        let r = report(&["--layout", "geometric", "--geometry", "planar"]);
+        assert_eq!(r["geometry"]["used"], "depth", "{r}");
+        let reason = r["geometry"]["reason"].as_str().unwrap();
+        assert!(
+            reason.contains(why) && reason.contains("planar asked"),
+            "{reason}"
+        );
+    }
 }

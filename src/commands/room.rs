@@ -43,6 +43,28 @@ pub struct Args {
     /// (plugins/manhattan/README.md)
     #[arg(long, value_enum, default_value_t = LayoutChoice::Auto)]
     pub layout: LayoutChoice,
+    /// What the room is drawn as: the layout's floor, ceiling and walls (planar), the depth as
+    /// a mesh (depth, for rooms that are not Manhattan), or (auto) the planes when the layout is
+    /// plausible; the choice and its reason are in room-report.json
+    #[arg(long, value_enum, default_value_t = GeometryArg::Auto)]
+    pub geometry: GeometryArg,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GeometryArg {
+    Auto,
+    Planar,
+    Depth,
+}
+
+impl From<GeometryArg> for room::Geometry {
+    fn from(g: GeometryArg) -> Self {
+        match g {
+            GeometryArg::Auto => room::Geometry::Auto,
+            GeometryArg::Planar => room::Geometry::Planar,
+            GeometryArg::Depth => room::Geometry::Depth,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -77,6 +99,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             max_depth_error_m: args.max_depth_error,
             ..MeshOptions::default()
         },
+        geometry: args.geometry.into(),
     };
     let mut room = build_room(&bundle, &options)
         .with_context(|| format!("building the room of {}", args.bundle.display()))?;
@@ -132,7 +155,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     };
     let before_write = Instant::now();
-    write_room(&out, &room, texture, &report)?;
+    write_room(&out, &room, texture, &mut report)?;
     if args.overlay {
         let drawn = room::overlay::draw_layout(texture, &room.fit.layout);
         pano::image_io::write_rgb8_png(

@@ -412,6 +412,11 @@ pub(crate) fn apply_commands(
             } => {
                 document.edit_merging(label, *merge, |f| f.layout = layout.clone());
             }
+            EditorCommand::SetGeometry(geometry) => {
+                let geometry = *geometry;
+                let label = format!("Draw the room as {}", geometry.label());
+                document.edit(&label, |f| f.geometry = geometry);
+            }
             EditorCommand::Rename { index, name } => {
                 let (index, name) = (*index, name.trim().to_owned());
                 document.edit("Rename", |f| {

@@ -12,7 +12,7 @@ use bevy::gizmos::transform_gizmo::TransformGizmoState;
 use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
 use room::Layout;
-use room_bevy::{RebuildRoom, RoomLayout, RoomSource};
+use room_bevy::{RebuildRoom, RoomConfig, RoomLayout, RoomSource};
 
 use crate::views::{EditorCamera, PlanCamera, SplitView, ViewMode, cursor_ray};
 use crate::{EditorCommand, EditorDocument, EditorSystems};
@@ -173,12 +173,14 @@ fn drive_layout_drag(
     }
 }
 
-/// Asks for a rebuild when the document's layout is not the room's. `sent` remembers the last
-/// request, so a rebuild in flight is not asked for again.
+/// Asks for a rebuild when the document's layout is not the room's, or its geometry (planes or
+/// depth mesh) not the one the room was built for. `sent` remembers the last request, so a
+/// rebuild in flight is not asked for again.
 pub(crate) fn sync_layout(
     document: Res<EditorDocument>,
     source: Option<Res<RoomSource>>,
     rooms: Query<&RoomLayout>,
+    mut config: ResMut<RoomConfig>,
     mut rebuilds: MessageWriter<RebuildRoom>,
     mut sent: Local<Option<Layout>>,
 ) {
@@ -191,7 +193,16 @@ pub(crate) fn sync_layout(
     let Some(room) = rooms.iter().next() else {
         return;
     };
-    if &room.0 == wanted {
+    let geometry = document.doc.as_ref().map(|d| d.file().geometry);
+    if let Some(geometry) = geometry
+        && config.options.geometry != geometry
+    {
+        config.options.geometry = geometry;
+        rebuilds.write(RebuildRoom {
+            layout: wanted.clone(),
+        });
+        *sent = Some(wanted.clone());
+    } else if &room.0 == wanted {
         *sent = None;
     } else if sent.as_ref() != Some(wanted) {
         rebuilds.write(RebuildRoom {

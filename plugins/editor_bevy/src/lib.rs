@@ -342,6 +342,9 @@ pub enum EditorCommand {
         label: String,
         merge: bool,
     },
+    /// Draw the room as its layout's planes, its depth mesh, or either as the layout allows;
+    /// one edit.
+    SetGeometry(room::Geometry),
 }
 
 /// What the editor told the user, the newest last (the status bar shows it).

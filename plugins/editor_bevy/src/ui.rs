@@ -179,6 +179,7 @@ struct PanelWorld<'w, 's> {
     window: Single<'w, 's, &'static Window, With<PrimaryWindow>>,
     mouse: Res<'w, ButtonInput<MouseButton>>,
     room_source: Option<Res<'w, room_bevy::RoomSource>>,
+    geometry: Query<'w, 's, &'static room_bevy::RoomGeometry>,
 }
 
 fn panels(
@@ -214,6 +215,7 @@ fn panels(
         window,
         mouse,
         room_source,
+        geometry,
     } = world;
     let ctx = contexts.ctx_mut()?.clone();
     thumbnails.upload(&ctx);
@@ -530,6 +532,12 @@ fn panels(
                     );
                     ui.separator();
                     ui.heading("Layout");
+                    geometry_panel(
+                        ui,
+                        doc.map(|d| d.file().geometry),
+                        geometry.iter().next().map(|g| &g.0),
+                        &mut commands,
+                    );
                     layout_panel(
                         ui,
                         crate::layout::current_layout(&document, room_source.as_deref()),
@@ -1091,6 +1099,57 @@ fn group_window(
         });
     });
     done
+}
+
+/// What the room is drawn as, and the user's choice: the layout's planes, the depth mesh, or
+/// auto (the planes when the layout is plausible). A change is one edit, saved in the scene.
+fn geometry_panel(
+    ui: &mut egui::Ui,
+    asked: Option<room::Geometry>,
+    used: Option<&room::GeometryChoice>,
+    commands: &mut MessageWriter<EditorCommand>,
+) {
+    let Some(asked) = asked else {
+        return;
+    };
+    if let Some(used) = used {
+        ui.label(format!(
+            "Drawn as {}",
+            match used.used {
+                room::Geometry::Planar => "the layout's planes",
+                _ => "the depth mesh",
+            }
+        ))
+        .on_hover_text(&used.reason);
+    }
+    ui.horizontal(|ui| {
+        for (g, label, hover) in [
+            (
+                room::Geometry::Auto,
+                "Auto",
+                "the planes when the layout is plausible",
+            ),
+            (
+                room::Geometry::Planar,
+                "Planes",
+                "floor, ceiling and walls: flat, closed, exact",
+            ),
+            (
+                room::Geometry::Depth,
+                "Depth mesh",
+                "the network's depth: keeps what stands in the room, bumpy",
+            ),
+        ] {
+            if ui
+                .selectable_label(asked == g, label)
+                .on_hover_text(hover)
+                .clicked()
+                && asked != g
+            {
+                commands.write(EditorCommand::SetGeometry(g));
+            }
+        }
+    });
 }
 
 /// The layout's fields: heights, corners (each removable), a split per wall, the doors and

@@ -66,7 +66,43 @@ pub fn sh2_basis(n: DVec3) -> [f64; 9] {
     ]
 }
 
+/// The share of the ambient's mean (over the sphere, of its non-negative part) that every normal
+/// receives at least when a scene is rendered ([`Ambient::floor`]). The fit sees the room's
+/// floor, ceiling and walls, six normals, and an order-2 fit is free elsewhere: on the demo room
+/// it came out with a zero mean and −0.31 towards −X, so every face of a piece turned that way,
+/// and every shadowed one, was pure black. Half the mean keeps those faces dim, as the unlit
+/// side of an object in a lit room is.
+pub const AMBIENT_FLOOR_SHARE: f64 = 0.5;
+
+/// Directions of the quadrature that takes the ambient's mean ([`Ambient::floor`]): a Fibonacci
+/// sphere, within 1 % of the mean for an order-2 function.
+const FLOOR_DIRECTIONS: usize = 512;
+
 impl Ambient {
+    /// The least ambient irradiance a rendered surface receives, per channel:
+    /// [`AMBIENT_FLOOR_SHARE`] of the mean over the sphere of the irradiance's non-negative part.
+    /// A constant ambient `c ≥ 0` is never below its floor `c/2`.
+    pub fn floor(&self) -> DVec3 {
+        let n = FLOOR_DIRECTIONS;
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let sum: DVec3 = (0..n)
+            .map(|i| {
+                let y = 1.0 - (i as f64 + 0.5) * 2.0 / n as f64;
+                let r = (1.0 - y * y).max(0.0).sqrt();
+                let phi = golden * i as f64;
+                let dir = DVec3::new(r * phi.cos(), y, r * phi.sin());
+                self.irradiance(dir).max(DVec3::ZERO)
+            })
+            .sum();
+        sum / n as f64 * AMBIENT_FLOOR_SHARE
+    }
+
+    /// The ambient irradiance a rendered surface of unit normal `n` receives: the fitted one, but
+    /// never below `floor` ([`Ambient::floor`]).
+    pub fn shading(&self, n: DVec3, floor: DVec3) -> DVec3 {
+        self.irradiance(n).max(floor)
+    }
+
     /// Ambient irradiance at a surface of unit normal `n`.
     pub fn irradiance(&self, n: DVec3) -> DVec3 {
         match self {
@@ -187,6 +223,18 @@ pub fn light_value(
 }
 
 impl Lighting {
+    /// The light a rendered surface receives: [`Lighting::irradiance`] with the ambient raised
+    /// to its floor ([`Ambient::shading`]), what the SG material computes on the GPU.
+    pub fn shading(&self, point: DVec3, normal: DVec3) -> DVec3 {
+        let n = normal.normalize_or_zero();
+        let mut sum = self.ambient.shading(n, self.ambient.floor());
+        for light in &self.lights {
+            let g = light_value(light.position_m, light.emission(), light.decay, point, n);
+            sum += light.colour * g;
+        }
+        sum
+    }
+
     /// Irradiance-like light at a surface (linear RGB): `Σᵢ cᵢ·gᵢ + A(n)`.
     pub fn irradiance(&self, point: DVec3, normal: DVec3) -> DVec3 {
         let n = normal.normalize_or_zero();

@@ -197,6 +197,28 @@ pub fn render(
         .ok_or_else(|| RenderError::Readback("the faces are not six squares".into()))
 }
 
+/// A 360° panorama of the open scene seen from `centre` (the capture point is the origin),
+/// `width`×`width/2`, as linear RGB; where nothing is drawn it shows `void` instead of the
+/// photograph (to find where a view off the capture point sees past the room).
+pub fn render_pano_from(
+    app: &mut App,
+    centre: Vec3,
+    width: u32,
+    void: Color,
+) -> Result<Plane<Vec3>, RenderError> {
+    let mut plan = plan(app, View::Pano, width, width / 2)?;
+    for shot in &mut plan.shots {
+        shot.transform.translation = centre;
+        shot.skybox = false;
+    }
+    plan.clear = void;
+    let faces: [Plane<Vec3>; 6] = capture(app, &plan)?
+        .try_into()
+        .map_err(|_| RenderError::Readback("six faces".into()))?;
+    pano::cube::to_equirect(&faces, width)
+        .ok_or_else(|| RenderError::Readback("the faces are not six squares".into()))
+}
+
 /// The wall time of each of `frames` frames drawing `view` at `width`×`height` (after four
 /// frames that bring meshes and textures to the GPU): what a window showing it would take.
 pub fn frame_times(
@@ -229,7 +251,12 @@ struct Plan {
     shots: Vec<Shot>,
     width: u32,
     height: u32,
+    /// What a camera without the photograph behind shows where nothing is drawn.
+    clear: Color,
 }
+
+/// The background of views without the photograph (plans): a neutral grey.
+const CLEAR: Color = Color::linear_rgb(0.18, 0.18, 0.18);
 
 fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, RenderError> {
     let size_error = |why| RenderError::Size { width, height, why };
@@ -266,6 +293,7 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                 shots,
                 width: face,
                 height: face,
+                clear: CLEAR,
             })
         }
         View::Camera | View::Stereo => {
@@ -314,6 +342,7 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                 shots,
                 width: eye_width,
                 height,
+                clear: CLEAR,
             })
         }
         View::Top | View::Front | View::Side => {
@@ -358,6 +387,7 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                 shots: vec![shot],
                 width,
                 height,
+                clear: CLEAR,
             })
         }
     }
@@ -419,7 +449,7 @@ fn spawn_cameras(app: &mut App, plan: &Plan) -> (Vec<Entity>, Vec<Handle<Image>>
         let mut camera = world.spawn((
             Camera3d::default(),
             Camera {
-                clear_color: ClearColorConfig::Custom(Color::linear_rgb(0.18, 0.18, 0.18)),
+                clear_color: ClearColorConfig::Custom(plan.clear),
                 ..default()
             },
             RenderTarget::Image(target.clone().into()),

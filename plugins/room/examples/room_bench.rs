@@ -62,6 +62,7 @@ fn main() {
             times.sort_by(f64::total_cmp);
             let room_options = RoomOptions {
                 mesh: options.clone(),
+                geometry: room::Geometry::Depth,
                 ..RoomOptions::default()
             };
             let mut room_times: Vec<f64> = (0..RUNS)

@@ -9,12 +9,13 @@ use std::path::Path;
 use std::time::Instant;
 
 use pano::{Bundle, Plane, Signal, image_io};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::RoomError;
 use crate::glb::write_glb;
-use crate::layout::{Layout, LayoutFit, LayoutOptions, Opening, fit_layout};
+use crate::layout::{Layout, LayoutFit, LayoutOptions, MAX_PLAUSIBLE_WALLS, Opening, fit_layout};
 use crate::mesh::{MeshOptions, MeshStats, RoomMesh, build_mesh};
+use crate::shell::{self, Shell};
 
 /// The signals a room needs: depth for both parts, labels for the layout.
 pub const NEEDED: [Signal; 2] = [Signal::Depth, Signal::Semantic];
@@ -32,20 +33,127 @@ pub const REPORT_FILE: &str = "room-report.json";
 pub struct RoomOptions {
     pub layout: LayoutOptions,
     pub mesh: MeshOptions,
+    pub geometry: Geometry,
+}
+
+/// What the room is drawn as: the layout's planes, the network's depth as a mesh, or (auto) the
+/// planes when the layout is plausible ([`choose_geometry`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Geometry {
+    #[default]
+    Auto,
+    Planar,
+    Depth,
+}
+
+impl Geometry {
+    pub fn label(self) -> &'static str {
+        match self {
+            Geometry::Auto => "auto",
+            Geometry::Planar => "planar",
+            Geometry::Depth => "depth",
+        }
+    }
+}
+
+/// The geometry a room was asked for, the one it got, and why.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GeometryChoice {
+    pub asked: Geometry,
+    /// [`Geometry::Planar`] or [`Geometry::Depth`].
+    pub used: Geometry,
+    pub reason: String,
+}
+
+/// Which geometry a room with `layout` gets when `asked`: auto takes the planes of a layout that
+/// can be a room's ([`Layout::check`]), is Manhattan and has at most [`MAX_PLAUSIBLE_WALLS`]
+/// walls, and the depth mesh otherwise (rooms that are not Manhattan); planar asked of a layout
+/// that cannot be planes gets the depth mesh, with the reason.
+pub fn choose_geometry(asked: Geometry, layout: &Layout) -> GeometryChoice {
+    let walls = layout.walls.len();
+    let (used, reason) = match (asked, layout.check()) {
+        (Geometry::Depth, _) => (Geometry::Depth, "asked".to_string()),
+        (Geometry::Planar, Ok(())) => (Geometry::Planar, "asked".to_string()),
+        (Geometry::Planar, Err(problem)) => (
+            Geometry::Depth,
+            format!("planar asked, but the layout cannot be the room's planes: {problem}"),
+        ),
+        (Geometry::Auto, Err(problem)) => (
+            Geometry::Depth,
+            format!("the layout cannot be the room's planes: {problem}"),
+        ),
+        (Geometry::Auto, Ok(())) if !layout.manhattan => (
+            Geometry::Depth,
+            "the layout is not Manhattan: the depth mesh keeps the room's own shape".to_string(),
+        ),
+        (Geometry::Auto, Ok(())) if walls > MAX_PLAUSIBLE_WALLS => (
+            Geometry::Depth,
+            format!("{walls} walls is more than a plausible room's {MAX_PLAUSIBLE_WALLS}"),
+        ),
+        (Geometry::Auto, Ok(())) => (
+            Geometry::Planar,
+            format!("the layout is plausible: {walls} Manhattan walls"),
+        ),
+    };
+    GeometryChoice {
+        asked,
+        used,
+        reason,
+    }
 }
 
 /// The emptied room: its mesh and its layout, in one metric world frame.
 #[derive(Clone, Debug)]
 pub struct Room {
+    /// The room's surface: the layout's planes (a few dozen triangles, for a material that
+    /// projects the panorama per fragment) or the depth mesh.
     pub mesh: RoomMesh,
+    /// Behind a depth mesh, a closed surface that its tears show instead of the void
+    /// ([`shell::backing`]).
+    pub backing: Option<Shell>,
     pub mesh_stats: MeshStats,
     pub fit: LayoutFit,
+    pub geometry: GeometryChoice,
     /// Wall-clock seconds of the build (mesh and layout together).
     pub seconds: f64,
 }
 
+impl Room {
+    /// What the GPU draws: the surface and its backing.
+    pub fn drawn_mesh(&self) -> RoomMesh {
+        let mut mesh = self.mesh.clone();
+        if let Some(backing) = &self.backing {
+            mesh.append(&backing.to_room_mesh());
+        }
+        mesh
+    }
+
+    /// What `room.glb` holds: the same surfaces with UVs a glTF viewer can interpolate (the
+    /// planes refined to [`shell::GLTF_MAX_EDGE_RAD`]).
+    pub fn gltf_mesh(&self) -> RoomMesh {
+        let refined = |shell: &Shell| {
+            let mut shell = shell.clone();
+            shell.refine(shell::GLTF_MAX_EDGE_RAD);
+            shell.to_room_mesh()
+        };
+        match (&self.geometry.used, &self.backing) {
+            (Geometry::Planar, _) => shell::planar_shell(&self.fit.layout)
+                .map(|s| refined(&s))
+                .unwrap_or_else(|_| self.mesh.clone()),
+            (_, Some(backing)) => {
+                let mut mesh = self.mesh.clone();
+                mesh.append(&refined(backing));
+                mesh
+            }
+            (_, None) => self.mesh.clone(),
+        }
+    }
+}
+
 /// Builds the room of `bundle`, which must hold depth and semantics (and uses normals if
-/// present).
+/// present): its layout fitted to the depth, drawn as `options.geometry` says
+/// ([`choose_geometry`]). The depth mesh is built only when it is drawn.
 pub fn build_room(bundle: &Bundle, options: &RoomOptions) -> Result<Room, RoomError> {
     let started = Instant::now();
     let depth = bundle.depth_m.as_ref().ok_or(RoomError::MissingSignal {
@@ -55,6 +163,12 @@ pub fn build_room(bundle: &Bundle, options: &RoomOptions) -> Result<Room, RoomEr
         signal: Signal::Semantic,
     })?;
     let normal = bundle.normal.as_ref();
+    if options.geometry != Geometry::Depth {
+        let fit = fit_layout(depth, semantic, normal, &options.layout)?;
+        let layout = fit.layout.clone();
+        return finish(bundle, &fit, &layout, options, started);
+    }
+    // Asked for the depth mesh: it does not wait for the layout.
     let (mesh, fit) = rayon::join(
         || build_mesh(depth, normal, &options.mesh),
         || fit_layout(depth, semantic, normal, &options.layout),
@@ -66,42 +180,133 @@ pub fn build_room(bundle: &Bundle, options: &RoomOptions) -> Result<Room, RoomEr
         mesh_stats.scale(fit.scale);
     }
     Ok(Room {
+        backing: Some(shell::backing(Some(&fit.layout), far_m(depth) * fit.scale)),
         mesh,
         mesh_stats,
+        geometry: choose_geometry(Geometry::Depth, &fit.layout),
         fit,
         seconds: started.elapsed().as_secs_f64(),
     })
 }
 
 /// The room of `bundle` with the user's `layout` instead of the one fitted to its depth
-/// (`fitted`, from [`build_room`] with the same options): the depth that lay on the fitted
-/// layout's planes moves to the new planes ([`crate::planar::replan`]), the mesh is rebuilt
-/// from it, and the layout is `layout`.
+/// (`fitted`, from [`build_room`] with the same options). Drawn as planes, it is `layout`'s;
+/// drawn as the depth mesh, the depth that lay on the fitted layout's planes moves to the new
+/// planes ([`crate::planar::replan`]) and the mesh is rebuilt from it.
 pub fn rebuild_room(
     bundle: &Bundle,
     fitted: &LayoutFit,
     layout: &Layout,
     options: &RoomOptions,
 ) -> Result<Room, RoomError> {
-    let started = Instant::now();
+    finish(bundle, fitted, layout, options, Instant::now())
+}
+
+/// The room of `layout` as its geometry is chosen.
+fn finish(
+    bundle: &Bundle,
+    fitted: &LayoutFit,
+    layout: &Layout,
+    options: &RoomOptions,
+    started: Instant,
+) -> Result<Room, RoomError> {
     let depth = bundle.depth_m.as_ref().ok_or(RoomError::MissingSignal {
         signal: Signal::Depth,
     })?;
+    let mut fit = fitted.clone();
+    if layout != &fitted.layout {
+        fit.layout = layout.clone();
+        fit.hidden_walls = layout.guessed_walls.len();
+        fit.wall_warnings.clear();
+    }
+    let geometry = choose_geometry(options.geometry, layout);
     let scale = fitted.scale as f32;
     let scaled = depth.map(|d| d * scale);
-    let (depth, normal, _) =
-        crate::planar::replan(&scaled, bundle.normal.as_ref(), &fitted.layout, layout);
-    let (mesh, mesh_stats) = build_mesh(&depth, normal.as_ref(), &options.mesh)?;
-    let mut fit = fitted.clone();
-    fit.layout = layout.clone();
-    fit.hidden_walls = layout.guessed_walls.len();
-    fit.wall_warnings.clear();
+    if geometry.used == Geometry::Planar {
+        let built = Instant::now();
+        let mesh = shell::planar_mesh(layout, None)?;
+        let mut mesh_stats = planar_stats(layout, &scaled, &mesh);
+        mesh_stats.seconds = built.elapsed().as_secs_f64();
+        return Ok(Room {
+            mesh,
+            backing: None,
+            mesh_stats,
+            fit,
+            geometry,
+            seconds: started.elapsed().as_secs_f64(),
+        });
+    }
+    let (mesh, mesh_stats) = if layout == &fitted.layout {
+        build_mesh(&scaled, bundle.normal.as_ref(), &options.mesh)?
+    } else {
+        let (depth, normal, _) =
+            crate::planar::replan(&scaled, bundle.normal.as_ref(), &fitted.layout, layout);
+        build_mesh(&depth, normal.as_ref(), &options.mesh)?
+    };
     Ok(Room {
         mesh,
+        backing: Some(shell::backing(Some(layout), far_m(&scaled))),
         mesh_stats,
         fit,
+        geometry,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The farthest known depth, metres (0 when none is known).
+fn far_m(depth_m: &Plane<f32>) -> f64 {
+    let far = depth_m
+        .data()
+        .iter()
+        .copied()
+        .filter(|&d| pano::bundle::depth_is_known(d))
+        .fold(0.0f32, f32::max);
+    f64::from(far)
+}
+
+/// Every this many pixels in each direction, the planar room's depth is compared with the
+/// input's ([`planar_stats`]): 1/16 of the rays, enough for an RMS to a few per cent.
+const PLANAR_STATS_STEP: u32 = 4;
+
+/// The statistics of a planar room's mesh: its size, and how far the input depth lies from its
+/// planes along each ray (every [`PLANAR_STATS_STEP`]-th pixel of known depth that the layout's
+/// planes meet).
+fn planar_stats(layout: &Layout, depth_m: &Plane<f32>, mesh: &RoomMesh) -> MeshStats {
+    let (width, height) = depth_m.size();
+    let eq = pano::Equirect { width, height };
+    let mut errors: Vec<f64> = Vec::new();
+    let mut unknown = 0;
+    for y in (0..height).step_by(PLANAR_STATS_STEP as usize) {
+        for x in (0..width).step_by(PLANAR_STATS_STEP as usize) {
+            let d = depth_m.get(x, y);
+            if !pano::bundle::depth_is_known(d) {
+                unknown += 1;
+                continue;
+            }
+            if let Some((t, _, _)) = crate::planar::cast(layout, eq.dir_from_pixel_f64(x, y)) {
+                errors.push((f64::from(d) - t).abs());
+            }
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let n = errors.len().max(1) as f64;
+    let at = |q: f64| {
+        errors
+            .get(((errors.len() as f64 - 1.0) * q).round().max(0.0) as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
+    MeshStats {
+        vertices: mesh.vertex_count(),
+        triangles: mesh.triangle_count(),
+        unknown_depth_pixels: unknown,
+        covered_pixels: errors.len(),
+        tolerance_scale: 1.0,
+        depth_error_rms_m: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+        depth_error_p99_m: at(0.99),
+        depth_error_max_m: at(1.0),
+        ..MeshStats::default()
+    }
 }
 
 /// The layout a photo's lines gave (`vispi infer` writes it as this file of the bundle).
@@ -212,6 +417,11 @@ pub struct RoomReport {
     pub scale: f64,
     pub mesh: MeshStats,
     pub warnings: Vec<String>,
+    /// What the room is drawn as (planes or depth mesh) and why.
+    pub geometry: GeometryChoice,
+    /// Triangles of `room.glb` (the planes refined for linear UVs), once it is written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gltf_triangles: Option<usize>,
     /// How the walls were chosen, when the photo's lines offered a layout too.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub layout_choice: Option<LayoutVerdict>,
@@ -224,7 +434,8 @@ impl RoomReport {
             floor_y: layout.floor_y,
             ceiling_y: layout.ceiling_y,
             walls: layout.walls.iter().map(|c| [c.x, c.y]).collect(),
-            triangles: room.mesh.triangle_count(),
+            triangles: room.mesh.triangle_count()
+                + room.backing.as_ref().map_or(0, |b| b.triangles.len()),
             depth_error_m: room.mesh_stats.depth_error_rms_m,
             seconds: room.seconds,
             openings: layout.openings.len(),
@@ -234,6 +445,8 @@ impl RoomReport {
             scale: room.fit.scale,
             mesh: room.mesh_stats.clone(),
             warnings: [&room.fit.warnings[..], &room.fit.wall_warnings[..]].concat(),
+            geometry: room.geometry.clone(),
+            gltf_triangles: None,
             layout_choice: None,
         }
     }
@@ -263,8 +476,27 @@ impl std::fmt::Display for RoomReport {
         writeln!(f, "corners (x, z) m: {}", corners.join(" "))?;
         writeln!(
             f,
-            "mesh: {} triangles, {} vertices, depth error RMS {:.4} m, max {:.4} m",
-            self.triangles, self.mesh.vertices, self.depth_error_m, self.mesh.depth_error_max_m
+            "geometry: {} ({}{})",
+            self.geometry.used.label(),
+            self.geometry.reason,
+            if self.geometry.asked == Geometry::Auto {
+                ", auto"
+            } else {
+                ""
+            }
+        )?;
+        writeln!(
+            f,
+            "mesh: {} triangles drawn, {} vertices, depth error RMS {:.4} m, max {:.4} m{}",
+            self.triangles,
+            self.mesh.vertices,
+            self.depth_error_m,
+            self.mesh.depth_error_max_m,
+            if self.geometry.used == Geometry::Planar {
+                " (the input depth against the planes)"
+            } else {
+                ""
+            }
         )?;
         writeln!(f, "built in {:.3} s", self.seconds)?;
         if let Some(c) = &self.layout_choice {
@@ -297,19 +529,22 @@ impl std::fmt::Display for RoomReport {
     }
 }
 
-/// Writes `room.glb` (textured with `texture`), `layout.ron` and `room-report.json` into `dir`
-/// (created when missing), each atomically.
+/// Writes `room.glb` (the room's [`Room::gltf_mesh`] textured with `texture`), `layout.ron` and
+/// `room-report.json` into `dir` (created when missing), each atomically; the report gets the
+/// glTF's triangle count.
 pub fn write_room(
     dir: &Path,
     room: &Room,
     texture: &Plane<[u8; 3]>,
-    report: &RoomReport,
+    report: &mut RoomReport,
 ) -> Result<(), RoomError> {
     std::fs::create_dir_all(dir).map_err(|error| pano::PanoError::Io {
         path: dir.to_path_buf(),
         error,
     })?;
-    write_glb(&dir.join(GLB_FILE), &room.mesh, texture)?;
+    let mesh = room.gltf_mesh();
+    report.gltf_triangles = Some(mesh.triangle_count());
+    write_glb(&dir.join(GLB_FILE), &mesh, texture)?;
     image_io::write_text(&dir.join(LAYOUT_FILE), &layout_ron(&room.fit.layout)?)?;
     let json = serde_json::to_string_pretty(report).map_err(|e| RoomError::Encode {
         what: REPORT_FILE,

@@ -20,6 +20,9 @@ pub enum RoomError {
         found: usize,
         needed: usize,
     },
+    /// A layout that cannot be a room's planes.
+    #[error("layout: {0}")]
+    Layout(#[from] crate::layout::LayoutProblem),
     /// The walls seen from the centre do not close into a polygon around it.
     #[error("walls: {reason}")]
     NoWalls { reason: String },

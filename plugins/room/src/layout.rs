@@ -79,6 +79,158 @@ impl Layout {
     }
 }
 
+/// Why a layout cannot be a room's planes ([`Layout::check`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LayoutProblem {
+    #[error("{found} corners; a room's walls need at least 3")]
+    TooFewCorners { found: usize },
+    #[error("{what} is {value}: expected a finite number of metres")]
+    NotFinite { what: String, value: f32 },
+    #[error(
+        "floor at y = {floor_y} m, ceiling at y = {ceiling_y} m: expected the floor at least \
+         {min} m below the camera (y = 0) and the ceiling at least {min} m above it"
+    )]
+    Heights {
+        floor_y: f32,
+        ceiling_y: f32,
+        min: f32,
+    },
+    #[error("wall {wall} is {length_m} m long: expected at least {min} m")]
+    ShortWall {
+        wall: usize,
+        length_m: f32,
+        min: f32,
+    },
+    #[error("walls {a} and {b} cross or touch: the outline must not cross itself")]
+    SelfCrossing { a: usize, b: usize },
+    #[error(
+        "the corners enclose a signed area of {area_m2} m²: expected them in order with a \
+         positive area (counter-clockwise in x, z)"
+    )]
+    NotPositive { area_m2: f32 },
+    #[error(
+        "the camera (the panorama's centre, x = z = 0) is outside the walls or within {min} m \
+         of one"
+    )]
+    CameraOutside { min: f32 },
+}
+
+/// The least a layout's floor and ceiling lie from the camera, a wall from the camera and a
+/// wall's length, metres: below a centimetre a plane is a guess that went wrong, and the planar
+/// room's projection from the camera would smear the photo along it.
+pub const MIN_LAYOUT_GAP_M: f32 = 0.01;
+
+impl Layout {
+    /// Whether the layout can be a room's planes: finite, the floor below and the ceiling above
+    /// the camera, at least three walls none shorter than [`MIN_LAYOUT_GAP_M`], an outline that
+    /// does not cross or touch itself with a positive area, and the camera inside it.
+    pub fn check(&self) -> Result<(), LayoutProblem> {
+        let n = self.walls.len();
+        if n < 3 {
+            return Err(LayoutProblem::TooFewCorners { found: n });
+        }
+        let finite = |what: String, value: f32| {
+            if value.is_finite() {
+                Ok(())
+            } else {
+                Err(LayoutProblem::NotFinite { what, value })
+            }
+        };
+        finite("floor_y".into(), self.floor_y)?;
+        finite("ceiling_y".into(), self.ceiling_y)?;
+        for (i, c) in self.walls.iter().enumerate() {
+            finite(format!("corner {i} x"), c.x)?;
+            finite(format!("corner {i} z"), c.y)?;
+        }
+        let min = MIN_LAYOUT_GAP_M;
+        if self.floor_y > -min || self.ceiling_y < min {
+            return Err(LayoutProblem::Heights {
+                floor_y: self.floor_y,
+                ceiling_y: self.ceiling_y,
+                min,
+            });
+        }
+        for i in 0..n {
+            let (a, b) = self.wall(i);
+            if a.distance(b) < min {
+                return Err(LayoutProblem::ShortWall {
+                    wall: i,
+                    length_m: a.distance(b),
+                    min,
+                });
+            }
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                let (a, b) = self.wall(i);
+                let (c, d) = self.wall(j);
+                let neighbours = j == i + 1 || (i == 0 && j == n - 1);
+                let bad = if neighbours {
+                    // Neighbours share a corner: they must not fold back onto each other.
+                    let (shared, p, q) = if j == i + 1 { (b, a, d) } else { (a, b, c) };
+                    let (u, v) = (p - shared, q - shared);
+                    u.perp_dot(v).abs() <= 1e-6 * u.length() * v.length() && u.dot(v) > 0.0
+                } else {
+                    segments_touch(a, b, c, d)
+                };
+                if bad {
+                    return Err(LayoutProblem::SelfCrossing { a: i, b: j });
+                }
+            }
+        }
+        let area = Layout::signed_area(&self.walls);
+        if area.is_nan() || area <= 0.0 {
+            return Err(LayoutProblem::NotPositive { area_m2: area });
+        }
+        let near_wall = (0..n).any(|i| {
+            let (a, b) = self.wall(i);
+            distance_to_segment(Vec2::ZERO, a, b) < min
+        });
+        if near_wall || !polygon_contains(&self.walls, Vec2::ZERO) {
+            return Err(LayoutProblem::CameraOutside { min });
+        }
+        Ok(())
+    }
+}
+
+/// Whether segments `ab` and `cd` share a point (crossing, touching or overlapping).
+pub fn segments_touch(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp_dot(r - p);
+    let (d1, d2) = (side(c, d, a), side(c, d, b));
+    let (d3, d4) = (side(a, b, c), side(a, b, d));
+    if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+        return true;
+    }
+    // An end on the other segment (collinear overlap included).
+    let on = |p: Vec2, q: Vec2, r: Vec2, s: f32| {
+        s == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
+    };
+    on(c, d, a, d1) || on(c, d, b, d2) || on(a, b, c, d3) || on(a, b, d, d4)
+}
+
+/// Whether `p` lies inside the polygon `corners` (even-odd rule).
+pub fn polygon_contains(corners: &[Vec2], p: Vec2) -> bool {
+    let n = corners.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (corners[i], corners[(i + 1) % n]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let e = b - a;
+    let t = ((p - a).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+    p.distance(a + e * t)
+}
+
 /// How to fit the layout.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LayoutOptions {

@@ -23,8 +23,12 @@ pub mod layout;
 pub mod mesh;
 pub mod overlay;
 pub mod planar;
+pub mod shell;
 
-pub use build::{Room, RoomOptions, RoomReport, build_room, rebuild_room, write_room};
+pub use build::{
+    Geometry, GeometryChoice, Room, RoomOptions, RoomReport, build_room, choose_geometry,
+    rebuild_room, write_room,
+};
 pub use error::RoomError;
-pub use layout::{Layout, Opening, OpeningKind};
+pub use layout::{Layout, LayoutProblem, Opening, OpeningKind};
 pub use mesh::RoomMesh;

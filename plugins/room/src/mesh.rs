@@ -97,6 +97,15 @@ impl RoomMesh {
         self.positions.len()
     }
 
+    /// Adds `other`'s triangles.
+    pub fn append(&mut self, other: &RoomMesh) {
+        let base = self.positions.len() as u32;
+        self.positions.extend_from_slice(&other.positions);
+        self.normals.extend_from_slice(&other.normals);
+        self.uvs.extend_from_slice(&other.uvs);
+        self.indices.extend(other.indices.iter().map(|i| i + base));
+    }
+
     /// Scales positions about the origin (the camera): the mesh of depth × `factor`.
     pub fn scale(&mut self, factor: f32) {
         for p in &mut self.positions {

@@ -4,11 +4,17 @@
 //! message arrives (a bundle opened from disk, or signals just inferred), the plugin builds the
 //! room's mesh and layout with the `room` crate on Bevy's `AsyncComputeTaskPool`, polling once
 //! per frame and never waiting. When the build finishes it replaces the previous room with one
-//! entity carrying the mesh ([`Mesh3d`]), the layout ([`RoomLayout`]) and the emptied panorama
-//! as an image ([`RoomSurface`], which the material plugin draws unlit so that from the centre
-//! the room looks exactly like the photo), puts the collision geometry in the [`RoomCollision`]
+//! entity carrying the mesh ([`Mesh3d`]), the layout ([`RoomLayout`]), what the room is drawn
+//! as and why ([`RoomGeometry`]: the layout's planes when it is plausible, else the depth mesh
+//! with a closed backing behind its tears; `RoomConfig::options.geometry` asks) and the emptied
+//! panorama as an image ([`RoomSurface`], which the material plugin projects from the capture
+//! point per fragment so that from the centre the room looks exactly like the photo), puts the collision geometry in the [`RoomCollision`]
 //! resource, and writes [`RoomBuilt`] (or [`RoomFailed`] with the reason: missing depth or
 //! labels, no floor, walls that do not close).
+//!
+//! A [`RebuildRoom`] of a room drawn as planes is built in the frame it arrives (a few dozen
+//! triangles) and replaces the room's mesh in place; one drawn from depth is rebuilt in the
+//! background as on opening.
 //!
 //! The editor's drag asks [`RoomCollision`] every frame: resolve a piece against the floor,
 //! ceiling, walls and other pieces, snap it to the floor or back-to-wall. Those queries take
@@ -19,12 +25,12 @@
 //! | schedule | `Update` |
 //! | sets | [`RoomSystems::Start`] then [`RoomSystems::Collect`], after `BundleSystems::Collect` |
 //! | reads | `SignalsReady` and [`RebuildRoom`] messages, the [`RoomConfig`] resource, the bundle's `geometric-layout.ron` when there is one |
-//! | writes | the room entity (`Mesh3d`, `RoomLayout`, `RoomSurface`, `Transform`), `RoomCollision`, `RoomSource`, `RoomBuilt` / `RoomFailed` messages, `Mesh` and `Image` assets |
+//! | writes | the room entity (`Mesh3d`, `RoomLayout`, `RoomGeometry`, `RoomSurface`, `Transform`), `RoomCollision`, `RoomSource`, `RoomBuilt` / `RoomFailed` messages, `Mesh` and `Image` assets |
 
 use std::sync::Arc;
 
 use bevy::asset::RenderAssetUsages;
-use bevy::image::Image;
+use bevy::image::{Image, ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::mesh::{Indices, Mesh, Mesh3d, PrimitiveTopology};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
@@ -78,7 +84,12 @@ pub struct RoomSource {
 #[derive(Component, Debug, Clone, PartialEq)]
 pub struct RoomLayout(pub Layout);
 
-/// The emptied panorama the room mesh is textured with (its UVs are equirectangular).
+/// What the room is drawn as (the layout's planes or the depth mesh), as asked, and why.
+#[derive(Component, Debug, Clone, PartialEq)]
+pub struct RoomGeometry(pub room::GeometryChoice);
+
+/// The emptied panorama the room is textured with: projected from the capture point (the world
+/// origin) per fragment, as an equirectangular image that repeats in longitude.
 #[derive(Component, Debug, Clone)]
 pub struct RoomSurface {
     pub texture: Handle<Image>,
@@ -232,14 +243,17 @@ fn start_builds(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn start_rebuilds(
     mut commands: Commands,
     mut rebuilds: MessageReader<RebuildRoom>,
     source: Option<Res<RoomSource>>,
     config: Res<RoomConfig>,
-    mut rooms: Query<&mut RoomLayout, With<RoomEntity>>,
+    mut rooms: Query<(&mut RoomLayout, &mut RoomGeometry, &Mesh3d), With<RoomEntity>>,
     mut collision: ResMut<RoomCollision>,
     in_flight: Query<Entity, With<Rebuilding>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut failed: MessageWriter<RoomFailed>,
 ) {
     let Some(last) = rebuilds.read().last() else {
         return;
@@ -252,11 +266,36 @@ fn start_rebuilds(
     for entity in &in_flight {
         commands.entity(entity).despawn();
     }
-    // The layout and the collision follow at once; the mesh when its task is done.
-    for mut layout in &mut rooms {
+    // The layout and the collision follow at once; the mesh too when it is the layout's planes,
+    // else when its task is done.
+    collision.0 = RoomCollider::new(&last.layout).ok();
+    let planar =
+        room::choose_geometry(config.options.geometry, &last.layout).used == room::Geometry::Planar;
+    if planar {
+        match rebuild_room(
+            &source.bundle,
+            &source.fitted,
+            &last.layout,
+            &config.options,
+        ) {
+            Ok(room) => {
+                for (mut layout, mut geometry, mesh) in &mut rooms {
+                    layout.0 = last.layout.clone();
+                    geometry.0 = room.geometry.clone();
+                    let _ = meshes.insert(mesh.id(), bevy_mesh(&room.drawn_mesh()));
+                }
+            }
+            Err(error) => {
+                failed.write(RoomFailed {
+                    error: Arc::new(error),
+                });
+            }
+        }
+        return;
+    }
+    for (mut layout, _, _) in &mut rooms {
         layout.0 = last.layout.clone();
     }
-    collision.0 = RoomCollider::new(&last.layout).ok();
     let (bundle, fitted) = (source.bundle.clone(), source.fitted.clone());
     let (layout, options) = (last.layout.clone(), config.options.clone());
     let automatic = source.automatic.clone();
@@ -303,8 +342,9 @@ fn collect_builds(
         collision.0 = collider;
         let mut entity = commands.spawn((
             RoomEntity,
-            Mesh3d(meshes.add(bevy_mesh(&done.room.mesh))),
+            Mesh3d(meshes.add(bevy_mesh(&done.room.drawn_mesh()))),
             RoomLayout(done.room.fit.layout.clone()),
+            RoomGeometry(done.room.geometry.clone()),
             Transform::default(),
             Name::new("room"),
         ));
@@ -339,7 +379,9 @@ pub fn bevy_mesh(mesh: &RoomMesh) -> Mesh {
     .with_inserted_indices(Indices::U32(mesh.indices.clone()))
 }
 
-/// An sRGB panorama as a Bevy image (RGBA8, sRGB).
+/// An sRGB panorama as a Bevy image (RGBA8, sRGB) whose sampler repeats in longitude (u) and
+/// clamps at the poles (v), filtering linearly without mipmaps: the photo at its own resolution,
+/// with no seam where u wraps.
 pub fn bevy_image(rgb: &Plane<[u8; 3]>) -> Image {
     let (width, height) = rgb.size();
     let data = rgb
@@ -347,7 +389,7 @@ pub fn bevy_image(rgb: &Plane<[u8; 3]>) -> Image {
         .iter()
         .flat_map(|&[r, g, b]| [r, g, b, 255])
         .collect();
-    Image::new(
+    let mut image = Image::new(
         Extent3d {
             width,
             height,
@@ -357,7 +399,12 @@ pub fn bevy_image(rgb: &Plane<[u8; 3]>) -> Image {
         data,
         TextureFormat::Rgba8UnormSrgb,
         RenderAssetUsages::default(),
-    )
+    );
+    image.sampler = ImageSampler::Descriptor(ImageSamplerDescriptor {
+        address_mode_u: ImageAddressMode::Repeat,
+        ..ImageSamplerDescriptor::linear()
+    });
+    image
 }
 
 #[cfg(test)]

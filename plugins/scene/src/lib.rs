@@ -55,6 +55,9 @@ pub struct SceneFile {
     /// The user's corrected layout, replacing the one built from depth.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layout: Option<room::Layout>,
+    /// What the room is drawn as, when the user chose (planes or depth mesh); auto otherwise.
+    #[serde(default, skip_serializing_if = "is_auto")]
+    pub geometry: room::Geometry,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub furniture: Vec<Piece>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -116,6 +119,10 @@ const DEFAULT_FOV_DEG: f32 = 60.0;
 fn is_zero(x: &f32) -> bool {
     *x == 0.0
 }
+fn is_auto(g: &room::Geometry) -> bool {
+    *g == room::Geometry::Auto
+}
+
 fn is_zero3(v: &[f32; 3]) -> bool {
     v.iter().all(|&x| x == 0.0)
 }
@@ -141,6 +148,7 @@ impl SceneFile {
             lights: None,
             camera_height_m: None,
             layout: None,
+            geometry: room::Geometry::Auto,
             furniture: Vec::new(),
             cameras: Vec::new(),
         }

@@ -40,6 +40,7 @@ fn full_scene() -> SceneFile {
         fov_deg: DEFAULT_FOV_DEG,
     });
     file.camera_height_m = Some(1.6);
+    file.geometry = room::Geometry::Depth;
     file.lights = Some(LightsFile {
         light_radius_m: 0.1,
         lights: Vec::new(),
@@ -52,6 +53,9 @@ fn full_scene() -> SceneFile {
 fn a_scene_round_trips_through_its_text() {
     let file = full_scene();
     let text = file.to_ron();
+    assert!(text.contains("geometry: depth"), "{text}");
+    // Auto is the default and is left out.
+    assert!(!SceneFile::new("bundle").to_ron().contains("geometry"));
     assert_eq!(
         SceneFile::from_ron(Path::new("s.ron"), &text).unwrap(),
         file

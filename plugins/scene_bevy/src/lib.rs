@@ -223,6 +223,7 @@ fn open_scenes(
     }
     config.options.layout.camera_height_m = scene.file.camera_height_m.map(f64::from);
     config.layout = scene.file.layout.clone();
+    config.options.geometry = scene.file.geometry;
     SignalSource::of(&scene).request(&mut bundles, &mut inferences);
     let mut opening = Opening {
         path: request.path.clone(),

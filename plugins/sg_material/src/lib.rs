@@ -12,10 +12,13 @@
 //!   a frame where one of them changed.
 //! * Shader definitions compile in only what a material uses: `SG_LIGHTS` (the number of lights,
 //!   a constant loop bound), `SG_SPECULAR`, `SG_TEXTURE`, `SG_UNLIT`, `SG_SHADOWS`,
-//!   `SG_ENVIRONMENT`.
-//! * The room: every `room_bevy` room entity gets an unlit [`SgMaterial`] with the emptied
-//!   panorama as its texture, so from the panorama's centre the room looks exactly like the photo
-//!   (with `Tonemapping::None` on the camera, which is the caller's to set).
+//!   `SG_ENVIRONMENT`, `SG_PROJECTED`.
+//! * The room: every `room_bevy` room entity gets an unlit [`SgMaterial`] ([`SgMaterial::room`])
+//!   with the emptied panorama as its texture, projected from the capture point per fragment
+//!   (`SG_PROJECTED`: each fragment's equirectangular coordinate from its world position, so the
+//!   layout's planes need two triangles a wall, and the seam and the poles are exact), so from
+//!   the panorama's centre the room looks exactly like the photo (with `Tonemapping::None` on
+//!   the camera, which is the caller's to set).
 //! * Shadows ([`SgShadows`]): every enabled light also gets a Bevy `PointLight` of no intensity
 //!   whose only use is its cube shadow map of the furniture; the shader finds the map of the
 //!   light at its light's position. Furniture is shadowed light by light; the photographed room,
@@ -165,6 +168,10 @@ pub struct SgMaterial {
     pub specular: bool,
     /// Shows the texture (times `base_colour`) as it is: the photographed room.
     pub unlit: bool,
+    /// The texture is an equirectangular panorama seen from the world origin: each fragment
+    /// shows the texel of its own direction from there, whatever the mesh's UVs (the room,
+    /// whose photograph was taken there).
+    pub projected: bool,
     /// Each light's term is shadowed by the shadow casters (lit), or the photo is darkened by
     /// what the shadows take away (unlit): see [`SgShadows`].
     pub shadows: bool,
@@ -179,6 +186,7 @@ pub struct SgMaterialKey {
     pub specular: bool,
     pub textured: bool,
     pub unlit: bool,
+    pub projected: bool,
     pub shadows: bool,
     pub environment: bool,
 }
@@ -190,6 +198,7 @@ impl From<&SgMaterial> for SgMaterialKey {
             specular: m.specular,
             textured: m.texture.is_some(),
             unlit: m.unlit,
+            projected: m.projected && m.texture.is_some(),
             shadows: m.shadows,
             environment: m.specular && !m.unlit && m.environment.is_some(),
         }
@@ -207,6 +216,7 @@ impl SgMaterial {
             environment: lights.environment.clone(),
             specular,
             unlit: false,
+            projected: false,
             shadows: true,
             light_count: lights.count,
         }
@@ -225,18 +235,35 @@ impl SgMaterial {
             environment: None,
             specular: false,
             unlit: true,
+            projected: false,
             shadows: true,
             light_count: lights.count,
+        }
+    }
+
+    /// The photographed room: `panorama` (equirectangular, taken at the world origin) projected
+    /// from the origin per fragment and shown unlit, darkened by what the furniture takes away.
+    pub fn room(lights: &SgLightBuffer, panorama: Handle<Image>) -> SgMaterial {
+        SgMaterial {
+            projected: true,
+            ..SgMaterial::unlit(lights, panorama)
         }
     }
 
     /// The shader definitions of a pipeline variant.
     pub fn shader_defs(key: &SgMaterialKey) -> Vec<ShaderDefVal> {
         let mut defs = vec![ShaderDefVal::UInt("SG_LIGHTS".into(), key.light_count)];
+        if let Ok(k) = std::env::var("VISPI_SG_DEBUG") {
+            defs.push(ShaderDefVal::UInt(
+                "SG_DEBUG".into(),
+                k.parse().unwrap_or(1),
+            ));
+        }
         for (on, name) in [
             (key.specular, "SG_SPECULAR"),
             (key.textured, "SG_TEXTURE"),
             (key.unlit, "SG_UNLIT"),
+            (key.projected, "SG_PROJECTED"),
             (key.shadows && key.light_count > 0, "SG_SHADOWS"),
             (key.environment, "SG_ENVIRONMENT"),
         ] {
@@ -458,7 +485,7 @@ fn texture_rooms(
                 }
             }
         }
-        let material = materials.add(SgMaterial::unlit(&lights, surface.texture.clone()));
+        let material = materials.add(SgMaterial::room(&lights, surface.texture.clone()));
         commands
             .entity(entity)
             .insert((MeshMaterial3d(material), NotShadowCaster));

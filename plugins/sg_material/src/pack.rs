@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! struct SgLights {            // offset
-//!     ambient: array<vec4<f32>, 9>,   //   0: SH order-2 irradiance coefficients, RGB + pad
+//!     ambient: array<vec4<f32>, 9>,   //   0: SH order-2 irradiance coefficients, RGB; the w of
+//!                                     //      the first three: the floor's R, G, B (`Ambient::floor`)
 //!     count: u32, (12 bytes pad)      // 144
 //!     lights: array<SgLight>,         // 160: 48 bytes each, at least one (zero) entry
 //! }
@@ -67,11 +68,12 @@ pub fn pack_lights(lights: &[GpuLight], ambient: &Ambient) -> Vec<u8> {
         Ambient::Constant(c) => sh[0] = c.map(|x| x / SH_Y00),
         Ambient::Sh2(coef) => sh = *coef,
     }
-    for c in sh {
+    let floor = ambient.floor().to_array();
+    for (k, c) in sh.iter().enumerate() {
         push_vec3(
             &mut out,
             Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
-            0.0,
+            floor.get(k).map_or(0.0, |&f| f as f32),
         );
     }
     out.extend_from_slice(&(lights.len() as u32).to_le_bytes());

@@ -63,8 +63,15 @@ fn lights() -> Vec<lighting::SgLight> {
     ]
 }
 
+/// A dim ambient brighter towards +X, negative towards −X (as order-2 fits of real rooms come
+/// out on normals no room surface has): the shader must raise it to its floor as the CPU model
+/// does.
 fn ambient() -> Ambient {
-    Ambient::Constant([0.04, 0.045, 0.05])
+    const Y00: f64 = 0.282_094_791_773_878_1;
+    let mut sh = [[0.0; 3]; 9];
+    sh[0] = [0.04 / Y00, 0.045 / Y00, 0.05 / Y00];
+    sh[3] = [0.15, 0.16, 0.17];
+    Ambient::Sh2(sh)
 }
 
 #[derive(Resource, Default)]
@@ -381,7 +388,7 @@ fn the_gpu_draws_what_the_cpu_model_computes() {
                 })
                 .collect();
             shadowed += usize::from(id == 0 && seen.contains(&0.0));
-            let mut irradiance = lighting.ambient.irradiance(n);
+            let mut irradiance = lighting.ambient.shading(n, lighting.ambient.floor());
             for (l, v) in lighting.lights.iter().zip(&seen) {
                 irradiance +=
                     *v * l.colour * light_value(l.position_m, l.emission(), l.decay, p, n);
@@ -558,17 +565,25 @@ fn the_panorama_is_the_background_in_every_direction() {
     assert!(worst <= 4, "worst 8-bit difference {worst}");
 }
 
-/// The bundled demo room, built by `room_bevy` from its depth and drawn from the panorama's
-/// centre with the photograph as background where the mesh has holes: the view is the
-/// photograph, pixel for pixel within the two resamplings.
-#[test]
-fn the_demo_room_seen_from_its_centre_is_its_photograph() {
+/// The bundled demo room, built by `room_bevy` as `geometry` and drawn from the panorama's
+/// centre in `views` (with the photograph as background where a depth mesh has holes), compared
+/// pixel by pixel with the photograph sampled along each pixel's ray: the share of pixels within
+/// 3 codes, the mean and the worst difference of a channel's sRGB code.
+fn demo_room_against_photo(
+    geometry: room::Geometry,
+    views: &[Transform],
+    picture: &str,
+) -> (f64, f64, i32) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/bundles/demo");
     let bundle = pano::Bundle::load_all(&pano::BundleDir::open(&dir).unwrap()).unwrap();
     let photo = bundle.empty.clone().unwrap();
     let mut app = app_with(|app| {
         app.add_plugins(room_bevy::RoomPlugin);
     });
+    app.world_mut()
+        .resource_mut::<room_bevy::RoomConfig>()
+        .options
+        .geometry = geometry;
     app.world_mut().write_message(pano_bevy::SignalsReady {
         dir,
         bundle: std::sync::Arc::new(bundle),
@@ -585,6 +600,16 @@ fn the_demo_room_seen_from_its_centre_is_its_photograph() {
         assert!(start.elapsed().as_secs() < 60, "no room within 60 s");
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    let used = app
+        .world_mut()
+        .query::<&room_bevy::RoomGeometry>()
+        .iter(app.world())
+        .next()
+        .map(|g| g.0.used)
+        .unwrap();
+    if geometry != room::Geometry::Auto {
+        assert_eq!(used, geometry);
+    }
     let cube = app
         .world_mut()
         .resource_mut::<Assets<Image>>()
@@ -594,19 +619,13 @@ fn the_demo_room_seen_from_its_centre_is_its_photograph() {
         pano::colour::linear_rgb_from_srgb8(photo.get(x, y)).as_vec3()
     });
     let (mut worst, mut total, mut close, mut n) = (0i32, 0i64, 0usize, 0usize);
-    // Towards the image centre, towards +X and a little down, and up towards a corner.
-    let views = [
-        Transform::IDENTITY,
-        Transform::IDENTITY.looking_to(Vec3::new(1.0, -0.3, 0.1), Vec3::Y),
-        Transform::IDENTITY.looking_to(Vec3::new(-0.6, 0.5, 0.7), Vec3::Y),
-    ];
-    let mut picture = Vec::new();
+    let mut pixels = Vec::new();
     for view in views {
-        let target = skybox_camera(&mut app, view, cube.clone());
+        let target = skybox_camera(&mut app, *view, cube.clone());
         let gpu = render(&mut app, target);
         for y in 0..H {
             for x in 0..W {
-                let d = ray(f64::from(x) + 0.5, f64::from(y) + 0.5, &view);
+                let d = ray(f64::from(x) + 0.5, f64::from(y) + 0.5, view);
                 let want = pano::colour::srgb8_from_linear_rgb(
                     pano::equirect::sample_dir(&linear, d).as_dvec3(),
                 );
@@ -619,23 +638,63 @@ fn the_demo_room_seen_from_its_centre_is_its_photograph() {
                 total += i64::from(diff);
                 close += usize::from(diff <= 3);
                 n += 1;
-                if picture.len() < (W * H * 3) as usize {
-                    picture.extend(got);
+                if pixels.len() < (W * H * 3) as usize {
+                    pixels.extend(got);
                 }
             }
         }
     }
-    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sg_material_demo_room.png");
-    image_png(&out, &picture);
-    let mean = total as f64 / n as f64;
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(picture);
+    image_png(&out, &pixels);
+    let (share, mean) = (close as f64 / n as f64, total as f64 / n as f64);
     println!(
-        "demo room: {:.1} % of {n} pixels within 3 codes of the photograph, mean {mean:.2}, worst {worst}; picture: {}",
-        100.0 * close as f64 / n as f64,
+        "demo room as {:?}: {:.1} % of {n} pixels within 3 codes of the photograph, mean {mean:.2}, worst {worst}; picture: {}",
+        used,
+        100.0 * share,
         out.display()
     );
+    (share, mean, worst)
+}
+
+/// The demo's depth mesh seen from its centre is its photograph, pixel for pixel within the two
+/// resamplings.
+#[test]
+fn the_demo_room_seen_from_its_centre_is_its_photograph() {
+    // Towards the image centre, towards +X and a little down, and up towards a corner.
+    let views = [
+        Transform::IDENTITY,
+        Transform::IDENTITY.looking_to(Vec3::new(1.0, -0.3, 0.1), Vec3::Y),
+        Transform::IDENTITY.looking_to(Vec3::new(-0.6, 0.5, 0.7), Vec3::Y),
+    ];
+    let (share, mean, _) =
+        demo_room_against_photo(room::Geometry::Depth, &views, "sg_material_demo_room.png");
     assert!(
-        close as f64 > 0.97 * n as f64 && mean < 1.5,
-        "{close} of {n}, mean {mean}"
+        share > 0.97 && mean < 1.5,
+        "{share} within 3 codes, mean {mean}"
+    );
+}
+
+/// The demo's planar room (a dozen triangles, the photo projected per fragment) seen from its
+/// centre is its photograph, across the longitude seam (+Z) and at both poles too.
+#[test]
+fn the_planar_room_seen_from_its_centre_is_its_photograph() {
+    let views = [
+        Transform::IDENTITY,
+        // The seam: column 0 and column W meet along +Z.
+        Transform::IDENTITY.looking_to(Vec3::Z, Vec3::Y),
+        Transform::IDENTITY.looking_to(Vec3::new(-0.2, 0.3, 1.0), Vec3::Y),
+        // The poles, with the seam running through them.
+        Transform::IDENTITY.looking_to(Vec3::Y, Vec3::Z),
+        Transform::IDENTITY.looking_to(Vec3::NEG_Y, Vec3::Z),
+    ];
+    let (share, mean, worst) = demo_room_against_photo(
+        room::Geometry::Planar,
+        &views,
+        "sg_material_planar_room.png",
+    );
+    assert!(
+        share > 0.99 && mean <= 1.0,
+        "{share} within 3 codes, mean {mean}, worst {worst}"
     );
 }
 

@@ -164,3 +164,41 @@ proptest! {
         prop_assert!(t.d_position.is_finite() && t.d_emission.is_finite() && t.d_decay.is_finite());
     }
 }
+
+/// The ambient's floor: none for a constant ambient (it is its own mean), and a dim, positive
+/// light on every normal for an order-2 fit that goes negative (the demo room's, issue 21).
+#[test]
+fn the_ambient_floor_keeps_every_normal_lit() {
+    let constant = Ambient::Constant([0.1, 0.2, 0.0]);
+    let floor = constant.floor();
+    assert!(
+        (floor - DVec3::new(0.05, 0.1, 0.0)).abs().max_element() < 1e-12,
+        "{floor}"
+    );
+    assert_eq!(constant.shading(DVec3::X, floor), DVec3::new(0.1, 0.2, 0.0));
+    // The demo room's fitted ambient (red channel): zero mean, −0.31 towards −X.
+    let mut sh = [[0.0; 3]; 9];
+    for (k, c) in [(1, 0.043), (2, 0.231), (3, 0.381), (6, 0.058), (8, -0.197)] {
+        sh[k] = [c; 3];
+    }
+    let fitted = Ambient::Sh2(sh);
+    assert!(fitted.irradiance(-DVec3::X).x < -0.3);
+    let floor = fitted.floor();
+    assert!(floor.x > 0.02 && floor.x < 0.1, "{floor}");
+    for dir in [
+        DVec3::X,
+        -DVec3::X,
+        DVec3::Y,
+        -DVec3::Y,
+        DVec3::Z,
+        -DVec3::Z,
+    ] {
+        let a = fitted.shading(dir, floor);
+        assert!(
+            a.x >= floor.x && a.x >= fitted.irradiance(dir).x,
+            "{dir}: {a}"
+        );
+    }
+    // A black room has no floor.
+    assert_eq!(Ambient::Constant([0.0; 3]).floor(), DVec3::ZERO);
+}

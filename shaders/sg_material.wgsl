@@ -225,14 +225,8 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     }
     // Differential rendering: the photo darkened where inserted objects take light away.
     let ratio = select(vec3<f32>(1.0), irradiance / unshadowed, unshadowed > vec3<f32>(1e-6));
-#ifdef SG_DEBUG
-    return vec4<f32>(ratio.r, around.x, around.y, 1.0);
-#endif
     return vec4<f32>(base.rgb * clamp(ratio, vec3<f32>(0.0), vec3<f32>(1.0)), base.a);
 #else
-#ifdef SG_DEBUG
-    return vec4<f32>(ambient.r * 10.0 + 0.5, (irradiance.r - ambient.r) * 10.0, 0.5 + 0.5 * n.y, 1.0);
-#endif
     return vec4<f32>(base.rgb * irradiance + specular, base.a);
 #endif
 }

@@ -255,33 +255,35 @@ fn a_rug_on_the_planar_floor_is_seen_whole_from_above() {
         layout.floor_y
     );
     let (bare, staged) = (top("", "bare.png"), top(&rug, "rug.png"));
-    let changed: Vec<bool> = bare
-        .pixels()
-        .zip(staged.pixels())
-        .map(|(a, b)| a != b)
-        .collect();
-    // The rug's footprint is the largest block of changed pixels; its interior (the changed
-    // pixels' bounding box shrunk by two pixels a side) must be changed throughout.
+    // The top view frames the layout's box with an 8 % margin, +X to the right and +Z down: the
+    // rug's footprint in pixels, two pixels in from its edges, must have changed throughout.
     let (w, h) = bare.dimensions();
-    let at = |x: u32, y: u32| changed[(y * w + x) as usize];
-    let (mut lo, mut hi) = ((w, h), (0, 0));
-    for y in 0..h {
-        for x in 0..w {
-            if at(x, y) {
-                lo = (lo.0.min(x), lo.1.min(y));
-                hi = (hi.0.max(x), hi.1.max(y));
-            }
-        }
-    }
+    let (lo, hi) = layout.walls.iter().fold(
+        (
+            pano::glam::Vec2::splat(f32::INFINITY),
+            pano::glam::Vec2::splat(f32::NEG_INFINITY),
+        ),
+        |(lo, hi), &c| (lo.min(c), hi.max(c)),
+    );
+    let centre = (lo + hi) / 2.0;
+    let metres_per_px = (hi - lo).max_element() * 1.08 / h as f32;
+    let (rug_lo, rug_hi) = furniture::Model::load(&repo("assets/furniture/rug.glb"))
+        .unwrap()
+        .bounds();
+    let px = |x: f32| ((x - centre.x) / metres_per_px + w as f32 / 2.0) as i64;
+    let py = |z: f32| ((z - centre.y) / metres_per_px + h as f32 / 2.0) as i64;
+    let (x0, x1) = (px(0.5 + rug_lo.x) + 2, px(0.5 + rug_hi.x) - 2);
+    let (y0, y1) = (py(0.3 + rug_lo.z) + 2, py(0.3 + rug_hi.z) - 2);
     assert!(
-        hi.0 > lo.0 + 10 && hi.1 > lo.1 + 10,
-        "the rug is not in the view"
+        x1 > x0 + 10 && y1 > y0 + 10,
+        "the rug is {x0}..{x1} × {y0}..{y1}"
     );
     let (mut inside, mut seen) = (0, 0);
-    for y in lo.1 + 2..hi.1 - 1 {
-        for x in lo.0 + 2..hi.0 - 1 {
+    for y in y0..=y1 {
+        for x in x0..=x1 {
             inside += 1;
-            seen += usize::from(at(x, y));
+            let (x, y) = (x as u32, y as u32);
+            seen += usize::from(bare.get_pixel(x, y) != staged.get_pixel(x, y));
         }
     }
     eprintln!("rug: {seen} of {inside} pixels of its footprint seen");

@@ -257,7 +257,8 @@ fn geometry_choice_and_bad_layouts() {
         all.extend_from_slice(args);
         let run = vispi(&all);
         assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-        serde_json::from_str(&run.stdout).unwrap()
+        serde_json::from_str(&std::fs::read_to_string(dir.join("room-report.json")).unwrap())
+            .unwrap()
     };
     for (args, used, asked) in [
         (&[][..], "planar", "auto"),

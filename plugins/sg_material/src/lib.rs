@@ -253,12 +253,6 @@ impl SgMaterial {
     /// The shader definitions of a pipeline variant.
     pub fn shader_defs(key: &SgMaterialKey) -> Vec<ShaderDefVal> {
         let mut defs = vec![ShaderDefVal::UInt("SG_LIGHTS".into(), key.light_count)];
-        if let Ok(k) = std::env::var("VISPI_SG_DEBUG") {
-            defs.push(ShaderDefVal::UInt(
-                "SG_DEBUG".into(),
-                k.parse().unwrap_or(1),
-            ));
-        }
         for (on, name) in [
             (key.specular, "SG_SPECULAR"),
             (key.textured, "SG_TEXTURE"),

@@ -73,7 +73,7 @@ pub fn checked(mut layout: Layout) -> Option<Layout> {
     if Layout::signed_area(&layout.walls) < 0.0 {
         return None;
     }
-    if !contains(&layout.walls, Vec2::ZERO) {
+    if !room::layout::polygon_contains(&layout.walls, Vec2::ZERO) {
         return None;
     }
     layout.manhattan = is_manhattan(&layout.walls);
@@ -97,18 +97,6 @@ fn crosses(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
     let (d1, d2) = (side(a, b, c), side(a, b, d));
     let (d3, d4) = (side(c, d, a), side(c, d, b));
     d1 * d2 < 0.0 && d3 * d4 < 0.0
-}
-
-fn contains(poly: &[Vec2], p: Vec2) -> bool {
-    let n = poly.len();
-    let mut inside = false;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
-            inside = !inside;
-        }
-    }
-    inside
 }
 
 /// Wall `i` moved `offset_m` along its inward normal (positive: into the room).

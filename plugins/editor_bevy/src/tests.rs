@@ -788,6 +788,56 @@ fn a_wall_moved_out_moves_the_room_mesh_and_collision_and_reopens() {
     assert!((room_mesh_max_x(&mut again) - (x + 0.6)).abs() < 0.1);
 }
 
+fn room_geometry(app: &mut App) -> (room::Geometry, usize) {
+    let mut q = app
+        .world_mut()
+        .query::<(&room_bevy::RoomGeometry, &Mesh3d)>();
+    let (geometry, mesh) = q
+        .iter(app.world())
+        .next()
+        .map(|(g, m)| (g.0.used, m.0.clone()))
+        .unwrap_or_else(|| panic!("no room"));
+    let meshes = app.world().resource::<Assets<Mesh>>();
+    let triangles = meshes
+        .get(&mesh)
+        .and_then(|m| m.indices().map(|i| i.len() / 3))
+        .unwrap_or(0);
+    (geometry, triangles)
+}
+
+/// Issue 21: the demo room opens as its layout's planes; the layout panel's switch to the depth
+/// mesh is one edit that rebuilds the room as the depth mesh (with its backing), undo brings the
+/// planes back, and the choice is saved in the scene and reopens.
+#[test]
+fn the_room_switches_between_its_planes_and_its_depth_mesh() {
+    let path = scratch_scene("geometry");
+    let mut app = app();
+    open(&mut app, &path);
+    let (used, planar_triangles) = room_geometry(&mut app);
+    assert_eq!(used, room::Geometry::Planar);
+    assert!(planar_triangles <= 48, "{planar_triangles}");
+    command(&mut app, EditorCommand::SetGeometry(room::Geometry::Depth));
+    run_until(&mut app, "the depth mesh", |app| {
+        room_geometry(app).0 == room::Geometry::Depth
+    });
+    assert!(room_geometry(&mut app).1 > 1000);
+    assert_eq!(
+        doc(&app).undo_labels().next(),
+        Some("Draw the room as depth")
+    );
+    command(&mut app, EditorCommand::Undo);
+    run_until(&mut app, "the planes again", |app| {
+        room_geometry(app) == (room::Geometry::Planar, planar_triangles)
+    });
+    command(&mut app, EditorCommand::Redo);
+    command(&mut app, EditorCommand::Save);
+    let saved = scene::Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(saved.file.geometry, room::Geometry::Depth);
+    let mut again = self::app();
+    open(&mut again, &path);
+    assert_eq!(room_geometry(&mut again).0, room::Geometry::Depth);
+}
+
 /// Stereo: the centre view's camera is the left eye in the left half of the window, the right
 /// eye 64 mm to its right in the right half, both looking the same way; a plan has no eyes.
 #[test]

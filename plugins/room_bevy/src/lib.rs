@@ -8,9 +8,9 @@
 //! as and why ([`RoomGeometry`]: the layout's planes when it is plausible, else the depth mesh
 //! with a closed backing behind its tears; `RoomConfig::options.geometry` asks) and the emptied
 //! panorama as an image ([`RoomSurface`], which the material plugin projects from the capture
-//! point per fragment so that from the centre the room looks exactly like the photo), puts the collision geometry in the [`RoomCollision`]
-//! resource, and writes [`RoomBuilt`] (or [`RoomFailed`] with the reason: missing depth or
-//! labels, no floor, walls that do not close).
+//! point per fragment so that from the centre the room looks exactly like the photo), puts the
+//! collision geometry in the [`RoomCollision`] resource, and writes [`RoomBuilt`] (or
+//! [`RoomFailed`] with the reason: missing depth or labels, no floor, walls that do not close).
 //!
 //! A [`RebuildRoom`] of a room drawn as planes is built in the frame it arrives (a few dozen
 //! triangles) and replaces the room's mesh in place; one drawn from depth is rebuilt in the

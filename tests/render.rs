@@ -302,3 +302,35 @@ fn room_layout() -> room::Layout {
     assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
     room::build::read_layout(Path::new(&dir.path("layout.ron"))).unwrap()
 }
+
+/// The furnished demo scene as a 360° panorama has no pure-black pixel where the empty room's
+/// panorama is lit (issue 21: the unlit sides of pieces and the room under them were black).
+#[test]
+fn a_staged_room_has_no_black_where_the_empty_one_is_lit() {
+    let dir = Scratch::new("render-black");
+    let pano = |scene: &str, name: &str| {
+        let out = dir.path(name);
+        let run = vispi(&[
+            "render", scene, "--view", "pano", "--size", "512x256", "-o", &out,
+        ]);
+        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+        read_rgb(&out)
+    };
+    let empty = pano(&demo_scene(&dir, ""), "empty.png");
+    let staged = pano(repo("scenes/demo.ron").to_str().unwrap(), "staged.png");
+    let black = |p: &image::Rgb<u8>| p.0 == [0, 0, 0];
+    let lit = empty.pixels().filter(|p| !black(p)).count();
+    let blackened = empty
+        .pixels()
+        .zip(staged.pixels())
+        .filter(|(e, s)| !black(e) && black(s))
+        .count();
+    let changed = empty
+        .pixels()
+        .zip(staged.pixels())
+        .filter(|(e, s)| e != s)
+        .count();
+    eprintln!("{blackened} of {lit} lit pixels turned black; {changed} changed");
+    assert!(changed > lit / 20, "the furniture is not in the picture");
+    assert_eq!(blackened, 0);
+}

@@ -1,7 +1,10 @@
 //! The room the photo shows, emptied: what furniture stands in and collides with.
 //!
-//! Three parts, all engine-free (the Bevy adapter is the sibling crate `room_bevy`):
+//! Four parts, all engine-free (the Bevy adapter is the sibling crate `room_bevy`):
 //!
+//! * [`shell`]: the planar room, what a Manhattan photograph's empty room is drawn as: the
+//!   layout's floor, ceiling and walls as one closed mesh, the panorama projected onto it from
+//!   the capture point ([`build::choose_geometry`] decides between it and the depth mesh).
 //! * [`mesh`]: the emptied room's depth as a triangle mesh on the sphere, closed across the
 //!   longitude seam and at the poles, torn at depth discontinuities, simplified where the room is
 //!   flat, textured with `empty.png` by equirectangular UVs so that from the panorama's centre it

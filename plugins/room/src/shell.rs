@@ -221,9 +221,8 @@ fn triangle_uvs(points: [DVec3; 3]) -> [[f32; 2]; 3] {
     uv.map(|[u, v]| [u as f32, v as f32])
 }
 
-/// The closed planar room of `layout` (checked first: a layout that cannot be a room's planes
-/// is refused with the reason). `max_edge_rad`: refine for a glTF viewer
-/// ([`GLTF_MAX_EDGE_RAD`]); `None` for the GPU, which projects per fragment.
+/// The closed planar room of `layout`, unrefined (checked first: a layout that cannot be a
+/// room's planes is refused with the reason).
 pub fn planar_shell(layout: &Layout) -> Result<Shell, LayoutProblem> {
     layout.check()?;
     let corners: Vec<DVec2> = layout.walls.iter().map(|c| c.as_dvec2()).collect();
@@ -262,8 +261,8 @@ pub fn planar_shell(layout: &Layout) -> Result<Shell, LayoutProblem> {
     Ok(shell)
 }
 
-/// The room mesh of `layout`'s planes: coarse (`None`, for per-fragment projection) or refined
-/// to `max_edge_rad` for a glTF viewer.
+/// The room mesh of `layout`'s planes: coarse (`None`, for the GPU, which projects per
+/// fragment) or refined to `max_edge_rad` for a glTF viewer ([`GLTF_MAX_EDGE_RAD`]).
 pub fn planar_mesh(layout: &Layout, max_edge_rad: Option<f64>) -> Result<RoomMesh, LayoutProblem> {
     let mut shell = planar_shell(layout)?;
     if let Some(angle) = max_edge_rad {

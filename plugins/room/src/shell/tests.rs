@@ -306,3 +306,44 @@ fn ear_clipping_keeps_straight_corners_and_covers_the_area() {
         (b - a).perp_dot(c - a) > 0.0
     }));
 }
+
+/// Auto takes the planes of a plausible Manhattan layout and the depth mesh otherwise, each with
+/// its reason; depth asked is depth.
+#[test]
+fn the_geometry_is_chosen_by_the_layout() {
+    use crate::build::{Geometry, choose_geometry};
+    let layout = rooms().remove(4).1;
+    let auto = choose_geometry(Geometry::Auto, &layout);
+    assert_eq!(auto.used, Geometry::Planar);
+    assert!(
+        auto.reason.contains("12 Manhattan walls"),
+        "{}",
+        auto.reason
+    );
+    assert_eq!(
+        choose_geometry(Geometry::Depth, &layout).used,
+        Geometry::Depth
+    );
+    let slanted = Layout {
+        manhattan: false,
+        ..layout.clone()
+    };
+    let c = choose_geometry(Geometry::Auto, &slanted);
+    assert!(
+        c.used == Geometry::Depth && c.reason.contains("not Manhattan"),
+        "{c:?}"
+    );
+    assert_eq!(
+        choose_geometry(Geometry::Planar, &slanted).used,
+        Geometry::Planar
+    );
+    // Fourteen walls: a plus with one wall split twice.
+    let mut many = layout.clone();
+    many.walls.insert(1, Vec2::new(-0.5, -3.0));
+    many.walls.insert(2, Vec2::new(0.5, -3.0));
+    let c = choose_geometry(Geometry::Auto, &many);
+    assert!(
+        c.used == Geometry::Depth && c.reason.contains("14 walls"),
+        "{c:?}"
+    );
+}

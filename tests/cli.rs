@@ -309,3 +309,16 @@ fn structured3d_import_end_to_end() {
     let run = vispi(&["import-s3d", s(&panorama), "-o", s(&out)]);
     assert_bad_input(&run, &["empty/depth.png is missing", "import-s3d"]);
 }
+
+/// A folder with no signal file at all is not a bundle: exit 2, naming the folder and the files
+/// expected (issue 25, item 5).
+#[test]
+fn a_folder_without_signals_is_refused() {
+    let dir = Scratch::new("no-signals");
+    std::fs::write(dir.join("notes.txt"), "not a signal").unwrap();
+    let run = vispi(&["bundle", "check", s(&dir)]);
+    assert_bad_input(
+        &run,
+        &["no-signals", "holds no signal file", "rgb.png", "depth.exr"],
+    );
+}

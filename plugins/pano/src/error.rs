@@ -13,6 +13,8 @@ pub enum PanoError {
     },
     #[error("{path} is not a directory; expected a signal bundle folder")]
     NotADirectory { path: PathBuf },
+    #[error("{path} holds no signal file; expected at least one of {expected}")]
+    EmptyBundle { path: PathBuf, expected: String },
     #[error("{path} is missing; {step} needs {what}")]
     MissingFile {
         path: PathBuf,

@@ -89,8 +89,15 @@ pub struct LabelCount {
 
 impl BundleReport {
     /// Reads every signal of the bundle at `dir` and summarises it. Fails on the first file that
-    /// cannot be read, or when files disagree in size.
+    /// cannot be read, when files disagree in size, and when the folder holds no signal file at all.
     pub fn of(dir: &BundleDir) -> Result<BundleReport, PanoError> {
+        if Signal::ALL.iter().all(|&s| dir.find(s).is_none()) {
+            let names: Vec<&str> = Signal::ALL.iter().map(|s| s.file_name()).collect();
+            return Err(PanoError::EmptyBundle {
+                path: dir.root().to_path_buf(),
+                expected: names.join(", "),
+            });
+        }
         let bundle = Bundle::load_all(dir)?;
         let mut files = Vec::new();
         let mut missing = Vec::new();

@@ -30,6 +30,14 @@ fn read_rgb(path: &str) -> image::RgbImage {
     image::open(path).unwrap().to_rgb8()
 }
 
+/// `vispi render SCENE --view VIEW --size SIZE` into `dir/name`, read back.
+fn render_view(dir: &Scratch, scene: &str, view: &str, size: &str, name: &str) -> image::RgbImage {
+    let out = dir.path(name);
+    let run = vispi(&["render", scene, "--view", view, "--size", size, "-o", &out]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    read_rgb(&out)
+}
+
 #[test]
 fn an_empty_scene_renders_back_to_its_photograph_as_a_panorama() {
     let dir = Scratch::new("render-pano");
@@ -74,14 +82,7 @@ fn an_empty_scene_renders_back_to_its_photograph_as_a_panorama() {
 #[test]
 fn furniture_darkens_the_floor_near_it_and_leaves_the_rest_of_the_photo() {
     let dir = Scratch::new("render-views");
-    let pano = |scene: &str, name: &str| {
-        let out = dir.path(name);
-        let run = vispi(&[
-            "render", scene, "--view", "pano", "--size", "256x128", "-o", &out,
-        ]);
-        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-        read_rgb(&out)
-    };
+    let pano = |scene: &str, name: &str| render_view(&dir, scene, "pano", "256x128", name);
     let empty = pano(&demo_scene(&dir, ""), "plain.png");
     // A sideboard on the floor 2 m from the centre along +X (azimuth 90°, column 192 of 256).
     let sideboard = format!(
@@ -241,12 +242,7 @@ fn a_rug_on_the_planar_floor_is_seen_whole_from_above() {
             text.replacen("(version: 1,", "(version: 1, geometry: planar,", 1),
         )
         .unwrap();
-        let out = dir.path(name);
-        let run = vispi(&[
-            "render", &scene, "--view", "top", "--size", "320x320", "-o", &out,
-        ]);
-        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-        read_rgb(&out)
+        render_view(&dir, &scene, "top", "320x320", name)
     };
     let layout = room_layout();
     let rug = format!(
@@ -308,14 +304,7 @@ fn room_layout() -> room::Layout {
 #[test]
 fn a_staged_room_has_no_black_where_the_empty_one_is_lit() {
     let dir = Scratch::new("render-black");
-    let pano = |scene: &str, name: &str| {
-        let out = dir.path(name);
-        let run = vispi(&[
-            "render", scene, "--view", "pano", "--size", "512x256", "-o", &out,
-        ]);
-        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-        read_rgb(&out)
-    };
+    let pano = |scene: &str, name: &str| render_view(&dir, scene, "pano", "512x256", name);
     let empty = pano(&demo_scene(&dir, ""), "empty.png");
     let staged = pano(repo("scenes/demo.ron").to_str().unwrap(), "staged.png");
     let black = |p: &image::Rgb<u8>| p.0 == [0, 0, 0];

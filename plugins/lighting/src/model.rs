@@ -223,18 +223,6 @@ pub fn light_value(
 }
 
 impl Lighting {
-    /// The light a rendered surface receives: [`Lighting::irradiance`] with the ambient raised
-    /// to its floor ([`Ambient::shading`]), what the SG material computes on the GPU.
-    pub fn shading(&self, point: DVec3, normal: DVec3) -> DVec3 {
-        let n = normal.normalize_or_zero();
-        let mut sum = self.ambient.shading(n, self.ambient.floor());
-        for light in &self.lights {
-            let g = light_value(light.position_m, light.emission(), light.decay, point, n);
-            sum += light.colour * g;
-        }
-        sum
-    }
-
     /// Irradiance-like light at a surface (linear RGB): `Σᵢ cᵢ·gᵢ + A(n)`.
     pub fn irradiance(&self, point: DVec3, normal: DVec3) -> DVec3 {
         let n = normal.normalize_or_zero();

@@ -190,7 +190,12 @@ pub fn render(
     if view != View::Pano {
         return Ok(images.remove(0));
     }
-    let faces: [Plane<Vec3>; 6] = images
+    equirect_of(images, width)
+}
+
+/// The `width`-wide panorama of the six cube faces a [`View::Pano`] plan captured.
+fn equirect_of(faces: Vec<Plane<Vec3>>, width: u32) -> Result<Plane<Vec3>, RenderError> {
+    let faces: [Plane<Vec3>; 6] = faces
         .try_into()
         .map_err(|_| RenderError::Readback("six faces".into()))?;
     pano::cube::to_equirect(&faces, width)
@@ -212,11 +217,7 @@ pub fn render_pano_from(
         shot.skybox = false;
     }
     plan.clear = void;
-    let faces: [Plane<Vec3>; 6] = capture(app, &plan)?
-        .try_into()
-        .map_err(|_| RenderError::Readback("six faces".into()))?;
-    pano::cube::to_equirect(&faces, width)
-        .ok_or_else(|| RenderError::Readback("the faces are not six squares".into()))
+    equirect_of(capture(app, &plan)?, width)
 }
 
 /// The wall time of each of `frames` frames drawing `view` at `width`×`height` (after four

@@ -1,8 +1,9 @@
 //! Benchmark of the planar room (issue 21): for each folder's `layout.ron` (written by
 //! `vispi room`), the median time to build the planar mesh the GPU draws (the layout's planes,
-//! projected per fragment), the refined mesh `room.glb` holds, and the whole rebuild a layout
-//! edit in the editor runs (`rebuild_room` with the planes: the mesh and its comparison with the
-//! bundle's depth), with their triangle counts and whether the mesh is closed.
+//! projected per fragment; what a layout edit in the editor builds), the refined mesh `room.glb`
+//! holds, and `rebuild_room` with the planes (what `vispi room` runs for a corrected layout: the
+//! mesh and its comparison with the bundle's depth), with their triangle counts and whether the
+//! mesh is closed.
 //!
 //! `cargo run --release -p room --example planar_bench -- DIR...` (each a bundle with
 //! `layout.ron`)
@@ -32,7 +33,7 @@ fn main() {
         std::process::exit(2);
     }
     println!(
-        "| room | walls | GPU mesh: triangles, ms | glTF mesh: triangles, ms | closed | edit rebuild ms |"
+        "| room | walls | GPU mesh: triangles, ms | glTF mesh: triangles, ms | closed | rebuild_room ms |"
     );
     println!("|---|---:|---|---|---|---:|");
     for dir in dirs {

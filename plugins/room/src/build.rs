@@ -221,11 +221,10 @@ fn finish(
     }
     let geometry = choose_geometry(options.geometry, layout);
     let scale = fitted.scale as f32;
-    let scaled = depth.map(|d| d * scale);
     if geometry.used == Geometry::Planar {
         let built = Instant::now();
         let mesh = shell::planar_mesh(layout, None)?;
-        let mut mesh_stats = planar_stats(layout, &scaled, &mesh);
+        let mut mesh_stats = planar_stats(layout, depth, scale, &mesh);
         mesh_stats.seconds = built.elapsed().as_secs_f64();
         return Ok(Room {
             mesh,
@@ -236,6 +235,7 @@ fn finish(
             seconds: started.elapsed().as_secs_f64(),
         });
     }
+    let scaled = depth.map(|d| d * scale);
     let (mesh, mesh_stats) = if layout == &fitted.layout {
         build_mesh(&scaled, bundle.normal.as_ref(), &options.mesh)?
     } else {
@@ -268,10 +268,10 @@ fn far_m(depth_m: &Plane<f32>) -> f64 {
 /// input's ([`planar_stats`]): 1/16 of the rays, enough for an RMS to a few per cent.
 const PLANAR_STATS_STEP: u32 = 4;
 
-/// The statistics of a planar room's mesh: its size, and how far the input depth lies from its
-/// planes along each ray (every [`PLANAR_STATS_STEP`]-th pixel of known depth that the layout's
-/// planes meet).
-fn planar_stats(layout: &Layout, depth_m: &Plane<f32>, mesh: &RoomMesh) -> MeshStats {
+/// The statistics of a planar room's mesh: its size, and how far the input depth times `scale`
+/// lies from its planes along each ray (every [`PLANAR_STATS_STEP`]-th pixel of known depth that
+/// the layout's planes meet).
+fn planar_stats(layout: &Layout, depth_m: &Plane<f32>, scale: f32, mesh: &RoomMesh) -> MeshStats {
     let (width, height) = depth_m.size();
     let eq = pano::Equirect { width, height };
     let mut errors: Vec<f64> = Vec::new();
@@ -284,7 +284,7 @@ fn planar_stats(layout: &Layout, depth_m: &Plane<f32>, mesh: &RoomMesh) -> MeshS
                 continue;
             }
             if let Some((t, _, _)) = crate::planar::cast(layout, eq.dir_from_pixel_f64(x, y)) {
-                errors.push((f64::from(d) - t).abs());
+                errors.push((f64::from(d * scale) - t).abs());
             }
         }
     }

@@ -22,7 +22,7 @@ pub enum RoomError {
     },
     /// A layout that cannot be a room's planes.
     #[error("layout: {0}")]
-    Layout(#[from] crate::layout::LayoutProblem),
+    Layout(#[from] LayoutProblem),
     /// The walls seen from the centre do not close into a polygon around it.
     #[error("walls: {reason}")]
     NoWalls { reason: String },
@@ -92,4 +92,40 @@ impl RoomError {
             _ => true,
         }
     }
+}
+
+/// Why a layout cannot be a room's planes (`Layout::check`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LayoutProblem {
+    #[error("{found} corners; a room's walls need at least 3")]
+    TooFewCorners { found: usize },
+    #[error("{what} is {value}: expected a finite number of metres")]
+    NotFinite { what: String, value: f32 },
+    #[error(
+        "floor at y = {floor_y} m, ceiling at y = {ceiling_y} m: expected the floor at least \
+         {min} m below the camera (y = 0) and the ceiling at least {min} m above it"
+    )]
+    Heights {
+        floor_y: f32,
+        ceiling_y: f32,
+        min: f32,
+    },
+    #[error("wall {wall} is {length_m} m long: expected at least {min} m")]
+    ShortWall {
+        wall: usize,
+        length_m: f32,
+        min: f32,
+    },
+    #[error("walls {a} and {b} cross or touch: the outline must not cross itself")]
+    SelfCrossing { a: usize, b: usize },
+    #[error(
+        "the corners enclose a signed area of {area_m2} m²: expected them in order with a \
+         positive area (counter-clockwise in x, z)"
+    )]
+    NotPositive { area_m2: f32 },
+    #[error(
+        "the camera (the panorama's centre, x = z = 0) is outside the walls or within {min} m \
+         of one"
+    )]
+    CameraOutside { min: f32 },
 }

@@ -269,25 +269,21 @@ fn start_rebuilds(
     // The layout and the collision follow at once; the mesh too when it is the layout's planes,
     // else when its task is done.
     collision.0 = RoomCollider::new(&last.layout).ok();
-    let planar =
-        room::choose_geometry(config.options.geometry, &last.layout).used == room::Geometry::Planar;
-    if planar {
-        match rebuild_room(
-            &source.bundle,
-            &source.fitted,
-            &last.layout,
-            &config.options,
-        ) {
-            Ok(room) => {
-                for (mut layout, mut geometry, mesh) in &mut rooms {
+    // The planes are the layout itself: built here, without the comparison with the depth
+    // that `rebuild_room` makes for the report.
+    let choice = room::choose_geometry(config.options.geometry, &last.layout);
+    if choice.used == room::Geometry::Planar {
+        match room::shell::planar_mesh(&last.layout, None) {
+            Ok(mesh) => {
+                for (mut layout, mut geometry, handle) in &mut rooms {
                     layout.0 = last.layout.clone();
-                    geometry.0 = room.geometry.clone();
-                    let _ = meshes.insert(mesh.id(), bevy_mesh(&room.drawn_mesh()));
+                    geometry.0 = choice.clone();
+                    let _ = meshes.insert(handle.id(), bevy_mesh(&mesh));
                 }
             }
-            Err(error) => {
+            Err(problem) => {
                 failed.write(RoomFailed {
-                    error: Arc::new(error),
+                    error: Arc::new(problem.into()),
                 });
             }
         }

@@ -19,22 +19,64 @@ pub struct PlanarSignals {
     pub semantic: Plane<u8>,
 }
 
+/// Which of a layout's surfaces a ray meets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Surface {
+    Floor,
+    Ceiling,
+    /// Wall `i`, from corner `i` to corner `i + 1`.
+    Wall(usize),
+}
+
+/// Where a ray meets a layout first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the (unit) ray, metres.
+    pub t: f64,
+    /// Unit normal facing the camera.
+    pub normal: DVec3,
+    /// NYU40 label: floor, ceiling, wall, door or window.
+    pub label: u8,
+    pub surface: Surface,
+    /// On a wall: metres from its first corner (0 on the floor and the ceiling).
+    pub along_m: f64,
+}
+
 /// What the ray of unit direction `dir` meets first: distance, normal, label.
 pub fn cast(layout: &Layout, dir: DVec3) -> Option<(f64, DVec3, u8)> {
-    let mut best: Option<(f64, DVec3, u8)> = None;
-    let mut keep = |t: f64, n: DVec3, label: u8| {
-        if t > 0.0 && t.is_finite() && best.is_none_or(|b| t < b.0) {
-            best = Some((t, n, label));
+    hit(layout, dir).map(|h| (h.t, h.normal, h.label))
+}
+
+/// What the ray of unit direction `dir` meets first, and where; `None` when it meets nothing (a
+/// layout that does not surround the camera).
+pub fn hit(layout: &Layout, dir: DVec3) -> Option<Hit> {
+    let mut best: Option<Hit> = None;
+    let mut keep = |h: Hit| {
+        if h.t > 0.0 && h.t.is_finite() && best.is_none_or(|b| h.t < b.t) {
+            best = Some(h);
         }
     };
+    let flat = |t: f64, normal: DVec3, label: u8, surface: Surface| Hit {
+        t,
+        normal,
+        label,
+        surface,
+        along_m: 0.0,
+    };
     if dir.y < 0.0 {
-        keep(f64::from(layout.floor_y) / dir.y, DVec3::Y, nyu40::FLOOR);
+        keep(flat(
+            f64::from(layout.floor_y) / dir.y,
+            DVec3::Y,
+            nyu40::FLOOR,
+            Surface::Floor,
+        ));
     } else if dir.y > 0.0 {
-        keep(
+        keep(flat(
             f64::from(layout.ceiling_y) / dir.y,
             -DVec3::Y,
             nyu40::CEILING,
-        );
+            Surface::Ceiling,
+        ));
     }
     let ray = DVec2::new(dir.x, dir.z);
     for i in 0..layout.walls.len() {
@@ -74,7 +116,13 @@ pub fn cast(layout: &Layout, dir: DVec3) -> Option<(f64, DVec3, u8)> {
                 OpeningKind::Door => nyu40::DOOR,
                 OpeningKind::Window => nyu40::WINDOW,
             });
-        keep(t, n, label);
+        keep(Hit {
+            t,
+            normal: n,
+            label,
+            surface: Surface::Wall(i),
+            along_m: along,
+        });
     }
     best
 }

@@ -1,0 +1,31 @@
+//! What can go wrong with a removal, in terms a user can act on.
+
+use std::path::PathBuf;
+
+use pano::PanoError;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RemovalError {
+    #[error(transparent)]
+    Pano(#[from] PanoError),
+    #[error(
+        "{path} is {width}×{height} (aspect {found:.3}); a mask must have the photo's aspect \
+         {expected:.3} ({photo_width}×{photo_height}, any size of that shape)"
+    )]
+    MaskAspect {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+        found: f64,
+        expected: f64,
+        photo_width: u32,
+        photo_height: u32,
+    },
+    #[error("{path} marks nothing to remove; expected white (≥ 128) where things go")]
+    MaskEmpty { path: PathBuf },
+    #[error(
+        "{path} marks the whole photo for removal; expected white only where things go and \
+         black where the room stays"
+    )]
+    MaskFull { path: PathBuf },
+}

@@ -1,0 +1,23 @@
+//! Removal of furniture from a panorama: what goes, and the room synthesised behind it.
+//!
+//! Engine-free (no Bevy). The user says what goes — a mask image, or strokes in the editor —
+//! and the network's clutter mask is the suggestion their mask adds to or replaces
+//! ([`mask`]). The room behind is synthesised on its planes ([`planes`]): each plane of the
+//! layout rectified into a metric texture, its masked part filled there by exemplar-based
+//! synthesis ([`fill`]: PatchMatch, coarse to fine, deterministic by seed), blended in the
+//! gradient domain ([`blend`]) and projected back into the panorama at the photo's full
+//! resolution. `vispi empty` and `vispi infer --mask` are its command line; the measurements
+//! against OpenCV's inpainting are in this crate's README.
+
+pub mod blend;
+pub mod error;
+pub mod fill;
+pub mod mask;
+pub mod planes;
+
+pub use error::RemovalError;
+pub use mask::MaskMode;
+pub use planes::{Removal, RemovalOptions, RemovalReport, remove};
+
+#[cfg(test)]
+mod tests;

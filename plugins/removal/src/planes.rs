@@ -1,0 +1,594 @@
+//! Removal on the room's planes: every masked pixel of the panorama belongs to the floor, the
+//! ceiling or a wall of the layout, so the room behind an object is synthesised where its
+//! texture is regular, on the plane itself.
+//!
+//! Each plane's visible part is rectified into a metric texture: the floor and the ceiling seen
+//! from straight above or below, the walls face-on and side by side in one strip (row = height
+//! above the floor, column = metres along the wall, left to right as seen from inside), so a
+//! texture has the same scale and direction wherever the camera saw it. A texel is *known* where
+//! its ray from the camera meets this plane first and no masked pixel takes part in its
+//! bilinear sample, a *hole* where a masked pixel does, and *void* elsewhere (hidden behind a
+//! corner, outside the plane, or an opening). The texel size is the photo's own resolution over
+//! the masked part (the square root of the mean area a masked pixel covers on the plane), so the
+//! fill has about one texel per masked pixel; the canvas covers the holes with a margin of
+//! sources around them. Holes are filled ([`crate::fill`]; on the walls' strip, sources stay
+//! near the target's height, so the skirting line continues) and every masked pixel samples its
+//! plane's filled texture back, at the photo's full resolution.
+//!
+//! Masked pixels whose ray leaves the layout's planes (through a door or a window, or every
+//! pixel when there is no plausible layout) are filled afterwards in the panorama itself, with
+//! the same exemplar fill, the plane-filled pixels then counting as known.
+
+use std::time::Instant;
+
+use glam::{DVec2, DVec3};
+use pano::{Equirect, Plane, nyu40};
+use rayon::prelude::*;
+use room::Layout;
+use room::planar::{Hit, Surface, hit};
+use serde::Serialize;
+
+use crate::fill::{self, Canvas, FillOptions, FillStats, Texel};
+
+/// How a removal runs.
+#[derive(Clone, Debug, Default)]
+pub struct RemovalOptions {
+    /// The fill's options; its seed makes the whole removal deterministic.
+    pub fill: FillOptions,
+}
+
+/// The emptied panorama and what it cost.
+#[derive(Clone, Debug)]
+pub struct Removal {
+    pub empty: Plane<[u8; 3]>,
+    pub report: RemovalReport,
+}
+
+/// What a removal did: how much went, and each canvas it filled.
+#[derive(Clone, Debug, Serialize)]
+pub struct RemovalReport {
+    pub size: [u32; 2],
+    pub masked_pixels: usize,
+    pub masked_share: f64,
+    pub seed: u64,
+    /// Whether the layout's planes were used (`false`: every pixel filled in the panorama).
+    pub planar: bool,
+    pub canvases: Vec<CanvasReport>,
+    pub seconds: f64,
+}
+
+/// One filled canvas: a plane (floor, ceiling, walls) or the panorama.
+#[derive(Clone, Debug, Serialize)]
+pub struct CanvasReport {
+    pub surface: &'static str,
+    /// Masked pixels filled from it.
+    pub pixels: usize,
+    /// Size of a texel, millimetres (0 for the panorama).
+    pub texel_mm: f64,
+    pub size: [usize; 2],
+    pub fill: FillStats,
+    /// Rectifying it and sampling it back, seconds.
+    pub rectify_seconds: f64,
+}
+
+/// The largest side of a rectified canvas, texels: the texel grows past the photo's
+/// resolution rather than the canvas past this (a 9 m floor at 2.2 mm).
+pub const MAX_CANVAS_SIDE: usize = 4096;
+
+/// Sources are sought this far around the holes (or as far again as the holes reach, if more),
+/// metres: near enough to share the holes' light, far enough to hold every texture the room has.
+pub const SOURCE_MARGIN_M: f64 = 1.0;
+
+/// On the walls' strip a source lies at most this far above or below its target, metres (a
+/// skirting board or a dado rail stays at its height; layouts are good to a centimetre or two).
+pub const WALL_ROW_SHIFT_M: f64 = 0.03;
+
+/// Grazing rays are counted as meeting their plane at this cosine at least, so that one pixel
+/// at the horizon does not set the texel size of a whole floor.
+const MIN_COSINE: f64 = 0.05;
+
+/// Removes what `mask` marks from `photo`: on `layout`'s planes when one is given, else in the
+/// panorama (see the module docs). Pixels outside the mask keep their value exactly.
+pub fn remove(
+    photo: &Plane<[u8; 3]>,
+    mask: &Plane<bool>,
+    layout: Option<&Layout>,
+    options: &RemovalOptions,
+) -> Removal {
+    let started = Instant::now();
+    let (w, h) = photo.size();
+    let eq = Equirect {
+        width: w,
+        height: h,
+    };
+    let masked: Vec<u32> = (0..w * h).filter(|&i| mask.data()[i as usize]).collect();
+    let mut out: Vec<[f32; 3]> = photo.data().iter().map(|p| p.map(f32::from)).collect();
+    let mut report = RemovalReport {
+        size: [w, h],
+        masked_pixels: masked.len(),
+        masked_share: masked.len() as f64 / f64::from(w * h).max(1.0),
+        seed: options.fill.seed,
+        planar: layout.is_some(),
+        canvases: Vec::new(),
+        seconds: 0.0,
+    };
+    // Which plane each masked pixel shows.
+    let hits: Vec<(u32, Option<Hit>)> = masked
+        .par_iter()
+        .map(|&i| {
+            let hit = layout.and_then(|l| {
+                hit(l, eq.dir_from_pixel_f64(i % w, i / w))
+                    .filter(|h| matches!(h.label, nyu40::FLOOR | nyu40::CEILING | nyu40::WALL))
+            });
+            (i, hit)
+        })
+        .collect();
+    let mut rest: Vec<u32> = hits
+        .iter()
+        .filter(|(_, h)| h.is_none())
+        .map(|&(i, _)| i)
+        .collect();
+    if let Some(layout) = layout {
+        for (n, kind) in [Kind::Floor, Kind::Ceiling, Kind::Walls]
+            .into_iter()
+            .enumerate()
+        {
+            let pixels: Vec<(u32, Hit)> = hits
+                .iter()
+                .filter_map(|&(i, h)| h.filter(|h| kind.holds(h.surface)).map(|h| (i, h)))
+                .collect();
+            if pixels.is_empty() {
+                continue;
+            }
+            let salt = (n as u64 + 1).wrapping_mul(0x632B_E59B_D9B4_E019);
+            let options = FillOptions {
+                seed: options.fill.seed ^ salt,
+                ..options.fill.clone()
+            };
+            match fill_plane(photo, mask, layout, kind, &pixels, &options, &mut out) {
+                Some(r) => report.canvases.push(r),
+                // No canvas could be made (a degenerate layout): the panorama takes them.
+                None => rest.extend(pixels.iter().map(|&(i, _)| i)),
+            }
+        }
+    }
+    if !rest.is_empty() {
+        rest.sort_unstable();
+        let options = FillOptions {
+            seed: options.fill.seed ^ 0x1405_7B7E_F767_814F,
+            ..options.fill.clone()
+        };
+        report
+            .canvases
+            .push(fill_panorama(&eq, &rest, &options, &mut out));
+    }
+    let empty = Plane::from_vec(
+        w,
+        h,
+        out.iter()
+            .map(|p| p.map(|v| v.round().clamp(0.0, 255.0) as u8))
+            .collect(),
+    )
+    .unwrap_or_else(|| photo.clone());
+    report.seconds = started.elapsed().as_secs_f64();
+    Removal { empty, report }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Floor,
+    Ceiling,
+    Walls,
+}
+
+impl Kind {
+    fn holds(self, s: Surface) -> bool {
+        matches!(
+            (self, s),
+            (Kind::Floor, Surface::Floor)
+                | (Kind::Ceiling, Surface::Ceiling)
+                | (Kind::Walls, Surface::Wall(_))
+        )
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Floor => "floor",
+            Kind::Ceiling => "ceiling",
+            Kind::Walls => "walls",
+        }
+    }
+}
+
+/// Where the texels of a rectified canvas lie.
+#[derive(Clone, Debug)]
+enum Frame {
+    /// Floor or ceiling at height `y`: texel (i, j) is at x = x0 + (i + ½)·s, z = z0 + (j + ½)·s.
+    Flat { y: f64, x0: f64, z0: f64 },
+    /// The walls' strip: row j at height `top_y − (j + ½)·s`; each piece is (wall, first metre
+    /// along it, metres, first column).
+    Strip {
+        top_y: f64,
+        pieces: Vec<(usize, f64, f64, usize)>,
+    },
+}
+
+struct Rectified {
+    frame: Frame,
+    texel_m: f64,
+    width: usize,
+    height: usize,
+}
+
+impl Rectified {
+    /// The world point of texel `(i, j)` and the surface it must be seen on.
+    fn point(&self, layout: &Layout, i: usize, j: usize) -> Option<(DVec3, Surface)> {
+        let s = self.texel_m;
+        match &self.frame {
+            Frame::Flat { y, x0, z0 } => {
+                let p = DVec3::new(x0 + (i as f64 + 0.5) * s, *y, z0 + (j as f64 + 0.5) * s);
+                let surface = if *y < 0.0 {
+                    Surface::Floor
+                } else {
+                    Surface::Ceiling
+                };
+                Some((p, surface))
+            }
+            Frame::Strip { top_y, pieces } => {
+                let &(wall, start, length, column) = pieces
+                    .iter()
+                    .find(|&&(_, _, len, col)| i >= col && ((i - col) as f64) * s < len)?;
+                let along = start + ((i - column) as f64 + 0.5) * s;
+                if along > start + length {
+                    return None;
+                }
+                let (a, b) = layout.wall(wall);
+                let (a, b) = (a.as_dvec2(), b.as_dvec2());
+                let q = a + (b - a) * (along / (b - a).length().max(1e-9));
+                // The last row may reach past the floor: it samples the wall just above it.
+                let y = (top_y - (j as f64 + 0.5) * s).max(f64::from(layout.floor_y) + 1e-4);
+                Some((DVec3::new(q.x, y, q.y), Surface::Wall(wall)))
+            }
+        }
+    }
+
+    /// Continuous texel coordinates (centres at integers) of a ray's hit on this canvas.
+    fn coords(&self, hit: &Hit, dir: DVec3) -> Option<(f64, f64)> {
+        let s = self.texel_m;
+        let p = dir * hit.t;
+        match &self.frame {
+            Frame::Flat { x0, z0, .. } => Some(((p.x - x0) / s - 0.5, (p.z - z0) / s - 0.5)),
+            Frame::Strip { top_y, pieces } => {
+                let Surface::Wall(k) = hit.surface else {
+                    return None;
+                };
+                let &(_, start, _, column) = pieces.iter().find(|&&(wall, start, len, _)| {
+                    wall == k && hit.along_m >= start && hit.along_m <= start + len
+                })?;
+                Some((
+                    column as f64 + (hit.along_m - start) / s - 0.5,
+                    (top_y - p.y) / s - 0.5,
+                ))
+            }
+        }
+    }
+}
+
+/// The mean area a pixel of `pixels` covers on its plane, m² (its solid angle times the
+/// squared distance over the cosine of incidence).
+fn mean_footprint_m2(eq: &Equirect, w: u32, pixels: &[(u32, Hit)]) -> f64 {
+    let sum: f64 = pixels
+        .iter()
+        .map(|&(i, h)| {
+            let dir = eq.dir_from_pixel_f64(i % w, i / w);
+            let cos = h.normal.dot(dir).abs().max(MIN_COSINE);
+            eq.pixel_solid_angle(i / w) * h.t * h.t / cos
+        })
+        .sum();
+    sum / pixels.len().max(1) as f64
+}
+
+/// Rectifies the plane `kind` around `pixels`, fills its holes and writes the masked pixels
+/// back into `out`. `None` when the layout gives no canvas (no wall long enough).
+fn fill_plane(
+    photo: &Plane<[u8; 3]>,
+    mask: &Plane<bool>,
+    layout: &Layout,
+    kind: Kind,
+    pixels: &[(u32, Hit)],
+    options: &FillOptions,
+    out: &mut [[f32; 3]],
+) -> Option<CanvasReport> {
+    let started = Instant::now();
+    let (w, h) = photo.size();
+    let eq = Equirect {
+        width: w,
+        height: h,
+    };
+    let r = options.patch_radius.max(1) as f64;
+    let mut texel_m = mean_footprint_m2(&eq, w, pixels).sqrt().max(1e-4);
+    let points: Vec<DVec3> = pixels
+        .iter()
+        .map(|&(i, h)| eq.dir_from_pixel_f64(i % w, i / w) * h.t)
+        .collect();
+    let rect = loop {
+        let rect = match kind {
+            Kind::Floor | Kind::Ceiling => flat_canvas(layout, kind, &points, texel_m, r),
+            Kind::Walls => strip_canvas(layout, pixels, texel_m, r),
+        }?;
+        if rect.width.max(rect.height) <= MAX_CANVAS_SIDE {
+            break rect;
+        }
+        texel_m *= rect.width.max(rect.height) as f64 / MAX_CANVAS_SIDE as f64 * 1.01;
+    };
+    let mut canvas = rectify(photo, mask, layout, &rect);
+    if kind == Kind::Walls {
+        canvas.max_row_shift = Some(((WALL_ROW_SHIFT_M / rect.texel_m).round() as usize).max(1));
+    }
+    let rectified = started.elapsed().as_secs_f64();
+    let stats = fill::fill(&mut canvas, options);
+    let back = Instant::now();
+    let values: Vec<Option<[f32; 3]>> = pixels
+        .par_iter()
+        .map(|&(i, hit)| {
+            let dir = eq.dir_from_pixel_f64(i % w, i / w);
+            let (cx, cy) = rect.coords(&hit, dir)?;
+            sample(&canvas, cx, cy)
+        })
+        .collect();
+    for (&(i, _), v) in pixels.iter().zip(values) {
+        if let Some(v) = v {
+            out[i as usize] = v;
+        }
+    }
+    Some(CanvasReport {
+        surface: kind.name(),
+        pixels: pixels.len(),
+        texel_mm: rect.texel_m * 1e3,
+        size: [rect.width, rect.height],
+        fill: stats,
+        rectify_seconds: rectified + back.elapsed().as_secs_f64(),
+    })
+}
+
+/// The floor's or the ceiling's canvas: the box around the holes' `points`, grown by the
+/// source margin, within the room's box.
+fn flat_canvas(
+    layout: &Layout,
+    kind: Kind,
+    points: &[DVec3],
+    texel_m: f64,
+    r: f64,
+) -> Option<Rectified> {
+    let y = f64::from(if kind == Kind::Floor {
+        layout.floor_y
+    } else {
+        layout.ceiling_y
+    });
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for p in points {
+        lo = lo.min(DVec2::new(p.x, p.z));
+        hi = hi.max(DVec2::new(p.x, p.z));
+    }
+    let (mut room_lo, mut room_hi) = (lo, hi);
+    for c in &layout.walls {
+        room_lo = room_lo.min(c.as_dvec2());
+        room_hi = room_hi.max(c.as_dvec2());
+    }
+    let margin = (hi - lo).max(DVec2::splat(SOURCE_MARGIN_M));
+    let pad = DVec2::splat((r + 1.0) * texel_m);
+    let lo = (lo - margin).max(room_lo) - pad;
+    let hi = (hi + margin).min(room_hi) + pad;
+    let size = (hi - lo) / texel_m;
+    if !(size.x.is_finite() && size.y.is_finite()) || size.x < 1.0 || size.y < 1.0 {
+        return None;
+    }
+    Some(Rectified {
+        frame: Frame::Flat {
+            y,
+            x0: lo.x,
+            z0: lo.y,
+        },
+        texel_m,
+        width: size.x.ceil() as usize,
+        height: size.y.ceil() as usize,
+    })
+}
+
+/// The walls' strip: for each wall with holes, the stretch along it that the holes cover grown
+/// by the source margin, the stretches side by side with a void gap between them.
+fn strip_canvas(layout: &Layout, pixels: &[(u32, Hit)], texel_m: f64, r: f64) -> Option<Rectified> {
+    let n = layout.walls.len();
+    let mut ranges = vec![(f64::INFINITY, f64::NEG_INFINITY); n];
+    for (_, h) in pixels {
+        if let Surface::Wall(k) = h.surface {
+            ranges[k].0 = ranges[k].0.min(h.along_m);
+            ranges[k].1 = ranges[k].1.max(h.along_m);
+        }
+    }
+    let gap = (2.0 * r + 2.0) as usize;
+    let mut pieces = Vec::new();
+    let mut column = 0;
+    for (k, &(a, b)) in ranges.iter().enumerate() {
+        if a > b {
+            continue;
+        }
+        let (c0, c1) = layout.wall(k);
+        let length = f64::from((c1 - c0).length());
+        let margin = (b - a).max(SOURCE_MARGIN_M);
+        let start = (a - margin).max(0.0);
+        let end = (b + margin).min(length);
+        let columns = ((end - start) / texel_m).ceil() as usize;
+        if columns == 0 {
+            continue;
+        }
+        pieces.push((k, start, end - start, column));
+        column += columns + gap;
+    }
+    let height_m = f64::from(layout.ceiling_y - layout.floor_y);
+    let rows = (height_m / texel_m).ceil() as usize;
+    if pieces.is_empty() || rows == 0 {
+        return None;
+    }
+    Some(Rectified {
+        frame: Frame::Strip {
+            top_y: f64::from(layout.ceiling_y),
+            pieces,
+        },
+        texel_m,
+        width: column - gap,
+        height: rows,
+    })
+}
+
+/// The canvas of `rect`: each texel's photo colour, known, hole or void (see the module docs).
+fn rectify(
+    photo: &Plane<[u8; 3]>,
+    mask: &Plane<bool>,
+    layout: &Layout,
+    rect: &Rectified,
+) -> Canvas {
+    let (pw, ph) = photo.size();
+    let eq = Equirect {
+        width: pw,
+        height: ph,
+    };
+    let rows: Vec<Vec<([f32; 3], Texel)>> = (0..rect.height)
+        .into_par_iter()
+        .map(|j| {
+            (0..rect.width)
+                .map(|i| {
+                    let Some((p, surface)) = rect.point(layout, i, j) else {
+                        return ([0.0; 3], Texel::Void);
+                    };
+                    let Some(dir) = p.try_normalize() else {
+                        return ([0.0; 3], Texel::Void);
+                    };
+                    match hit(layout, dir) {
+                        Some(h) if h.surface == surface && h.label == label_of(surface) => {}
+                        _ => return ([0.0; 3], Texel::Void),
+                    }
+                    let (px, py) = eq.continuous_from_dir(dir);
+                    let py = py.clamp(0.0, f64::from(ph - 1));
+                    let (x0, y0) = (px.floor() as i64, py.floor() as u32);
+                    let y1 = (y0 + 1).min(ph - 1);
+                    let wrap = |x: i64| x.rem_euclid(i64::from(pw)) as u32;
+                    let (xa, xb) = (wrap(x0), wrap(x0 + 1));
+                    if mask.get(xa, y0) || mask.get(xb, y0) || mask.get(xa, y1) || mask.get(xb, y1)
+                    {
+                        return ([0.0; 3], Texel::Hole);
+                    }
+                    let (tx, ty) = ((px - x0 as f64) as f32, (py - f64::from(y0)) as f32);
+                    let mut v = [0.0f32; 3];
+                    for (x, y, wt) in [
+                        (xa, y0, (1.0 - tx) * (1.0 - ty)),
+                        (xb, y0, tx * (1.0 - ty)),
+                        (xa, y1, (1.0 - tx) * ty),
+                        (xb, y1, tx * ty),
+                    ] {
+                        let c = photo.get(x, y);
+                        for k in 0..3 {
+                            v[k] += wt * f32::from(c[k]);
+                        }
+                    }
+                    (v, Texel::Known)
+                })
+                .collect()
+        })
+        .collect();
+    let mut canvas = Canvas::void(rect.width, rect.height);
+    for (j, row) in rows.into_iter().enumerate() {
+        for (i, (v, t)) in row.into_iter().enumerate() {
+            canvas.rgb[j * rect.width + i] = v;
+            canvas.texel[j * rect.width + i] = t;
+        }
+    }
+    canvas
+}
+
+fn label_of(surface: Surface) -> u8 {
+    match surface {
+        Surface::Floor => nyu40::FLOOR,
+        Surface::Ceiling => nyu40::CEILING,
+        Surface::Wall(_) => nyu40::WALL,
+    }
+}
+
+/// Bilinear sample of a filled canvas at continuous texel coordinates, over its non-void
+/// texels only; `None` when all four are void.
+fn sample(c: &Canvas, x: f64, y: f64) -> Option<[f32; 3]> {
+    let x = x.clamp(0.0, (c.width - 1) as f64);
+    let y = y.clamp(0.0, (c.height - 1) as f64);
+    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(c.width - 1), (y0 + 1).min(c.height - 1));
+    let (tx, ty) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+    let (mut v, mut total) = ([0.0f32; 3], 0.0f32);
+    for (xx, yy, wt) in [
+        (x0, y0, (1.0 - tx) * (1.0 - ty)),
+        (x1, y0, tx * (1.0 - ty)),
+        (x0, y1, (1.0 - tx) * ty),
+        (x1, y1, tx * ty),
+    ] {
+        let i = yy * c.width + xx;
+        if c.texel[i] == Texel::Void || wt <= 0.0 {
+            continue;
+        }
+        for k in 0..3 {
+            v[k] += wt * c.rgb[i][k];
+        }
+        total += wt;
+    }
+    (total > 0.0).then(|| v.map(|s| s / total))
+}
+
+/// Fills `pixels` in the panorama itself: a crop around them (an eighth of the height beyond
+/// their box), every other pixel known except the rest of the mask not yet filled.
+fn fill_panorama(
+    eq: &Equirect,
+    pixels: &[u32],
+    options: &FillOptions,
+    out: &mut [[f32; 3]],
+) -> CanvasReport {
+    let started = Instant::now();
+    let (w, h) = (eq.width as usize, eq.height as usize);
+    let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+    for &i in pixels {
+        let (x, y) = (i as usize % w, i as usize / w);
+        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+    }
+    let margin = (h / 8).max(16);
+    let (x0, y0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
+    let (x1, y1) = ((x1 + margin + 1).min(w), (y1 + margin + 1).min(h));
+    let (cw, ch) = (x1 - x0, y1 - y0);
+    let mut canvas = Canvas::void(cw, ch);
+    let mut is_rest = vec![false; w * h];
+    for &i in pixels {
+        is_rest[i as usize] = true;
+    }
+    for y in 0..ch {
+        for x in 0..cw {
+            let i = (y + y0) * w + x + x0;
+            let c = y * cw + x;
+            canvas.rgb[c] = out[i];
+            canvas.texel[c] = if is_rest[i] {
+                Texel::Hole
+            } else {
+                Texel::Known
+            };
+        }
+    }
+    let rectified = started.elapsed().as_secs_f64();
+    let stats = fill::fill(&mut canvas, options);
+    for &i in pixels {
+        let (x, y) = (i as usize % w - x0, i as usize / w - y0);
+        out[i as usize] = canvas.rgb[y * cw + x];
+    }
+    CanvasReport {
+        surface: "panorama",
+        pixels: pixels.len(),
+        texel_mm: 0.0,
+        size: [cw, ch],
+        fill: stats,
+        rectify_seconds: rectified,
+    }
+}

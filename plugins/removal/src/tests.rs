@@ -1,0 +1,386 @@
+//! The fill on rooms with known textures: a tiled floor keeps its period, striped walls keep
+//! their stripes and the skirting its height, the result is a function of the seed; masks are
+//! read, checked and combined.
+
+use glam::{DVec3, Vec2};
+use pano::{Equirect, Plane};
+use room::Layout;
+use room::planar::{Surface, hit};
+
+use crate::fill::{self, Canvas, FillMethod, FillOptions, Texel};
+use crate::mask::{self, MaskMode};
+use crate::planes::{RemovalOptions, remove};
+
+/// Tiles of the floor, metres.
+const TILE_M: f64 = 0.3;
+/// Stripes of the walls, metres along the wall.
+const STRIPE_M: f64 = 0.25;
+/// Skirting height, metres above the floor.
+const SKIRTING_M: f64 = 0.12;
+
+fn layout() -> Layout {
+    Layout::rect(Vec2::new(-2.0, -1.6), Vec2::new(2.4, 2.1), -1.5, 1.1)
+}
+
+/// The colour of the room at a world point on `surface`.
+fn texture(layout: &Layout, surface: Surface, p: DVec3, along_m: f64) -> [f32; 3] {
+    match surface {
+        Surface::Floor => {
+            let (i, j) = ((p.x / TILE_M).floor() as i64, (p.z / TILE_M).floor() as i64);
+            let (fx, fz) = (p.x / TILE_M - i as f64, p.z / TILE_M - j as f64);
+            if fx < 0.06 || fz < 0.06 {
+                [200.0, 200.0, 190.0]
+            } else if (i + j).rem_euclid(2) == 0 {
+                [150.0, 60.0, 40.0]
+            } else {
+                [60.0, 90.0, 140.0]
+            }
+        }
+        Surface::Ceiling => [235.0, 235.0, 230.0],
+        Surface::Wall(_) => {
+            if p.y < f64::from(layout.floor_y) + SKIRTING_M {
+                [40.0, 30.0, 25.0]
+            } else if (along_m / STRIPE_M).floor() as i64 % 2 == 0 {
+                [210.0, 190.0, 120.0]
+            } else {
+                [120.0, 150.0, 110.0]
+            }
+        }
+    }
+}
+
+/// The room's panorama, `height × 2·height`, and each pixel's surface and world point.
+fn render(layout: &Layout, height: u32) -> (Plane<[u8; 3]>, Vec<(Surface, DVec3)>) {
+    let eq = Equirect {
+        width: 2 * height,
+        height,
+    };
+    let mut where_ = Vec::new();
+    // 4 × 4 samples a pixel, like a camera's anti-aliasing; the centre ray says where it is.
+    let photo = Plane::from_fn(eq.width, height, |x, y| {
+        let dir = eq.dir_from_pixel_f64(x, y);
+        let h = hit(layout, dir).expect("the camera is inside the room");
+        where_.push((h.surface, dir * h.t));
+        let mut sum = [0.0f32; 3];
+        for k in 0..16 {
+            let (sx, sy) = (
+                f64::from(k % 4) / 4.0 - 0.375,
+                f64::from(k / 4) / 4.0 - 0.375,
+            );
+            let dir = eq.dir_from_continuous(f64::from(x) + sx, f64::from(y) + sy);
+            let h = hit(layout, dir).expect("the camera is inside the room");
+            let c = texture(layout, h.surface, dir * h.t, h.along_m);
+            for i in 0..3 {
+                sum[i] += c[i] / 16.0;
+            }
+        }
+        sum.map(|v| v.round() as u8)
+    });
+    (photo, where_)
+}
+
+/// With `VISPI_DEBUG_DIR` set, writes `image` there to look at.
+fn debug_png(name: &str, image: &Plane<[u8; 3]>) {
+    if let Ok(dir) = std::env::var("VISPI_DEBUG_DIR") {
+        let path = std::path::Path::new(&dir).join(format!("{name}.png"));
+        pano::image_io::write_rgb8_png(&path, image, pano::image_io::Compression::Fast).ok();
+    }
+}
+
+/// Mean absolute difference over the marked pixels, per channel.
+fn error(a: &Plane<[u8; 3]>, b: &Plane<[u8; 3]>, mask: &Plane<bool>) -> f64 {
+    let (mut sum, mut n) = (0.0, 0.0);
+    for ((p, q), &m) in a.data().iter().zip(b.data()).zip(mask.data()) {
+        if m {
+            for c in 0..3 {
+                sum += (f64::from(p[c]) - f64::from(q[c])).abs();
+            }
+            n += 3.0;
+        }
+    }
+    sum / n
+}
+
+/// The same removal with the fill replaced by a smooth one: what a fill that invents no
+/// texture gets.
+fn smooth_error(photo: &Plane<[u8; 3]>, mask: &Plane<bool>) -> f64 {
+    let (w, h) = photo.size();
+    let mut c = Canvas::void(w as usize, h as usize);
+    for (i, (p, &m)) in photo.data().iter().zip(mask.data()).enumerate() {
+        c.rgb[i] = p.map(f32::from);
+        c.texel[i] = if m { Texel::Hole } else { Texel::Known };
+    }
+    fill::smooth_fill(&mut c);
+    let smooth = Plane::from_vec(w, h, c.rgb.iter().map(|p| p.map(|v| v as u8)).collect())
+        .expect("same size");
+    error(&smooth, photo, mask)
+}
+
+#[test]
+fn a_tiled_floor_keeps_its_period() {
+    let layout = layout();
+    let (photo, where_) = render(&layout, 256);
+    // A 0.9 m square of floor, not aligned with the tiles.
+    let mask = Plane::from_vec(
+        512,
+        256,
+        where_
+            .iter()
+            .map(|&(s, p)| {
+                s == Surface::Floor && (0.55..1.45).contains(&p.x) && (0.2..1.1).contains(&p.z)
+            })
+            .collect(),
+    )
+    .expect("size");
+    let masked = mask.data().iter().filter(|&&m| m).count();
+    assert!(masked > 500, "the square covers {masked} pixels");
+    let mut hidden = photo.clone();
+    for (p, &m) in hidden.data_mut().iter_mut().zip(mask.data()) {
+        if m {
+            *p = [128, 128, 128];
+        }
+    }
+    let removal = remove(&hidden, &mask, Some(&layout), &RemovalOptions::default());
+    let ours = error(&removal.empty, &photo, &mask);
+    let smooth = smooth_error(&photo, &mask);
+    debug_png("floor-fill", &removal.empty);
+    assert_eq!(removal.report.canvases.len(), 1, "{:?}", removal.report);
+    assert_eq!(removal.report.canvases[0].fill.method, FillMethod::Exemplar);
+    // The tiles' colours differ by ~90 per channel: a fill off by half a tile errs by ~45.
+    assert!(
+        ours < 0.45 * smooth && ours < 16.0,
+        "mean error {ours:.1} (smooth fill {smooth:.1})"
+    );
+    // Outside the mask nothing changed.
+    for ((a, b), &m) in removal
+        .empty
+        .data()
+        .iter()
+        .zip(hidden.data())
+        .zip(mask.data())
+    {
+        if !m {
+            assert_eq!(a, b);
+        }
+    }
+}
+
+#[test]
+fn striped_walls_keep_their_stripes_and_the_skirting_its_height() {
+    let layout = layout();
+    let (photo, where_) = render(&layout, 256);
+    // The lower part of the wall at x = 2.4 (to the camera's right), floor to 0.9 m up.
+    let mask = Plane::from_vec(
+        512,
+        256,
+        where_
+            .iter()
+            .map(|&(s, p)| {
+                matches!(s, Surface::Wall(_))
+                    && p.x > 2.39
+                    && (-0.2..0.5).contains(&p.z)
+                    && p.y < -0.6
+            })
+            .collect(),
+    )
+    .expect("size");
+    let masked = mask.data().iter().filter(|&&m| m).count();
+    assert!(masked > 300, "the patch covers {masked} pixels");
+    let removal = remove(&photo, &mask, Some(&layout), &RemovalOptions::default());
+    debug_png("wall-fill", &removal.empty);
+    let ours = error(&removal.empty, &photo, &mask);
+    let smooth = smooth_error(&photo, &mask);
+    assert!(
+        ours < 0.35 * smooth && ours < 15.0,
+        "mean error {ours:.1} (smooth fill {smooth:.1})"
+    );
+    // The skirting's pixels inside the mask stay dark, the wall's above it stay light.
+    let (mut skirting, mut above) = ((0.0, 0.0), (0.0, 0.0));
+    for (i, &(_, p)) in where_.iter().enumerate() {
+        if !mask.data()[i] {
+            continue;
+        }
+        let v = removal.empty.data()[i]
+            .iter()
+            .map(|&c| f64::from(c))
+            .sum::<f64>()
+            / 3.0;
+        let height = p.y - f64::from(layout.floor_y);
+        if height < SKIRTING_M - 0.03 {
+            skirting = (skirting.0 + v, skirting.1 + 1.0);
+        } else if height > SKIRTING_M + 0.03 {
+            above = (above.0 + v, above.1 + 1.0);
+        }
+    }
+    let (skirting, above) = (skirting.0 / skirting.1, above.0 / above.1);
+    assert!(
+        skirting < 60.0 && above > 120.0,
+        "skirting {skirting:.0}, above {above:.0}"
+    );
+}
+
+#[test]
+fn the_fill_is_a_function_of_the_seed() {
+    let layout = layout();
+    let (photo, where_) = render(&layout, 128);
+    let mask = Plane::from_vec(
+        256,
+        128,
+        where_
+            .iter()
+            .map(|&(s, p)| s == Surface::Floor && (0.3..1.3).contains(&p.x) && p.z > 0.4)
+            .collect(),
+    )
+    .expect("size");
+    let run = |seed| {
+        let options = RemovalOptions {
+            fill: FillOptions {
+                seed,
+                ..FillOptions::default()
+            },
+        };
+        remove(&photo, &mask, Some(&layout), &options).empty
+    };
+    let a = run(7);
+    assert_eq!(a.data(), run(7).data(), "the same seed, the same room");
+    // On one thread too: the bands, not the threads, draw the random numbers.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    assert_eq!(a.data(), pool.install(|| run(7)).data());
+    assert_ne!(a.data(), run(8).data(), "another seed draws other patches");
+}
+
+#[test]
+fn without_a_layout_the_panorama_is_filled_in_place() {
+    let layout = layout();
+    let (photo, where_) = render(&layout, 128);
+    let mask = Plane::from_vec(
+        256,
+        128,
+        where_
+            .iter()
+            .map(|&(s, p)| s == Surface::Floor && (0.3..1.0).contains(&p.x) && p.z > 0.4)
+            .collect(),
+    )
+    .expect("size");
+    let removal = remove(&photo, &mask, None, &RemovalOptions::default());
+    assert!(!removal.report.planar);
+    assert_eq!(removal.report.canvases[0].surface, "panorama");
+    assert_eq!(
+        removal.report.canvases[0].pixels,
+        mask.data().iter().filter(|&&m| m).count()
+    );
+}
+
+#[test]
+fn fills_at_the_edges() {
+    // Nothing to fill.
+    let mut c = Canvas::void(16, 16);
+    c.texel.fill(Texel::Known);
+    assert_eq!(
+        fill::fill(&mut c, &FillOptions::default()).method,
+        FillMethod::Nothing
+    );
+    // No whole known patch: smooth, from the known texels' mean.
+    let mut c = Canvas::void(16, 16);
+    for i in 0..256 {
+        c.texel[i] = if i % 3 == 0 {
+            Texel::Known
+        } else {
+            Texel::Hole
+        };
+        c.rgb[i] = [100.0, 50.0, 25.0];
+    }
+    for i in (0..256).filter(|i| i % 3 != 0) {
+        c.rgb[i] = [f32::NAN; 3];
+    }
+    assert_eq!(
+        fill::fill(&mut c, &FillOptions::default()).method,
+        FillMethod::Smooth
+    );
+    for p in &c.rgb {
+        assert!(
+            (p[0] - 100.0).abs() < 1e-3 && (p[2] - 25.0).abs() < 1e-3,
+            "{p:?}"
+        );
+    }
+    // All holes, nothing known: smooth, and finite.
+    let mut c = Canvas::void(8, 8);
+    c.texel.fill(Texel::Hole);
+    fill::fill(&mut c, &FillOptions::default());
+    assert!(c.rgb.iter().all(|p| p.iter().all(|v| v.is_finite())));
+    // An empty mask changes nothing.
+    let (photo, _) = render(&layout(), 32);
+    let none = Plane::filled(64, 32, false);
+    let removal = remove(&photo, &none, Some(&layout()), &RemovalOptions::default());
+    assert_eq!(removal.empty.data(), photo.data());
+    assert!(removal.report.canvases.is_empty());
+}
+
+fn write_mask(
+    dir: &std::path::Path,
+    name: &str,
+    w: u32,
+    h: u32,
+    f: impl Fn(u32, u32) -> u8,
+) -> std::path::PathBuf {
+    let path = dir.join(name);
+    pano::image_io::write_gray8_png(&path, &Plane::from_fn(w, h, f)).expect("write");
+    path
+}
+
+#[test]
+fn user_masks_are_checked_resampled_and_combined() {
+    let dir = std::env::temp_dir().join(format!("vispi-removal-mask-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    // Any size of the photo's aspect: 100×50 onto 400×200, marked where x < 25.
+    let path = write_mask(
+        &dir,
+        "small.png",
+        100,
+        50,
+        |x, _| if x < 25 { 255 } else { 0 },
+    );
+    let m = mask::read_user_mask(&path, 400, 200).expect("a good mask");
+    assert_eq!(m.size(), (400, 200));
+    assert!(m.get(50, 100) > 0.99 && m.get(150, 100) < 0.01);
+    // Bigger than the photo: area mean.
+    let path = write_mask(
+        &dir,
+        "big.png",
+        800,
+        400,
+        |x, _| if x < 200 { 255 } else { 0 },
+    );
+    let m = mask::read_user_mask(&path, 400, 200).expect("a good mask");
+    assert!(m.get(90, 10) > 0.99 && m.get(110, 10) < 0.01);
+    // Wrong aspect, nothing marked, everything marked: refused, naming the file.
+    for (name, w, h, v, expected) in [
+        ("square.png", 64, 64, 255u8, "aspect"),
+        ("black.png", 64, 32, 0, "marks nothing"),
+        ("white.png", 64, 32, 255, "whole photo"),
+    ] {
+        let path = write_mask(&dir, name, w, h, |x, _| {
+            if x == 0 && name == "square.png" { 0 } else { v }
+        });
+        let e = mask::read_user_mask(&path, 400, 200)
+            .expect_err(name)
+            .to_string();
+        assert!(e.contains(name) && e.contains(expected), "{e}");
+    }
+    // Combining: add unites, replace keeps only the user's; both grow.
+    let network = Plane::from_fn(40, 20, |x, _| if x == 30 { 200 } else { 10 });
+    let user = Plane::from_fn(40, 20, |x, _| if x == 5 { 1.0 } else { 0.0 });
+    let add = mask::combine(Some(&network), Some(&user), MaskMode::Add, 1, 0).expect("mask");
+    assert!(add.get(5, 3) && add.get(29, 3) && add.get(31, 3) && !add.get(20, 3));
+    let replace =
+        mask::combine(Some(&network), Some(&user), MaskMode::Replace, 1, 0).expect("mask");
+    assert!(replace.get(5, 3) && !replace.get(30, 3));
+    assert!(mask::combine(None, None, MaskMode::Add, 1, 1).is_none());
+    // Growing wraps in longitude.
+    let edge = Plane::from_fn(40, 20, |x, _| x == 0);
+    assert!(mask::grow(&edge, 2).get(38, 0));
+    std::fs::remove_dir_all(&dir).ok();
+}

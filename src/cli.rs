@@ -29,6 +29,9 @@ enum Command {
     /// Infer the empty room from one panorama: a full signal bundle (depth, normals, semantics,
     /// albedo, shading, empty RGB, clutter mask) from the ONNX model
     Infer(commands::infer::Args),
+    /// Redo the removal of a bundle: the network's mask and/or the user's, filled on the room's
+    /// planes; rewrites empty.png and mask.png, writes removal-report.json
+    Empty(commands::empty::Args),
     /// Fit spherical-Gaussian lights to a bundle: lights.ron, approx.png/.exr, fit-report.json
     #[command(name = "fit-lights")]
     FitLights(commands::fit_lights::Args),
@@ -68,6 +71,7 @@ impl Cli {
             Command::Synth(args) => commands::synth::run(args),
             Command::Align(args) => commands::align::run(args),
             Command::Infer(args) => commands::infer::run(args),
+            Command::Empty(args) => commands::empty::run(args),
             Command::FitLights(args) => commands::fit_lights::run(args),
             Command::Room(args) => commands::room::run(args),
             Command::Render(args) => commands::render::run(args),
@@ -94,6 +98,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<manhattan::ManhattanError>()
                 .is_some_and(manhattan::ManhattanError::is_bad_input)
+            || cause
+                .downcast_ref::<removal::RemovalError>()
+                .is_some_and(removal::RemovalError::is_bad_input)
             || cause
                 .downcast_ref::<room::RoomError>()
                 .is_some_and(room::RoomError::is_bad_input)

@@ -43,6 +43,7 @@ fn help_lists_exactly_the_working_subcommands() {
             "bundle",
             "align",
             "infer",
+            "empty",
             "fit-lights",
             "room",
             "render",

@@ -42,6 +42,27 @@ pub struct Args {
     /// The camera's height above the floor in metres, the scale of the geometric layout
     #[arg(long, value_name = "M", default_value_t = manhattan::layout::DEFAULT_CAMERA_HEIGHT_M)]
     pub camera_height: f64,
+    /// What goes, besides (or instead of, with --mask-mode replace) what the network finds:
+    /// white (≥ 128) = remove; any size of the panorama's aspect (resampled), in the frame of
+    /// PANO as given (it is aligned with the photo)
+    #[arg(long, value_name = "MASK.png", conflicts_with = "geometric")]
+    pub mask: Option<PathBuf>,
+    /// Whether --mask adds to the network's mask or replaces it
+    #[arg(long, value_enum, default_value_t = super::empty::MaskModeArg::Add)]
+    pub mask_mode: super::empty::MaskModeArg,
+    /// How the masked pixels are filled: on the room's planes by exemplar (or in the panorama
+    /// without a plausible layout), or the network's own empty-room guess
+    #[arg(long, value_enum, default_value_t = FillArg::Planes)]
+    pub fill: FillArg,
+    /// The fill's seed
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FillArg {
+    Planes,
+    Network,
 }
 
 fn prepare(args: &Args) -> anyhow::Result<manhattan::pipeline::Prepared> {
@@ -84,6 +105,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         return run_geometric(args, &out, prepared, times);
     }
     let rgb = prepared.aligned.rgb.clone();
+    // The user's mask is read (and refused) before the network runs.
+    let user_mask = match &args.mask {
+        Some(path) => {
+            let (w, full) = prepared.padded.rgb.size();
+            let [top, bottom] = prepared.padded.padded_rows;
+            let mask = removal::mask::read_user_mask(path, w, full - top - bottom)?;
+            Some(super::empty::aligned_mask(&mask, &prepared))
+        }
+        None => None,
+    };
     let mut clock = Instant::now();
     let mut step = |name: &'static str, times: &mut Vec<(&'static str, Duration)>| {
         times.push((name, clock.elapsed()));
@@ -131,8 +162,48 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     times.push(("combine", clock.elapsed()));
     clock = Instant::now();
 
+    let network_mask = bundle.mask.clone();
+    let removed = if args.fill == FillArg::Planes {
+        bar.set_message("removing the clutter");
+        let (grow_network, grow_user) =
+            removal::mask::grow_radii(rgb.width(), Some(model.contract.width));
+        let mask = removal::mask::combine(
+            network_mask.as_ref(),
+            user_mask.as_ref(),
+            args.mask_mode.into(),
+            grow_network,
+            grow_user,
+        );
+        mask.map(|mask| {
+            let geometric = prepared.layout.as_ref().ok().map(|g| &g.layout);
+            let layout = super::empty::room_layout(&bundle, geometric);
+            let options = removal::RemovalOptions {
+                fill: removal::fill::FillOptions {
+                    seed: args.seed,
+                    ..Default::default()
+                },
+                keep_canvases: false,
+            };
+            let removal = removal::remove(&rgb, &mask, layout.as_ref(), &options);
+            bundle.empty = Some(removal.empty);
+            bundle.mask = Some(mask.map(|&m| if m { 255 } else { 0 }));
+            removal.report
+        })
+    } else {
+        None
+    };
+    times.push(("remove", clock.elapsed()));
+    clock = Instant::now();
+
     bar.set_message("writing the bundle");
     write(&out, args, &prepared, &mut bundle)?;
+    if let (Some(report), Some(network)) = (&removed, &network_mask) {
+        pano::image_io::write_gray8_png(&out.join(super::empty::NETWORK_MASK_FILE), network)?;
+        pano::image_io::write_text(
+            &out.join(super::empty::REPORT_FILE),
+            &(serde_json::to_string_pretty(report)? + "\n"),
+        )?;
+    }
     times.push(("write bundle", clock.elapsed()));
     bar.finish_and_clear();
 
@@ -154,6 +225,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "alignment": align_report(&prepared),
             "geometric_layout": layout_report(&prepared),
             "planes": agreement,
+            "fill": if removed.is_some() { "planes" } else { "network" },
         }),
         &times,
     )?;
@@ -183,6 +255,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     println!("wrote    {}: {}", out.display(), names.join(", "));
     if let Some(share) = clutter {
         println!("clutter  {:.1} % of the panorama", 100.0 * share);
+    }
+    if let Some(report) = &removed {
+        super::empty::print_report(report);
     }
     print_times(&times, total);
     Ok(())

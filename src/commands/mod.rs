@@ -5,6 +5,7 @@ pub mod align;
 pub mod bundle;
 pub mod doctor;
 pub mod edit;
+pub mod empty;
 pub mod fit_lights;
 pub mod import_s3d;
 pub mod infer;

@@ -168,7 +168,7 @@ pub fn read_rgb8(path: &Path) -> Result<Plane<[u8; 3]>, PanoError> {
 
 /// An 8-bit single-channel image (labels, masks). Anything else is refused: converting colour to
 /// grey would silently turn a colour-coded label image into wrong ids.
-pub(crate) fn read_gray8(path: &Path, what: &str) -> Result<Plane<u8>, PanoError> {
+pub fn read_gray8(path: &Path, what: &str) -> Result<Plane<u8>, PanoError> {
     let img = decode(path)?;
     let color = img.color();
     let image::DynamicImage::ImageLuma8(gray) = img else {

@@ -6,7 +6,7 @@
 //! (Neumann) border. `c` is smooth, so it is solved coarse to fine: Gauss–Seidel on a small
 //! coarse grid, then over-relaxed sweeps at each finer level started from the coarser answer.
 
-use crate::fill::{Canvas, Texel};
+use crate::fill::{Canvas, Texel, add_scaled};
 
 /// Below this many free texels a level is solved directly.
 const DIRECT_TEXELS: usize = 4096;
@@ -105,9 +105,7 @@ fn coarsen(g: &Grid) -> Grid {
                 match g.kind[i] {
                     Kind::Free => free = true,
                     Kind::Fixed => {
-                        for c in 0..3 {
-                            sum[c] += g.value[i][c];
-                        }
+                        add_scaled(&mut sum, g.value[i], 1.0);
                         n += 1.0;
                     }
                     Kind::Ignore => {}
@@ -137,9 +135,7 @@ fn sweeps(g: &mut Grid, count: usize, omega: f32, tolerance: Option<f32>) {
             let (mut sum, mut n) = ([0.0f32; 3], 0.0f32);
             let mut add = |j: usize| {
                 if g.kind[j] != Kind::Ignore {
-                    for c in 0..3 {
-                        sum[c] += g.value[j][c];
-                    }
+                    add_scaled(&mut sum, g.value[j], 1.0);
                     n += 1.0;
                 }
             };
@@ -158,10 +154,9 @@ fn sweeps(g: &mut Grid, count: usize, omega: f32, tolerance: Option<f32>) {
             if n == 0.0 {
                 continue;
             }
-            for c in 0..3 {
-                let target = sum[c] / n;
-                let delta = omega * (target - g.value[i][c]);
-                g.value[i][c] += delta;
+            for (v, s) in g.value[i].iter_mut().zip(sum) {
+                let delta = omega * (s / n - *v);
+                *v += delta;
                 change = change.max(delta.abs());
             }
         }

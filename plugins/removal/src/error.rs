@@ -29,3 +29,13 @@ pub enum RemovalError {
     )]
     MaskFull { path: PathBuf },
 }
+
+impl RemovalError {
+    /// Whether the error is the input's fault (every variant: a mask or a bundle file).
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            RemovalError::Pano(e) => e.is_bad_input(),
+            _ => true,
+        }
+    }
+}

@@ -283,9 +283,7 @@ fn downsample(c: &Canvas) -> Canvas {
                 match c.texel[i] {
                     Texel::Hole => hole = true,
                     Texel::Known => {
-                        for k in 0..3 {
-                            sum[k] += c.rgb[i][k];
-                        }
+                        add_scaled(&mut sum, c.rgb[i], 1.0);
                         n += 1.0;
                     }
                     Texel::Void => {}
@@ -438,7 +436,7 @@ impl Level {
         let mut valid = vec![false; w * h];
         let mut rows = vec![Vec::new(); h];
         let mut sources = Vec::new();
-        for y in 0..h {
+        for (y, row) in rows.iter_mut().enumerate() {
             for x in 0..w {
                 let i = y * w + x;
                 if c.texel[i] != Texel::Known {
@@ -450,7 +448,7 @@ impl Level {
                 if sum(&hole_sat, x0, y0, x1, y1) == 0 && 2 * known >= (x1 - x0) * (y1 - y0) {
                     valid[i] = true;
                     sources.push(i as u32);
-                    rows[y].push(i as u32);
+                    row.push(i as u32);
                 }
             }
         }
@@ -685,7 +683,7 @@ impl Level {
     /// One round of propagation and random search over every hole texel.
     fn search(&mut self, salt: u64, radius: usize) {
         let (w, h, r) = (self.c.width, self.c.height, self.r);
-        let forward = salt.count_ones() % 2 == 0;
+        let forward = salt.count_ones().is_multiple_of(2);
         let band_len = BAND_ROWS * w;
         let this = &*self;
         let mut field = self.field.clone();
@@ -943,6 +941,14 @@ fn distance(
         d *= count / compared as f32;
     }
     d
+}
+
+/// `acc += weight · v`, per channel.
+#[inline]
+pub(crate) fn add_scaled(acc: &mut [f32; 3], v: [f32; 3], weight: f32) {
+    for (a, b) in acc.iter_mut().zip(v) {
+        *a += weight * b;
+    }
 }
 
 /// SplitMix64: small, fast, and a pure function of its seed.

@@ -17,7 +17,7 @@ pub mod planes;
 
 pub use error::RemovalError;
 pub use mask::MaskMode;
-pub use planes::{Removal, RemovalOptions, RemovalReport, remove};
+pub use planes::{CanvasPictures, Removal, RemovalOptions, RemovalReport, remove};
 
 #[cfg(test)]
 mod tests;

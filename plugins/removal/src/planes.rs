@@ -28,13 +28,16 @@ use room::Layout;
 use room::planar::{Hit, Surface, hit};
 use serde::Serialize;
 
-use crate::fill::{self, Canvas, FillOptions, FillStats, Texel};
+use crate::fill::{self, Canvas, FillOptions, FillStats, Texel, add_scaled};
 
 /// How a removal runs.
 #[derive(Clone, Debug, Default)]
 pub struct RemovalOptions {
     /// The fill's options; its seed makes the whole removal deterministic.
     pub fill: FillOptions,
+    /// Also keep each rectified canvas before and after its fill ([`Removal::canvases`]), to
+    /// look at.
+    pub keep_canvases: bool,
 }
 
 /// The emptied panorama and what it cost.
@@ -42,6 +45,8 @@ pub struct RemovalOptions {
 pub struct Removal {
     pub empty: Plane<[u8; 3]>,
     pub report: RemovalReport,
+    /// With [`RemovalOptions::keep_canvases`]: each rectified canvas.
+    pub canvases: Vec<CanvasPictures>,
 }
 
 /// What a removal did: how much went, and each canvas it filled.
@@ -55,6 +60,15 @@ pub struct RemovalReport {
     pub planar: bool,
     pub canvases: Vec<CanvasReport>,
     pub seconds: f64,
+}
+
+/// A rectified canvas to look at: its surface, its texels before the fill (holes green, void
+/// magenta) and after it.
+#[derive(Clone, Debug)]
+pub struct CanvasPictures {
+    pub surface: &'static str,
+    pub before: Plane<[u8; 3]>,
+    pub after: Plane<[u8; 3]>,
 }
 
 /// One filled canvas: a plane (floor, ceiling, walls) or the panorama.
@@ -123,6 +137,8 @@ pub fn remove(
             (i, hit)
         })
         .collect();
+    let keep = options.keep_canvases;
+    let mut kept = Vec::new();
     let mut rest: Vec<u32> = hits
         .iter()
         .filter(|(_, h)| h.is_none())
@@ -145,8 +161,17 @@ pub fn remove(
                 seed: options.fill.seed ^ salt,
                 ..options.fill.clone()
             };
-            match fill_plane(photo, mask, layout, kind, &pixels, &options, &mut out) {
-                Some(r) => report.canvases.push(r),
+            let plane = PlaneInput {
+                photo,
+                mask,
+                layout,
+                kind,
+            };
+            match fill_plane(&plane, &pixels, &options, keep, &mut out) {
+                Some((r, pictures)) => {
+                    report.canvases.push(r);
+                    kept.extend(pictures);
+                }
                 // No canvas could be made (a degenerate layout): the panorama takes them.
                 None => rest.extend(pixels.iter().map(|&(i, _)| i)),
             }
@@ -171,7 +196,19 @@ pub fn remove(
     )
     .unwrap_or_else(|| photo.clone());
     report.seconds = started.elapsed().as_secs_f64();
-    Removal { empty, report }
+    Removal {
+        empty,
+        report,
+        canvases: kept,
+    }
+}
+
+/// What one plane's fill reads: the photo, the mask, the layout and which plane.
+struct PlaneInput<'a> {
+    photo: &'a Plane<[u8; 3]>,
+    mask: &'a Plane<bool>,
+    layout: &'a Layout,
+    kind: Kind,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -289,16 +326,21 @@ fn mean_footprint_m2(eq: &Equirect, w: u32, pixels: &[(u32, Hit)]) -> f64 {
 }
 
 /// Rectifies the plane `kind` around `pixels`, fills its holes and writes the masked pixels
-/// back into `out`. `None` when the layout gives no canvas (no wall long enough).
+/// back into `out`; with `keep`, also the canvas before and after as pictures. `None` when the
+/// layout gives no canvas (no wall long enough).
 fn fill_plane(
-    photo: &Plane<[u8; 3]>,
-    mask: &Plane<bool>,
-    layout: &Layout,
-    kind: Kind,
+    plane: &PlaneInput,
     pixels: &[(u32, Hit)],
     options: &FillOptions,
+    keep: bool,
     out: &mut [[f32; 3]],
-) -> Option<CanvasReport> {
+) -> Option<(CanvasReport, Option<CanvasPictures>)> {
+    let &PlaneInput {
+        photo,
+        mask,
+        layout,
+        kind,
+    } = plane;
     let started = Instant::now();
     let (w, h) = photo.size();
     let eq = Equirect {
@@ -326,6 +368,7 @@ fn fill_plane(
         canvas.max_row_shift = Some(((WALL_ROW_SHIFT_M / rect.texel_m).round() as usize).max(1));
     }
     let rectified = started.elapsed().as_secs_f64();
+    let before = keep.then(|| picture(&canvas, true));
     let stats = fill::fill(&mut canvas, options);
     let back = Instant::now();
     let values: Vec<Option<[f32; 3]>> = pixels
@@ -341,13 +384,31 @@ fn fill_plane(
             out[i as usize] = v;
         }
     }
-    Some(CanvasReport {
+    let report = CanvasReport {
         surface: kind.name(),
         pixels: pixels.len(),
         texel_mm: rect.texel_m * 1e3,
         size: [rect.width, rect.height],
         fill: stats,
         rectify_seconds: rectified + back.elapsed().as_secs_f64(),
+    };
+    let pictures = before.map(|before| CanvasPictures {
+        surface: kind.name(),
+        before,
+        after: picture(&canvas, false),
+    });
+    Some((report, pictures))
+}
+
+/// A canvas as an image: void texels magenta, and before the fill its holes green.
+fn picture(c: &Canvas, holes: bool) -> Plane<[u8; 3]> {
+    Plane::from_fn(c.width as u32, c.height as u32, |x, y| {
+        let i = y as usize * c.width + x as usize;
+        match c.texel[i] {
+            Texel::Void => [255, 0, 255],
+            Texel::Hole if holes => [0, 255, 0],
+            _ => c.rgb[i].map(|v| v.round().clamp(0.0, 255.0) as u8),
+        }
     })
 }
 
@@ -533,9 +594,7 @@ fn sample(c: &Canvas, x: f64, y: f64) -> Option<[f32; 3]> {
         if c.texel[i] == Texel::Void || wt <= 0.0 {
             continue;
         }
-        for k in 0..3 {
-            v[k] += wt * c.rgb[i][k];
-        }
+        add_scaled(&mut v, c.rgb[i], wt);
         total += wt;
     }
     (total > 0.0).then(|| v.map(|s| s / total))

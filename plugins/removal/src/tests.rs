@@ -238,6 +238,7 @@ fn the_fill_is_a_function_of_the_seed() {
                 seed,
                 ..FillOptions::default()
             },
+            ..RemovalOptions::default()
         };
         remove(&photo, &mask, Some(&layout), &options).empty
     };

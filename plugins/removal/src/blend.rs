@@ -9,9 +9,9 @@
 use crate::fill::{Canvas, Texel, add_scaled};
 
 /// Below this many free texels a level is solved directly.
-const DIRECT_TEXELS: usize = 4096;
+const DIRECT_TEXELS: usize = 256;
 /// Sweeps at each level above the coarsest, and the over-relaxation factor.
-const SWEEPS: usize = 24;
+const SWEEPS: usize = 12;
 const OMEGA: f32 = 1.8;
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -31,6 +31,27 @@ struct Grid {
 /// Adds to the hole texels of `canvas` the harmonic correction that makes them meet `ring`'s
 /// known texels (each `(texel, the fill's vote there)`).
 pub fn seamless(canvas: &mut Canvas, ring: &[(usize, [f32; 3])]) {
+    let offsets: Vec<(usize, [f32; 3])> = ring
+        .iter()
+        .map(|&(i, vote)| {
+            let known = canvas.rgb[i];
+            (
+                i,
+                [known[0] - vote[0], known[1] - vote[1], known[2] - vote[2]],
+            )
+        })
+        .collect();
+    let correction = harmonic(canvas, &offsets);
+    for ((p, c), &t) in canvas.rgb.iter_mut().zip(&correction).zip(&canvas.texel) {
+        if t == Texel::Hole {
+            add_scaled(p, *c, 1.0);
+        }
+    }
+}
+
+/// The harmonic function over `canvas`'s hole texels that takes the `fixed` values (at texels
+/// beside the holes); void texels are a free border. Zero outside the holes.
+pub fn harmonic(canvas: &Canvas, fixed: &[(usize, [f32; 3])]) -> Vec<[f32; 3]> {
     let (w, h) = (canvas.width, canvas.height);
     let mut grid = Grid {
         w,
@@ -48,19 +69,17 @@ pub fn seamless(canvas: &mut Canvas, ring: &[(usize, [f32; 3])]) {
             .collect(),
         value: vec![[0.0; 3]; w * h],
     };
-    for &(i, vote) in ring {
+    for &(i, v) in fixed {
         grid.kind[i] = Kind::Fixed;
-        let known = canvas.rgb[i];
-        grid.value[i] = [known[0] - vote[0], known[1] - vote[1], known[2] - vote[2]];
+        grid.value[i] = v;
     }
     solve(&mut grid);
-    for (i, &k) in grid.kind.iter().enumerate() {
-        if k == Kind::Free {
-            for c in 0..3 {
-                canvas.rgb[i][c] += grid.value[i][c];
-            }
+    for (v, &k) in grid.value.iter_mut().zip(&grid.kind) {
+        if k != Kind::Free {
+            *v = [0.0; 3];
         }
     }
+    grid.value
 }
 
 fn solve(g: &mut Grid) {
@@ -69,7 +88,7 @@ fn solve(g: &mut Grid) {
         return;
     }
     if free <= DIRECT_TEXELS || g.w < 4 || g.h < 4 {
-        sweeps(g, 20_000, 1.5, Some(1e-3));
+        sweeps(g, 5_000, 1.5, Some(1e-2));
         return;
     }
     let mut coarse = coarsen(g);
@@ -111,12 +130,14 @@ fn coarsen(g: &Grid) -> Grid {
                     Kind::Ignore => {}
                 }
             }
+            // A block with a fixed texel stays fixed, so that the border survives coarsening
+            // (it is one texel thick, and its blocks nearly always hold hole texels too).
             let o = y * w2 + x;
-            if free {
-                out.kind[o] = Kind::Free;
-            } else if n > 0.0 {
+            if n > 0.0 {
                 out.kind[o] = Kind::Fixed;
                 out.value[o] = sum.map(|s| s / n);
+            } else if free {
+                out.kind[o] = Kind::Free;
             }
         }
     }
@@ -162,6 +183,49 @@ fn sweeps(g: &mut Grid, count: usize, omega: f32, tolerance: Option<f32>) {
         }
         if tolerance.is_some_and(|t| change < t) {
             break;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fill 100 too bright, whose patches also say 100 too much at the border: the blend
+    /// takes the offset away everywhere (the correction is constant, so exactly).
+    #[test]
+    fn a_constant_offset_is_removed() {
+        for size in [12, 90] {
+            let mut c = Canvas::void(size, size);
+            let mut ring = Vec::new();
+            for y in 0..size {
+                for x in 0..size {
+                    let i = y * size + x;
+                    let hole = (size / 4..3 * size / 4).contains(&x)
+                        && (size / 4..3 * size / 4).contains(&y);
+                    c.texel[i] = if hole { Texel::Hole } else { Texel::Known };
+                    c.rgb[i] = if hole { [200.0; 3] } else { [100.0; 3] };
+                }
+            }
+            for i in 0..size * size {
+                let (x, y) = (i % size, i / size);
+                let beside = c.texel[i] == Texel::Known
+                    && [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
+                        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                        (0..size as i64).contains(&nx)
+                            && (0..size as i64).contains(&ny)
+                            && c.texel[ny as usize * size + nx as usize] == Texel::Hole
+                    });
+                if beside {
+                    ring.push((i, [200.0; 3]));
+                }
+            }
+            seamless(&mut c, &ring);
+            for (p, t) in c.rgb.iter().zip(&c.texel) {
+                if *t == Texel::Hole {
+                    assert!((p[0] - 100.0).abs() < 0.5, "{size}: {p:?}");
+                }
+            }
         }
     }
 }

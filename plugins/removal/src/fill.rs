@@ -46,6 +46,11 @@ pub struct Canvas {
     pub texel: Vec<Texel>,
     /// Sources may lie at most this many rows above or below their target (`None`: anywhere).
     pub max_row_shift: Option<usize>,
+    /// The scale, texels, above which a change across the canvas is light rather than texture
+    /// (`None`: copy patches as they are). With it, a copied patch keeps its texture but takes
+    /// the light of where it lands: the known image's light (its known-weighted blur at this
+    /// scale) continued smoothly into the holes from their border.
+    pub light_scale: Option<f32>,
 }
 
 impl Canvas {
@@ -57,6 +62,7 @@ impl Canvas {
             rgb: vec![[0.0; 3]; width * height],
             texel: vec![Texel::Void; width * height],
             max_row_shift: None,
+            light_scale: None,
         }
     }
 
@@ -84,8 +90,8 @@ impl Default for FillOptions {
         FillOptions {
             seed: 0,
             patch_radius: PATCH_RADIUS,
-            iterations_fine: 3,
-            iterations_coarse: 6,
+            iterations_fine: 2,
+            iterations_coarse: 4,
             blend: true,
         }
     }
@@ -203,9 +209,10 @@ pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
         previous = Some(level);
     }
     let mut level = previous.unwrap_or_else(|| unreachable!("at least one level"));
-    level.copy_centres();
+    let light = canvas.light_scale.map(|s| light(&level, s));
+    level.copy_centres(light.as_deref());
     if options.blend {
-        let ring = level.ring_votes();
+        let ring = level.ring_votes(light.as_deref());
         canvas.rgb = level.c.rgb;
         crate::blend::seamless(canvas, &ring);
     } else {
@@ -214,6 +221,91 @@ pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
     stats.method = FillMethod::Exemplar;
     stats.seconds = started.elapsed().as_secs_f64();
     stats
+}
+
+/// The light over `level`'s canvas (see [`Canvas::light_scale`]): at known texels the
+/// known-weighted mean over a window of about `scale` texels (three box passes of half-width
+/// `scale / 2`), in the holes its harmonic continuation from their border.
+fn light(level: &Level, scale: f32) -> Vec<[f32; 3]> {
+    let c = &level.c;
+    let (w, h) = (c.width, c.height);
+    let radius = ((scale / 2.0).round() as usize).max(1);
+    let mut acc: Vec<[f32; 4]> = c
+        .rgb
+        .iter()
+        .zip(&c.texel)
+        .map(|(p, &t)| {
+            if t == Texel::Known {
+                [p[0], p[1], p[2], 1.0]
+            } else {
+                [0.0; 4]
+            }
+        })
+        .collect();
+    for _ in 0..3 {
+        box_pass(&mut acc, w, h, radius, 1, w);
+        box_pass(&mut acc, h, w, radius, w, 1);
+    }
+    let mut light: Vec<[f32; 3]> = acc
+        .iter()
+        .map(|a| {
+            if a[3] > 1e-6 {
+                [a[0] / a[3], a[1] / a[3], a[2] / a[3]]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
+    let mut ring = Vec::new();
+    for (i, &t) in c.texel.iter().enumerate() {
+        let (x, y) = (i % w, i / w);
+        let beside = t == Texel::Known
+            && ((x > 0 && c.texel[i - 1] == Texel::Hole)
+                || (x + 1 < w && c.texel[i + 1] == Texel::Hole)
+                || (y > 0 && c.texel[i - w] == Texel::Hole)
+                || (y + 1 < h && c.texel[i + w] == Texel::Hole));
+        if beside {
+            ring.push((i, light[i]));
+        }
+    }
+    let inside = crate::blend::harmonic(c, &ring);
+    for ((l, v), &t) in light.iter_mut().zip(inside).zip(&c.texel) {
+        if t == Texel::Hole {
+            *l = v;
+        }
+    }
+    light
+}
+
+/// One box-filter pass of half-width `radius` along lines of `len` texels (`step` apart within
+/// a line, `stride` between lines), edges clamped to the line.
+fn box_pass(
+    acc: &mut [[f32; 4]],
+    len: usize,
+    lines: usize,
+    radius: usize,
+    step: usize,
+    stride: usize,
+) {
+    let mut line = vec![[0.0f32; 4]; len];
+    let mut prefix = vec![[0.0f32; 4]; len + 1];
+    for l in 0..lines {
+        for (k, v) in line.iter_mut().enumerate() {
+            *v = acc[l * stride + k * step];
+        }
+        for k in 0..len {
+            for j in 0..4 {
+                prefix[k + 1][j] = prefix[k][j] + line[k][j];
+            }
+        }
+        for k in 0..len {
+            let (a, b) = (k.saturating_sub(radius), (k + radius + 1).min(len));
+            let o = &mut acc[l * stride + k * step];
+            for j in 0..4 {
+                o[j] = (prefix[b][j] - prefix[a][j]) / (b - a) as f32;
+            }
+        }
+    }
 }
 
 /// The largest distance (chessboard metric, texels) from a hole texel to the nearest texel that
@@ -818,8 +910,9 @@ impl Level {
         w
     }
 
-    /// The vote at texel `p`: the weighted mean of what the hole patches covering it copy there.
-    fn vote_at(&self, p: usize, weights: &[f32]) -> Option<[f32; 3]> {
+    /// The vote at texel `p`: the weighted mean of what the hole patches covering it copy there
+    /// (with `light`, their texture in `p`'s light).
+    fn vote_at(&self, p: usize, weights: &[f32], light: Option<&[[f32; 3]]>) -> Option<[f32; 3]> {
         let (w, h, r) = (self.c.width, self.c.height, self.r);
         let (px, py) = (p % w, p / w);
         let (mut sum, mut total) = ([0.0f32; 3], 0.0f32);
@@ -836,23 +929,31 @@ impl Level {
                 if sx >= w || sy >= h || self.c.texel[sy * w + sx] != Texel::Known {
                     continue;
                 }
-                let v = self.c.rgb[sy * w + sx];
                 let wt = weights[q];
-                for k in 0..3 {
-                    sum[k] += wt * v[k];
+                add_scaled(&mut sum, self.c.rgb[sy * w + sx], wt);
+                if let Some(light) = light {
+                    add_scaled(&mut sum, light[sy * w + sx], -wt);
                 }
                 total += wt;
             }
         }
-        (total > 0.0).then(|| sum.map(|s| s / total))
+        let mut v = (total > 0.0).then(|| sum.map(|s| s / total))?;
+        if let Some(light) = light {
+            add_scaled(&mut v, light[p], 1.0);
+        }
+        Some(v)
     }
 
     /// Every hole texel becomes the centre of its own source patch: sharp where the field is
     /// coherent (neighbours copy neighbours), a clean cut between two sources where it is not.
-    fn copy_centres(&mut self) {
+    fn copy_centres(&mut self, light: Option<&[[f32; 3]]>) {
         for &p in self.holes.iter().flatten() {
-            let p = p as usize;
-            self.c.rgb[p] = self.c.rgb[self.field[p] as usize];
+            let (p, s) = (p as usize, self.field[p as usize] as usize);
+            self.c.rgb[p] = self.c.rgb[s];
+            if let Some(light) = light {
+                add_scaled(&mut self.c.rgb[p], light[s], -1.0);
+                add_scaled(&mut self.c.rgb[p], light[p], 1.0);
+            }
         }
     }
 
@@ -863,7 +964,7 @@ impl Level {
         let mut rgb = self.c.rgb.clone();
         rgb.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
             for &p in &self.holes[y] {
-                if let Some(v) = self.vote_at(p as usize, &weights) {
+                if let Some(v) = self.vote_at(p as usize, &weights, None) {
                     row[p as usize % w] = v;
                 }
             }
@@ -873,7 +974,7 @@ impl Level {
 
     /// The votes at the known texels beside a hole (4-neighbours): what the fill says is there,
     /// against which the gradient-domain blend measures its offset.
-    fn ring_votes(&self) -> Vec<(usize, [f32; 3])> {
+    fn ring_votes(&self, light: Option<&[[f32; 3]]>) -> Vec<(usize, [f32; 3])> {
         let weights = self.weights(true);
         let (w, h) = (self.c.width, self.c.height);
         let mut ring = Vec::new();
@@ -886,7 +987,7 @@ impl Level {
                 || (x + 1 < w && self.c.texel[i + 1] == Texel::Hole)
                 || (y > 0 && self.c.texel[i - w] == Texel::Hole)
                 || (y + 1 < h && self.c.texel[i + w] == Texel::Hole);
-            if beside && let Some(v) = self.vote_at(i, &weights) {
+            if beside && let Some(v) = self.vote_at(i, &weights, light) {
                 ring.push((i, v));
             }
         }

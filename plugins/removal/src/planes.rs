@@ -97,6 +97,11 @@ pub const SOURCE_MARGIN_M: f64 = 1.0;
 /// skirting board or a dado rail stays at its height; layouts are good to a centimetre or two).
 pub const WALL_ROW_SHIFT_M: f64 = 0.03;
 
+/// Across a plane, what changes over more than this is light (a lamp's pool, a window's
+/// fall-off, the shade of a corner), metres; below it, texture (planks, tiles, wallpaper,
+/// skirting). Copied patches keep their texture and take the light of where they land.
+pub const LIGHT_SCALE_M: f64 = 0.5;
+
 /// Grazing rays are counted as meeting their plane at this cosine at least, so that one pixel
 /// at the horizon does not set the texel size of a whole floor.
 const MIN_COSINE: f64 = 0.05;
@@ -367,6 +372,7 @@ fn fill_plane(
     if kind == Kind::Walls {
         canvas.max_row_shift = Some(((WALL_ROW_SHIFT_M / rect.texel_m).round() as usize).max(1));
     }
+    canvas.light_scale = Some((LIGHT_SCALE_M / rect.texel_m) as f32);
     let rectified = started.elapsed().as_secs_f64();
     let before = keep.then(|| picture(&canvas, true));
     let stats = fill::fill(&mut canvas, options);
@@ -575,29 +581,46 @@ fn label_of(surface: Surface) -> u8 {
     }
 }
 
-/// Bilinear sample of a filled canvas at continuous texel coordinates, over its non-void
-/// texels only; `None` when all four are void.
+/// Catmull–Rom weights of the four samples around a point `t` ∈ [0, 1) past the second: a
+/// cubic that passes through the samples, so resampling twice (photo to plane, plane to photo)
+/// keeps more of the photo's fine grain than bilinear does.
+fn cubic_weights(t: f32) -> [f32; 4] {
+    let (t2, t3) = (t * t, t * t * t);
+    [
+        0.5 * (-t3 + 2.0 * t2 - t),
+        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+        0.5 * (t3 - t2),
+    ]
+}
+
+/// Catmull–Rom sample of a filled canvas at continuous texel coordinates (centres at
+/// integers), over its non-void texels only (renormalised; bilinear-like when most of the
+/// kernel is void); `None` when the four nearest are all void.
 fn sample(c: &Canvas, x: f64, y: f64) -> Option<[f32; 3]> {
     let x = x.clamp(0.0, (c.width - 1) as f64);
     let y = y.clamp(0.0, (c.height - 1) as f64);
-    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
-    let (x1, y1) = ((x0 + 1).min(c.width - 1), (y0 + 1).min(c.height - 1));
-    let (tx, ty) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
-    let (mut v, mut total) = ([0.0f32; 3], 0.0f32);
-    for (xx, yy, wt) in [
-        (x0, y0, (1.0 - tx) * (1.0 - ty)),
-        (x1, y0, tx * (1.0 - ty)),
-        (x0, y1, (1.0 - tx) * ty),
-        (x1, y1, tx * ty),
-    ] {
-        let i = yy * c.width + xx;
-        if c.texel[i] == Texel::Void || wt <= 0.0 {
-            continue;
+    let (x0, y0) = (x.floor() as i64, y.floor() as i64);
+    let (wx, wy) = (
+        cubic_weights((x - x0 as f64) as f32),
+        cubic_weights((y - y0 as f64) as f32),
+    );
+    let (mut v, mut total, mut near) = ([0.0f32; 3], 0.0f32, false);
+    for (j, wyj) in wy.iter().enumerate() {
+        let yy = (y0 + j as i64 - 1).clamp(0, c.height as i64 - 1) as usize;
+        for (i, wxi) in wx.iter().enumerate() {
+            let xx = (x0 + i as i64 - 1).clamp(0, c.width as i64 - 1) as usize;
+            let k = yy * c.width + xx;
+            if c.texel[k] == Texel::Void {
+                continue;
+            }
+            near |= (1..=2).contains(&i) && (1..=2).contains(&j);
+            let wt = wxi * wyj;
+            add_scaled(&mut v, c.rgb[k], wt);
+            total += wt;
         }
-        add_scaled(&mut v, c.rgb[i], wt);
-        total += wt;
     }
-    (total > 0.0).then(|| v.map(|s| s / total))
+    (near && total > 0.25).then(|| v.map(|s| s / total))
 }
 
 /// Fills `pixels` in the panorama itself: a crop around them (an eighth of the height beyond

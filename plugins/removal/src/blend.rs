@@ -11,7 +11,7 @@ use crate::fill::{Canvas, Texel, add_scaled};
 /// Below this many free texels a level is solved directly.
 const DIRECT_TEXELS: usize = 256;
 /// Sweeps at each level above the coarsest, and the over-relaxation factor.
-const SWEEPS: usize = 12;
+const SWEEPS: usize = 6;
 const OMEGA: f32 = 1.8;
 
 #[derive(Clone, Copy, PartialEq, Eq)]

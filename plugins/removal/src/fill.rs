@@ -203,8 +203,11 @@ pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
                 salt ^ (round as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03),
                 radius,
             );
-            level.vote(true);
-            level.measure();
+            // The finest level's last field is copied, not voted (below).
+            if index > 0 || round + 1 < iterations {
+                level.vote(true);
+                level.measure();
+            }
         }
         previous = Some(level);
     }
@@ -916,8 +919,12 @@ impl Level {
         let (w, h, r) = (self.c.width, self.c.height, self.r);
         let (px, py) = (p % w, p / w);
         let (mut sum, mut total) = ([0.0f32; 3], 0.0f32);
-        for qy in py.saturating_sub(r)..(py + r + 1).min(h) {
-            for qx in px.saturating_sub(r)..(px + r + 1).min(w) {
+        // Every other patch in each direction: a ninth to a quarter of the work, and the
+        // overlapping patches of a coherent field agree anyway.
+        for qy in (py.saturating_sub(r)..(py + r + 1).min(h)).filter(|qy| (qy + r - py) % 2 == 0) {
+            for qx in
+                (px.saturating_sub(r)..(px + r + 1).min(w)).filter(|qx| (qx + r - px) % 2 == 0)
+            {
                 let q = qy * w + qx;
                 if self.c.texel[q] != Texel::Hole {
                     continue;

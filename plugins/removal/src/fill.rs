@@ -245,9 +245,14 @@ fn light(level: &Level, scale: f32) -> Vec<[f32; 3]> {
             }
         })
         .collect();
+    // Rows that are heights (the walls' strip) are blurred along the row only: the skirting's
+    // and the cornice's shade stay in their rows.
+    let rows = c.max_row_shift.is_some();
     for _ in 0..3 {
         box_pass(&mut acc, w, h, radius, 1, w);
-        box_pass(&mut acc, h, w, radius, w, 1);
+        if !rows {
+            box_pass(&mut acc, h, w, radius, w, 1);
+        }
     }
     let mut light: Vec<[f32; 3]> = acc
         .iter()
@@ -259,6 +264,18 @@ fn light(level: &Level, scale: f32) -> Vec<[f32; 3]> {
             }
         })
         .collect();
+    // On the walls the light is a profile over height, common to every wall (the mean of each
+    // row's known light), plus what varies along the walls; only the variation is continued
+    // into the holes, so a row that is hole from one end of its wall to the other still gets
+    // its skirting's shade.
+    let profile = if rows {
+        row_profile(c, &light)
+    } else {
+        vec![[0.0; 3]; h]
+    };
+    for (i, l) in light.iter_mut().enumerate() {
+        add_scaled(l, profile[i / w], -1.0);
+    }
     let mut ring = Vec::new();
     for (i, &t) in c.texel.iter().enumerate() {
         let (x, y) = (i % w, i / w);
@@ -272,12 +289,41 @@ fn light(level: &Level, scale: f32) -> Vec<[f32; 3]> {
         }
     }
     let inside = crate::blend::harmonic(c, &ring);
-    for ((l, v), &t) in light.iter_mut().zip(inside).zip(&c.texel) {
+    for (i, ((l, v), &t)) in light.iter_mut().zip(inside).zip(&c.texel).enumerate() {
         if t == Texel::Hole {
             *l = v;
         }
+        add_scaled(l, profile[i / w], 1.0);
     }
     light
+}
+
+/// The mean of `light` over each row's known texels; a row with none takes the nearest row's.
+fn row_profile(c: &Canvas, light: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    let w = c.width;
+    let mut profile: Vec<Option<[f32; 3]>> = (0..c.height)
+        .map(|y| {
+            let (mut sum, mut n) = ([0.0f32; 3], 0.0f32);
+            for x in 0..w {
+                if c.texel[y * w + x] == Texel::Known {
+                    add_scaled(&mut sum, light[y * w + x], 1.0);
+                    n += 1.0;
+                }
+            }
+            (n > 0.0).then(|| sum.map(|s| s / n))
+        })
+        .collect();
+    for y in 1..profile.len() {
+        if profile[y].is_none() {
+            profile[y] = profile[y - 1];
+        }
+    }
+    for y in (0..profile.len().saturating_sub(1)).rev() {
+        if profile[y].is_none() {
+            profile[y] = profile[y + 1];
+        }
+    }
+    profile.into_iter().map(|p| p.unwrap_or([0.0; 3])).collect()
 }
 
 /// One box-filter pass of half-width `radius` along lines of `len` texels (`step` apart within

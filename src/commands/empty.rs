@@ -19,8 +19,8 @@ const DEFAULT_MODEL_WIDTH: u32 = 256;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The signal bundle: needs rgb.png; uses the network's mask (network-mask.png, else
-    /// mask.png) and, for the room's planes, depth.exr, semantic.png, normal.exr and
-    /// geometric-layout.ron
+    /// mask.png), for the room's planes depth.exr, semantic.png, normal.exr and
+    /// geometric-layout.ron, and to lift the shadows of what goes albedo.png and shading.exr
     pub bundle: PathBuf,
     /// What goes: white (≥ 128) = remove; any size of the bundle's 2:1 aspect (resampled), in
     /// the frame of the bundle's rgb.png
@@ -72,6 +72,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             Signal::Semantic,
             Signal::Normal,
             Signal::Mask,
+            Signal::Albedo,
+            Signal::Shading,
         ],
     )?;
     let rgb = bundle.rgb.clone().context("the bundle's rgb")?;
@@ -113,8 +115,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ..Default::default()
         },
         keep_canvases: args.canvases.is_some(),
+        ..Default::default()
     };
-    let removal = removal::remove(&rgb, &mask, layout.as_ref(), &options);
+    let empty_room = match (&bundle.albedo, &bundle.shading) {
+        (Some(albedo), Some(shading)) => Some(removal::EmptyRoom { albedo, shading }),
+        _ => None,
+    };
+    let removal = removal::remove(&rgb, &mask, layout.as_ref(), empty_room, &options);
     if let Some(dir) = &args.canvases {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for c in &removal.canvases {

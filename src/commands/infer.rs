@@ -182,9 +182,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     seed: args.seed,
                     ..Default::default()
                 },
-                keep_canvases: false,
+                ..Default::default()
             };
-            let removal = removal::remove(&rgb, &mask, layout.as_ref(), &options);
+            let empty_room = match (&bundle.albedo, &bundle.shading) {
+                (Some(albedo), Some(shading)) => Some(removal::EmptyRoom { albedo, shading }),
+                _ => None,
+            };
+            let removal = removal::remove(&rgb, &mask, layout.as_ref(), empty_room, &options);
             bundle.empty = Some(removal.empty);
             bundle.mask = Some(mask.map(|&m| if m { 255 } else { 0 }));
             removal.report

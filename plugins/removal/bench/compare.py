@@ -14,7 +14,9 @@ A reference script, not part of the product: it needs numpy, Pillow and opencv-p
 
 and scores every result inside the true mask against the true empty room: SSIM (luminance,
 Gaussian window sigma 1.5, the usual constants), PSNR (RGB), and the gradient energy (mean squared
-finite difference of luminance) over the truth's. Times are medians of the fills alone (vispi's
+finite difference of luminance) over the truth's; and beside the mask (within 2 % of the width),
+where the removed objects' shadows darken the photo by more than 5 %, how much of that darkening
+is left. Times are medians of the fills alone (vispi's
 `removal-report.json`; cv2.inpaint's wall clock).
 
     compare.py SYNTH_DIR WORK_DIR [--vispi PATH] [--rooms N]
@@ -63,13 +65,24 @@ def gradient_energy(y, mask):
     return float(np.mean((gx**2 + gy**2)[mask]))
 
 
-def score(result, truth, mask):
+def shadow_band(photo, truth, mask):
+    """Pixels beside the true mask (within 2 % of the width) that the removed objects darken
+    by more than 5 %: their shadows, which no mask covers."""
+    radius = max(1, photo.shape[1] // 50)
+    near = cv2.dilate(mask.astype(np.uint8), np.ones((2 * radius + 1,) * 2, np.uint8)) > 0
+    return near & ~mask & (luminance(photo) < 0.95 * luminance(truth))
+
+
+def score(result, truth, mask, band, photo):
     ya, yb = luminance(result), luminance(truth)
     ssim = float(np.mean(ssim_map(ya, yb)[mask]))
     mse = float(np.mean(((result - truth) ** 2)[mask]))
     psnr = 10 * np.log10(255.0**2 / max(mse, 1e-12))
     energy = gradient_energy(ya, mask) / max(gradient_energy(yb, mask), 1e-12)
-    return ssim, psnr, energy
+    # Share of the shadows' darkening left beside the mask.
+    was = np.abs(truth - photo)[band].sum()
+    left = float(np.abs(truth - result)[band].sum() / was) if was > 0 else float("nan")
+    return ssim, psnr, energy, left
 
 
 def opencv(photo_path, mask, method):
@@ -100,14 +113,16 @@ def main():
     args = ap.parse_args()
     split = (args.synth / "split.txt").read_text().split("\n")
     rooms = [line.split()[0] for line in split if line.endswith(" test")][: args.rooms]
-    rows = {}  # (table, method) -> list of (ssim, psnr, energy, seconds)
+    rows = {}  # (table, method) -> list of (ssim, psnr, energy, shadow left, seconds)
 
     def add(table, method, result, truth, mask, seconds):
-        rows.setdefault((table, method), []).append((*score(result, truth, mask), seconds))
+        band = shadow_band(photo, truth, mask)
+        rows.setdefault((table, method), []).append((*score(result, truth, mask, band, photo), seconds))
 
     for name in rooms:
         room = args.synth / name
         truth = load_rgb(room / "empty.png")
+        photo = load_rgb(room / "rgb.png")
         true_mask = load_mask(room / "mask.png")
         work = args.work / name
         # With the true mask, on the room's exact depth and labels.
@@ -136,17 +151,18 @@ def main():
     print(f"{len(rooms)} test rooms of {args.synth} ({truth.shape[1]}x{truth.shape[0]}), scored inside the true clutter mask\n")
     for table in ["true mask", "network mask"]:
         print(f"mask: {table}\n")
-        print("| method | SSIM | PSNR dB | gradient energy / truth | fill time, median |")
-        print("|---|---|---|---|---|")
+        print("| method | SSIM | PSNR dB | gradient energy / truth | shadow left beside the mask | fill time, median |")
+        print("|---|---|---|---|---|---|")
         for (t, method), values in rows.items():
             if t != table:
                 continue
             col = list(zip(*values))
-            secs = [s for s in col[3] if s == s]
+            secs = [s for s in col[4] if s == s]
+            shadows = [v for v in col[3] if v == v]
             time_s = f"{statistics.median(secs) * 1e3:.0f} ms" if secs else "(in the network)"
             print(
                 f"| {method} | {statistics.mean(col[0]):.3f} | {statistics.mean(col[1]):.2f} | "
-                f"{statistics.mean(col[2]):.2f} | {time_s} |"
+                f"{statistics.mean(col[2]):.2f} | {100 * statistics.mean(shadows):.0f} % | {time_s} |"
             )
         print()
 

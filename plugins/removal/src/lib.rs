@@ -14,10 +14,11 @@ pub mod error;
 pub mod fill;
 pub mod mask;
 pub mod planes;
+pub mod shadow;
 
 pub use error::RemovalError;
 pub use mask::MaskMode;
-pub use planes::{CanvasPictures, Removal, RemovalOptions, RemovalReport, remove};
+pub use planes::{CanvasPictures, EmptyRoom, Removal, RemovalOptions, RemovalReport, remove};
 
 #[cfg(test)]
 mod tests;

@@ -126,7 +126,7 @@ pub fn combine(
 /// The network's mask grows by one of the model's pixels (`photo_width / model_width`); the
 /// user's by a thousandth of the photo's width, at least one pixel.
 pub fn grow_radii(photo_width: u32, model_width: Option<u32>) -> (u32, u32) {
-    let network = model_width.map_or(0, |m| photo_width.div_ceil(m.max(1)));
+    let network = model_width.map_or(0, |m| 2 * photo_width.div_ceil(m.max(1)));
     (network, (photo_width / 1000).max(1))
 }
 

@@ -29,12 +29,23 @@ use room::planar::{Hit, Surface, hit};
 use serde::Serialize;
 
 use crate::fill::{self, Canvas, FillOptions, FillStats, Texel, add_scaled};
+use crate::shadow::{self, ShadowStats};
+
+/// The empty room's reflectance and shading (a bundle's `albedo.png` and `shading.exr`): with
+/// them, the shadows removed objects cast around them are lifted ([`crate::shadow`]).
+#[derive(Clone, Copy, Debug)]
+pub struct EmptyRoom<'a> {
+    pub albedo: &'a Plane<[u8; 3]>,
+    pub shading: &'a Plane<glam::Vec3>,
+}
 
 /// How a removal runs.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct RemovalOptions {
     /// The fill's options; its seed makes the whole removal deterministic.
     pub fill: FillOptions,
+    /// Lift the shadows of what goes, around the mask (needs [`EmptyRoom`]).
+    pub lift_shadows: bool,
     /// Also keep each rectified canvas before and after its fill ([`Removal::canvases`]), to
     /// look at.
     pub keep_canvases: bool,
@@ -47,6 +58,16 @@ pub struct Removal {
     pub report: RemovalReport,
     /// With [`RemovalOptions::keep_canvases`]: each rectified canvas.
     pub canvases: Vec<CanvasPictures>,
+}
+
+impl Default for RemovalOptions {
+    fn default() -> Self {
+        RemovalOptions {
+            fill: FillOptions::default(),
+            lift_shadows: true,
+            keep_canvases: false,
+        }
+    }
 }
 
 /// What a removal did: how much went, and each canvas it filled.
@@ -81,6 +102,11 @@ pub struct CanvasReport {
     pub texel_mm: f64,
     pub size: [usize; 2],
     pub fill: FillStats,
+    /// The shadows lifted around the mask, when the empty room's signals were given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<ShadowStats>,
+    /// Pixels outside the mask brightened by the shadow lift.
+    pub lifted_pixels: usize,
     /// Rectifying it and sampling it back, seconds.
     pub rectify_seconds: f64,
 }
@@ -112,6 +138,7 @@ pub fn remove(
     photo: &Plane<[u8; 3]>,
     mask: &Plane<bool>,
     layout: Option<&Layout>,
+    empty_room: Option<EmptyRoom>,
     options: &RemovalOptions,
 ) -> Removal {
     let started = Instant::now();
@@ -143,6 +170,19 @@ pub fn remove(
         })
         .collect();
     let keep = options.keep_canvases;
+    let luminances = empty_room
+        .filter(|_| options.lift_shadows && layout.is_some())
+        .map(|room| {
+            let lut: Vec<f32> = (0..=255u8)
+                .map(|c| pano::colour::linear_from_srgb8(c) as f32)
+                .collect();
+            (
+                room.albedo.map(|p| {
+                    luminance([lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]])
+                }),
+                room.shading.map(|s| luminance(s.to_array())),
+            )
+        });
     let mut kept = Vec::new();
     let mut rest: Vec<u32> = hits
         .iter()
@@ -162,7 +202,7 @@ pub fn remove(
                 continue;
             }
             let salt = (n as u64 + 1).wrapping_mul(0x632B_E59B_D9B4_E019);
-            let options = FillOptions {
+            let fill_options = FillOptions {
                 seed: options.fill.seed ^ salt,
                 ..options.fill.clone()
             };
@@ -171,8 +211,9 @@ pub fn remove(
                 mask,
                 layout,
                 kind,
+                empty_room: luminances.as_ref(),
             };
-            match fill_plane(&plane, &pixels, &options, keep, &mut out) {
+            match fill_plane(&plane, &pixels, &fill_options, keep, &mut out) {
                 Some((r, pictures)) => {
                     report.canvases.push(r);
                     kept.extend(pictures);
@@ -214,6 +255,8 @@ struct PlaneInput<'a> {
     mask: &'a Plane<bool>,
     layout: &'a Layout,
     kind: Kind,
+    /// The empty room's albedo and shading luminance over the panorama (for the shadows).
+    empty_room: Option<&'a (Plane<f32>, Plane<f32>)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -345,6 +388,7 @@ fn fill_plane(
         mask,
         layout,
         kind,
+        empty_room,
     } = plane;
     let started = Instant::now();
     let (w, h) = photo.size();
@@ -373,6 +417,24 @@ fn fill_plane(
         canvas.max_row_shift = Some(((WALL_ROW_SHIFT_M / rect.texel_m).round() as usize).max(1));
     }
     canvas.light_scale = Some((LIGHT_SCALE_M / rect.texel_m) as f32);
+    // Shadows of what goes: lifted on the canvas before the fill, so the fill meets a lifted
+    // border.
+    let lift = empty_room.map(|room| {
+        let signals = rectify_signals(room, layout, &rect, &canvas);
+        let (factor, stats) = shadow::lift(
+            &canvas,
+            &signals,
+            (shadow::SHADOW_BAND_M / rect.texel_m) as f32,
+            (shadow::LOCAL_SCALE_M / rect.texel_m) as f32,
+            (shadow::FAR_SCALE_M / rect.texel_m) as f32,
+        );
+        for ((p, &f), &t) in canvas.rgb.iter_mut().zip(&factor).zip(&canvas.texel) {
+            if t == Texel::Known && f > 1.0 {
+                *p = shadow::brighten(*p, f);
+            }
+        }
+        (factor, stats)
+    });
     let rectified = started.elapsed().as_secs_f64();
     let before = keep.then(|| picture(&canvas, true));
     let stats = fill::fill(&mut canvas, options);
@@ -390,12 +452,18 @@ fn fill_plane(
             out[i as usize] = v;
         }
     }
+    let lifted_pixels = match &lift {
+        Some((factor, _)) => lift_pixels(plane, &rect, factor, pixels, out),
+        None => 0,
+    };
     let report = CanvasReport {
         surface: kind.name(),
         pixels: pixels.len(),
         texel_mm: rect.texel_m * 1e3,
         size: [rect.width, rect.height],
         fill: stats,
+        shadows: lift.map(|(_, stats)| stats),
+        lifted_pixels,
         rectify_seconds: rectified + back.elapsed().as_secs_f64(),
     };
     let pictures = before.map(|before| CanvasPictures {
@@ -404,6 +472,103 @@ fn fill_plane(
         after: picture(&canvas, false),
     });
     Some((report, pictures))
+}
+
+/// Rec. 709 luminance of linear RGB.
+fn luminance(c: [f32; 3]) -> f32 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// The empty room's albedo and shading luminance at each known texel of `canvas` (bilinear
+/// in the panorama; 0 elsewhere).
+fn rectify_signals(
+    (albedo, shading): &(Plane<f32>, Plane<f32>),
+    layout: &Layout,
+    rect: &Rectified,
+    canvas: &Canvas,
+) -> shadow::Signals {
+    let values: Vec<(f32, f32)> = (0..rect.width * rect.height)
+        .into_par_iter()
+        .map(|i| {
+            if canvas.texel[i] != Texel::Known {
+                return (0.0, 0.0);
+            }
+            rect.point(layout, i % rect.width, i / rect.width)
+                .and_then(|(p, _)| p.try_normalize())
+                .map_or((0.0, 0.0), |dir| {
+                    (
+                        pano::equirect::sample_dir(albedo, dir),
+                        pano::equirect::sample_dir(shading, dir),
+                    )
+                })
+        })
+        .collect();
+    shadow::Signals {
+        albedo: values.iter().map(|v| v.0).collect(),
+        shading: values.iter().map(|v| v.1).collect(),
+    }
+}
+
+/// Brightens the photo's pixels outside the mask that show this plane where the shadow lift's
+/// `factor` (over the canvas of `rect`) says; returns how many.
+fn lift_pixels(
+    plane: &PlaneInput,
+    rect: &Rectified,
+    factor: &[f32],
+    pixels: &[(u32, Hit)],
+    out: &mut [[f32; 3]],
+) -> usize {
+    let (w, h) = plane.photo.size();
+    let eq = Equirect {
+        width: w,
+        height: h,
+    };
+    // The masked pixels' box, grown by the band (in pixels at the plane's resolution, twice).
+    let margin = (2.0 * shadow::SHADOW_BAND_M / rect.texel_m).ceil() as i64;
+    let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
+    for &(i, _) in pixels {
+        let (x, y) = (i64::from(i % w), i64::from(i / w));
+        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+    }
+    let (x0, x1) = ((x0 - margin).max(0), (x1 + margin).min(i64::from(w) - 1));
+    let (y0, y1) = ((y0 - margin).max(0), (y1 + margin).min(i64::from(h) - 1));
+    let lifted: Vec<(usize, f32)> = (y0..=y1)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            (x0..=x1).filter_map(move |x| {
+                let i = (y * i64::from(w) + x) as usize;
+                if plane.mask.data()[i] {
+                    return None;
+                }
+                let dir = eq.dir_from_pixel_f64(x as u32, y as u32);
+                let hit = hit(plane.layout, dir)?;
+                if !plane.kind.holds(hit.surface) || hit.label != label_of(hit.surface) {
+                    return None;
+                }
+                let (cx, cy) = rect.coords(&hit, dir)?;
+                let f = sample_factor(factor, rect, cx, cy);
+                (f > 1.001).then_some((i, f))
+            })
+        })
+        .collect();
+    for &(i, f) in &lifted {
+        out[i] = shadow::brighten(out[i], f);
+    }
+    lifted.len()
+}
+
+/// Bilinear sample of a per-texel factor (1 beyond the canvas).
+fn sample_factor(factor: &[f32], rect: &Rectified, x: f64, y: f64) -> f32 {
+    if x < 0.0 || y < 0.0 || x > (rect.width - 1) as f64 || y > (rect.height - 1) as f64 {
+        return 1.0;
+    }
+    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(rect.width - 1), (y0 + 1).min(rect.height - 1));
+    let (tx, ty) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+    let at = |xx: usize, yy: usize| factor[yy * rect.width + xx];
+    let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
+    let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
+    top * (1.0 - ty) + bottom * ty
 }
 
 /// A canvas as an image: void texels magenta, and before the fill its holes green.
@@ -671,6 +836,8 @@ fn fill_panorama(
         texel_mm: 0.0,
         size: [cw, ch],
         fill: stats,
+        shadows: None,
+        lifted_pixels: 0,
         rectify_seconds: rectified,
     }
 }

@@ -140,7 +140,13 @@ fn a_tiled_floor_keeps_its_period() {
             *p = [128, 128, 128];
         }
     }
-    let removal = remove(&hidden, &mask, Some(&layout), &RemovalOptions::default());
+    let removal = remove(
+        &hidden,
+        &mask,
+        Some(&layout),
+        None,
+        &RemovalOptions::default(),
+    );
     let ours = error(&removal.empty, &photo, &mask);
     let smooth = smooth_error(&photo, &mask);
     debug_png("floor-fill", &removal.empty);
@@ -186,7 +192,13 @@ fn striped_walls_keep_their_stripes_and_the_skirting_its_height() {
     .expect("size");
     let masked = mask.data().iter().filter(|&&m| m).count();
     assert!(masked > 300, "the patch covers {masked} pixels");
-    let removal = remove(&photo, &mask, Some(&layout), &RemovalOptions::default());
+    let removal = remove(
+        &photo,
+        &mask,
+        Some(&layout),
+        None,
+        &RemovalOptions::default(),
+    );
     debug_png("wall-fill", &removal.empty);
     let ours = error(&removal.empty, &photo, &mask);
     let smooth = smooth_error(&photo, &mask);
@@ -240,7 +252,7 @@ fn the_fill_is_a_function_of_the_seed() {
             },
             ..RemovalOptions::default()
         };
-        remove(&photo, &mask, Some(&layout), &options).empty
+        remove(&photo, &mask, Some(&layout), None, &options).empty
     };
     let a = run(7);
     assert_eq!(a.data(), run(7).data(), "the same seed, the same room");
@@ -266,7 +278,7 @@ fn without_a_layout_the_panorama_is_filled_in_place() {
             .collect(),
     )
     .expect("size");
-    let removal = remove(&photo, &mask, None, &RemovalOptions::default());
+    let removal = remove(&photo, &mask, None, None, &RemovalOptions::default());
     assert!(!removal.report.planar);
     assert_eq!(removal.report.canvases[0].surface, "panorama");
     assert_eq!(
@@ -315,7 +327,13 @@ fn fills_at_the_edges() {
     // An empty mask changes nothing.
     let (photo, _) = render(&layout(), 32);
     let none = Plane::filled(64, 32, false);
-    let removal = remove(&photo, &none, Some(&layout()), &RemovalOptions::default());
+    let removal = remove(
+        &photo,
+        &none,
+        Some(&layout()),
+        None,
+        &RemovalOptions::default(),
+    );
     assert_eq!(removal.empty.data(), photo.data());
     assert!(removal.report.canvases.is_empty());
 }
@@ -384,4 +402,101 @@ fn user_masks_are_checked_resampled_and_combined() {
     let edge = Plane::from_fn(40, 20, |x, _| x == 0);
     assert!(mask::grow(&edge, 2).get(38, 0));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn shadows_of_what_goes_are_lifted_unless_the_empty_room_has_them() {
+    let layout = layout();
+    let (truth, where_) = render(&layout, 256);
+    let (x0, x1, z0, z1) = (0.55, 1.45, 0.2, 1.1);
+    let outside = |p: DVec3| {
+        let dx = (x0 - p.x).max(p.x - x1).max(0.0);
+        let dz = (z0 - p.z).max(p.z - z1).max(0.0);
+        (dx * dx + dz * dz).sqrt()
+    };
+    let floor = |i: usize| where_[i].0 == Surface::Floor;
+    let mask = Plane::from_vec(
+        512,
+        256,
+        (0..where_.len())
+            .map(|i| floor(i) && outside(where_[i].1) == 0.0)
+            .collect(),
+    )
+    .expect("size");
+    // The removed object's shadow: the floor within 0.25 m of it at 55 % of its light.
+    let shadowed: Vec<bool> = (0..where_.len())
+        .map(|i| floor(i) && !mask.data()[i] && (0.02..0.25).contains(&outside(where_[i].1)))
+        .collect();
+    let darken = |c: u8| {
+        let lin = pano::colour::linear_from_srgb8(c) * 0.55;
+        pano::colour::srgb8_from_linear(lin)
+    };
+    let mut photo = truth.clone();
+    for (p, &s) in photo.data_mut().iter_mut().zip(&shadowed) {
+        if s {
+            *p = p.map(darken);
+        }
+    }
+    let linear = |p: [u8; 3]| p.map(pano::colour::linear_from_srgb8);
+    let remaining = |empty: &Plane<[u8; 3]>| {
+        let (mut left, mut was) = (0.0, 0.0);
+        for i in (0..where_.len()).filter(|&i| shadowed[i]) {
+            let (t, e, p) = (
+                linear(truth.data()[i]),
+                linear(empty.data()[i]),
+                linear(photo.data()[i]),
+            );
+            for c in 0..3 {
+                left += (t[c] - e[c]).abs();
+                was += (t[c] - p[c]).abs();
+            }
+        }
+        left / was
+    };
+    // The empty room is lit evenly: the darkening is the object's shadow, lifted.
+    let lit = Plane::filled(512, 256, glam::Vec3::ONE);
+    let room = crate::EmptyRoom {
+        albedo: &truth,
+        shading: &lit,
+    };
+    let removal = remove(
+        &photo,
+        &mask,
+        Some(&layout),
+        Some(room),
+        &RemovalOptions::default(),
+    );
+    let left = remaining(&removal.empty);
+    let floor_report = &removal.report.canvases[0];
+    assert!(floor_report.lifted_pixels > 100, "{floor_report:?}");
+    assert!(left < 0.35, "{:.0} % of the shadow remains", 100.0 * left);
+    // Away from the mask nothing is touched, tiles and all.
+    for i in (0..where_.len()).filter(|&i| floor(i) && outside(where_[i].1) > 0.6) {
+        assert_eq!(removal.empty.data()[i], photo.data()[i]);
+    }
+    // The empty room's own shading darkens there too (a corner's shade, say): kept.
+    let shade = Plane::from_vec(
+        512,
+        256,
+        shadowed
+            .iter()
+            .map(|&s| glam::Vec3::splat(if s { 0.55 } else { 1.0 }))
+            .collect(),
+    )
+    .expect("size");
+    let room = crate::EmptyRoom {
+        albedo: &truth,
+        shading: &shade,
+    };
+    let removal = remove(
+        &photo,
+        &mask,
+        Some(&layout),
+        Some(room),
+        &RemovalOptions::default(),
+    );
+    assert!(
+        remaining(&removal.empty) > 0.9,
+        "a shade of the empty room was lifted"
+    );
 }

@@ -15,6 +15,7 @@ const ENGINE_FREE: &[&str] = &[
     "manhattan",
     "lighting",
     "pano",
+    "removal",
     "room",
     "scene",
     "synth",

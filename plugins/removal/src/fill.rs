@@ -233,18 +233,7 @@ fn light(level: &Level, scale: f32) -> Vec<[f32; 3]> {
     let c = &level.c;
     let (w, h) = (c.width, c.height);
     let radius = ((scale / 2.0).round() as usize).max(1);
-    let mut acc: Vec<[f32; 4]> = c
-        .rgb
-        .iter()
-        .zip(&c.texel)
-        .map(|(p, &t)| {
-            if t == Texel::Known {
-                [p[0], p[1], p[2], 1.0]
-            } else {
-                [0.0; 4]
-            }
-        })
-        .collect();
+    let mut acc = known_sums(c);
     // Rows that are heights (the walls' strip) are blurred along the row only: the skirting's
     // and the cornice's shade stay in their rows.
     let rows = c.max_row_shift.is_some();
@@ -327,34 +316,47 @@ fn row_profile(c: &Canvas, light: &[[f32; 3]]) -> Vec<[f32; 3]> {
 }
 
 /// One box-filter pass of half-width `radius` along lines of `len` texels (`step` apart within
-/// a line, `stride` between lines), edges clamped to the line.
-fn box_pass(
-    acc: &mut [[f32; 4]],
+/// a line, `stride` between lines), edges clamped to the line; each texel carries `N` sums.
+pub(crate) fn box_pass<const N: usize>(
+    acc: &mut [[f32; N]],
     len: usize,
     lines: usize,
     radius: usize,
     step: usize,
     stride: usize,
 ) {
-    let mut line = vec![[0.0f32; 4]; len];
-    let mut prefix = vec![[0.0f32; 4]; len + 1];
+    let mut prefix = vec![[0.0f32; N]; len + 1];
     for l in 0..lines {
-        for (k, v) in line.iter_mut().enumerate() {
-            *v = acc[l * stride + k * step];
-        }
         for k in 0..len {
-            for j in 0..4 {
-                prefix[k + 1][j] = prefix[k][j] + line[k][j];
+            let v = acc[l * stride + k * step];
+            for j in 0..N {
+                prefix[k + 1][j] = prefix[k][j] + v[j];
             }
         }
         for k in 0..len {
             let (a, b) = (k.saturating_sub(radius), (k + radius + 1).min(len));
             let o = &mut acc[l * stride + k * step];
-            for j in 0..4 {
+            for j in 0..N {
                 o[j] = (prefix[b][j] - prefix[a][j]) / (b - a) as f32;
             }
         }
     }
+}
+
+/// Each known texel's colour with a weight of 1, every other texel zero: the sums a
+/// known-weighted mean accumulates.
+fn known_sums(c: &Canvas) -> Vec<[f32; 4]> {
+    c.rgb
+        .iter()
+        .zip(&c.texel)
+        .map(|(p, &t)| {
+            if t == Texel::Known {
+                [p[0], p[1], p[2], 1.0]
+            } else {
+                [0.0; 4]
+            }
+        })
+        .collect()
 }
 
 /// The largest distance (chessboard metric, texels) from a hole texel to the nearest texel that
@@ -450,21 +452,7 @@ fn downsample(c: &Canvas) -> Canvas {
 /// known-weighted means, each hole texel the bilinear value of the finest level that knows it).
 pub fn smooth_fill(c: &mut Canvas) {
     // Level 0 is the canvas: (sum of colour × weight, weight).
-    let mut levels: Vec<(usize, usize, Vec<[f32; 4]>)> = vec![(
-        c.width,
-        c.height,
-        c.rgb
-            .iter()
-            .zip(&c.texel)
-            .map(|(p, &t)| {
-                if t == Texel::Known {
-                    [p[0], p[1], p[2], 1.0]
-                } else {
-                    [0.0; 4]
-                }
-            })
-            .collect(),
-    )];
+    let mut levels: Vec<(usize, usize, Vec<[f32; 4]>)> = vec![(c.width, c.height, known_sums(c))];
     loop {
         let (w, h, data) = &levels[levels.len() - 1];
         if (*w <= 1 && *h <= 1) || data.iter().all(|v| v[3] > 0.0) {

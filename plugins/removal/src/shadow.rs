@@ -172,29 +172,9 @@ fn blur(
     let mut acc: Vec<[f32; 2]> = (0..w * h)
         .map(|i| if take(i) { [values[i], 1.0] } else { [0.0; 2] })
         .collect();
-    let mut line: Vec<[f32; 2]> = Vec::new();
-    let mut prefix: Vec<[f32; 2]> = Vec::new();
     for _ in 0..3 {
-        for (len, lines, step, stride) in [(w, h, 1, w), (h, w, w, 1)] {
-            for l in 0..lines {
-                line.clear();
-                line.extend((0..len).map(|k| acc[l * stride + k * step]));
-                prefix.clear();
-                prefix.push([0.0; 2]);
-                for v in &line {
-                    let last = prefix[prefix.len() - 1];
-                    prefix.push([last[0] + v[0], last[1] + v[1]]);
-                }
-                for k in 0..len {
-                    let (a, b) = (k.saturating_sub(radius), (k + radius + 1).min(len));
-                    let n = (b - a) as f32;
-                    acc[l * stride + k * step] = [
-                        (prefix[b][0] - prefix[a][0]) / n,
-                        (prefix[b][1] - prefix[a][1]) / n,
-                    ];
-                }
-            }
-        }
+        crate::fill::box_pass(&mut acc, w, h, radius, 1, w);
+        crate::fill::box_pass(&mut acc, h, w, radius, w, 1);
     }
     acc.iter()
         .map(|a| (a[1] > 1e-4).then(|| a[0] / a[1]))

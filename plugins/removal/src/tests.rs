@@ -79,6 +79,16 @@ fn render(layout: &Layout, height: u32) -> (Plane<[u8; 3]>, Vec<(Surface, DVec3)
     (photo, where_)
 }
 
+/// The mask of the pixels (of a `2·height × height` panorama) whose surface and point `keep`
+/// accepts.
+fn mask_where(
+    where_: &[(Surface, DVec3)],
+    height: u32,
+    keep: impl Fn(&(Surface, DVec3)) -> bool,
+) -> Plane<bool> {
+    Plane::from_vec(2 * height, height, where_.iter().map(keep).collect()).expect("size")
+}
+
 /// With `VISPI_DEBUG_DIR` set, writes `image` there to look at.
 fn debug_png(name: &str, image: &Plane<[u8; 3]>) {
     if let Ok(dir) = std::env::var("VISPI_DEBUG_DIR") {
@@ -121,17 +131,9 @@ fn a_tiled_floor_keeps_its_period() {
     let layout = layout();
     let (photo, where_) = render(&layout, 256);
     // A 0.9 m square of floor, not aligned with the tiles.
-    let mask = Plane::from_vec(
-        512,
-        256,
-        where_
-            .iter()
-            .map(|&(s, p)| {
-                s == Surface::Floor && (0.55..1.45).contains(&p.x) && (0.2..1.1).contains(&p.z)
-            })
-            .collect(),
-    )
-    .expect("size");
+    let mask = mask_where(&where_, 256, |&(s, p)| {
+        s == Surface::Floor && (0.55..1.45).contains(&p.x) && (0.2..1.1).contains(&p.z)
+    });
     let masked = mask.data().iter().filter(|&&m| m).count();
     assert!(masked > 500, "the square covers {masked} pixels");
     let mut hidden = photo.clone();
@@ -176,20 +178,9 @@ fn striped_walls_keep_their_stripes_and_the_skirting_its_height() {
     let layout = layout();
     let (photo, where_) = render(&layout, 256);
     // The lower part of the wall at x = 2.4 (to the camera's right), floor to 0.9 m up.
-    let mask = Plane::from_vec(
-        512,
-        256,
-        where_
-            .iter()
-            .map(|&(s, p)| {
-                matches!(s, Surface::Wall(_))
-                    && p.x > 2.39
-                    && (-0.2..0.5).contains(&p.z)
-                    && p.y < -0.6
-            })
-            .collect(),
-    )
-    .expect("size");
+    let mask = mask_where(&where_, 256, |&(s, p)| {
+        matches!(s, Surface::Wall(_)) && p.x > 2.39 && (-0.2..0.5).contains(&p.z) && p.y < -0.6
+    });
     let masked = mask.data().iter().filter(|&&m| m).count();
     assert!(masked > 300, "the patch covers {masked} pixels");
     let removal = remove(
@@ -235,15 +226,9 @@ fn striped_walls_keep_their_stripes_and_the_skirting_its_height() {
 fn the_fill_is_a_function_of_the_seed() {
     let layout = layout();
     let (photo, where_) = render(&layout, 128);
-    let mask = Plane::from_vec(
-        256,
-        128,
-        where_
-            .iter()
-            .map(|&(s, p)| s == Surface::Floor && (0.3..1.3).contains(&p.x) && p.z > 0.4)
-            .collect(),
-    )
-    .expect("size");
+    let mask = mask_where(&where_, 128, |&(s, p)| {
+        s == Surface::Floor && (0.3..1.3).contains(&p.x) && p.z > 0.4
+    });
     let run = |seed| {
         let options = RemovalOptions {
             fill: FillOptions {
@@ -269,15 +254,9 @@ fn the_fill_is_a_function_of_the_seed() {
 fn without_a_layout_the_panorama_is_filled_in_place() {
     let layout = layout();
     let (photo, where_) = render(&layout, 128);
-    let mask = Plane::from_vec(
-        256,
-        128,
-        where_
-            .iter()
-            .map(|&(s, p)| s == Surface::Floor && (0.3..1.0).contains(&p.x) && p.z > 0.4)
-            .collect(),
-    )
-    .expect("size");
+    let mask = mask_where(&where_, 128, |&(s, p)| {
+        s == Surface::Floor && (0.3..1.0).contains(&p.x) && p.z > 0.4
+    });
     let removal = remove(&photo, &mask, None, None, &RemovalOptions::default());
     assert!(!removal.report.planar);
     assert_eq!(removal.report.canvases[0].surface, "panorama");

@@ -159,7 +159,8 @@ fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
         assert!(cos > least, "{name} normals: mean cosine {cos:.3}");
     }
 
-    // Where the model sees no clutter, the empty room is the photograph at full resolution.
+    // Outside what was removed the empty room is the photograph at full resolution, but for
+    // the shadows the removal lifted there (brighter, and counted in its report).
     let (empty, mask) = (bundle.empty.unwrap(), bundle.mask.unwrap());
     let photo_px = truth.rgb.unwrap();
     let clear: Vec<usize> = (0..mask.data().len())
@@ -170,7 +171,29 @@ fn infers_a_room_into_a_bundle_that_fit_lights_and_room_accept() {
         "{} clutter-free pixels",
         clear.len()
     );
-    assert!(clear.iter().all(|&i| empty.data()[i] == photo_px.data()[i]));
+    let removal: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("removal-report.json")).unwrap())
+            .unwrap();
+    let lifted: u64 = removal["canvases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["lifted_pixels"].as_u64().unwrap())
+        .sum();
+    let changed: Vec<usize> = clear
+        .iter()
+        .copied()
+        .filter(|&i| empty.data()[i] != photo_px.data()[i])
+        .collect();
+    assert!(
+        changed.len() as u64 <= lifted,
+        "{} changed, {lifted} lifted",
+        changed.len()
+    );
+    for &i in &changed {
+        let (e, p) = (empty.data()[i], photo_px.data()[i]);
+        assert!((0..3).all(|c| e[c] >= p[c]), "{e:?} is not a lifted {p:?}");
+    }
 
     let lit = dir.join("lights");
     let run = vispi(&[

@@ -51,6 +51,9 @@ pub struct Canvas {
     /// the light of where it lands: the known image's light (its known-weighted blur at this
     /// scale) continued smoothly into the holes from their border.
     pub light_scale: Option<f32>,
+    /// Known texels sharp enough to be sources (`None`: all of them); ignored when fewer than
+    /// [`MIN_SOURCES`] patches would be left.
+    pub sharp: Option<Vec<bool>>,
 }
 
 impl Canvas {
@@ -63,6 +66,7 @@ impl Canvas {
             texel: vec![Texel::Void; width * height],
             max_row_shift: None,
             light_scale: None,
+            sharp: None,
         }
     }
 
@@ -147,7 +151,15 @@ pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
     if holes == 0 {
         return stats;
     }
-    let finest = Level::new(canvas.clone(), r, canvas.max_row_shift);
+    let mut finest = Level::new(canvas.clone(), r, canvas.max_row_shift);
+    if finest.sources.len() < MIN_SOURCES && canvas.sharp.is_some() {
+        // Too few sharp sources: any known patch will do.
+        let any = Canvas {
+            sharp: None,
+            ..canvas.clone()
+        };
+        finest = Level::new(any, r, canvas.max_row_shift);
+    }
     stats.source_patches = finest.sources.len();
     if finest.sources.len() < MIN_SOURCES {
         smooth_fill(canvas);
@@ -410,10 +422,11 @@ fn hole_depth(c: &Canvas) -> u32 {
 }
 
 /// Half the size: a coarse texel is a hole where any of its children is, else known where any
-/// is (their mean), else void.
+/// is (their mean), else void; sharp where a known child is.
 fn downsample(c: &Canvas) -> Canvas {
     let (w2, h2) = (c.width.div_ceil(2), c.height.div_ceil(2));
     let mut out = Canvas::void(w2, h2);
+    let mut sharp = vec![false; w2 * h2];
     for y in 0..h2 {
         for x in 0..w2 {
             let (mut sum, mut n, mut hole) = ([0.0f32; 3], 0.0f32, false);
@@ -428,6 +441,7 @@ fn downsample(c: &Canvas) -> Canvas {
                     Texel::Known => {
                         add_scaled(&mut sum, c.rgb[i], 1.0);
                         n += 1.0;
+                        sharp[y * w2 + x] |= c.sharp.as_ref().is_none_or(|s| s[i]);
                     }
                     Texel::Void => {}
                 }
@@ -445,6 +459,7 @@ fn downsample(c: &Canvas) -> Canvas {
             }
         }
     }
+    out.sharp = c.sharp.as_ref().map(|_| sharp);
     out
 }
 
@@ -574,7 +589,11 @@ impl Level {
                 let (x0, y0) = (x.saturating_sub(r), y.saturating_sub(r));
                 let (x1, y1) = ((x + r + 1).min(w), (y + r + 1).min(h));
                 let known = sum(&known_sat, x0, y0, x1, y1) as usize;
-                if sum(&hole_sat, x0, y0, x1, y1) == 0 && 2 * known >= (x1 - x0) * (y1 - y0) {
+                let sharp = c.sharp.as_ref().is_none_or(|s| s[i]);
+                if sharp
+                    && sum(&hole_sat, x0, y0, x1, y1) == 0
+                    && 2 * known >= (x1 - x0) * (y1 - y0)
+                {
                     valid[i] = true;
                     sources.push(i as u32);
                     row.push(i as u32);

@@ -128,6 +128,11 @@ pub const WALL_ROW_SHIFT_M: f64 = 0.03;
 /// skirting). Copied patches keep their texture and take the light of where they land.
 pub const LIGHT_SCALE_M: f64 = 0.5;
 
+/// A known texel is a source only where the photo's pixel there is at most this many texels
+/// across: the far floor, seen at a grazing angle, is a blur of its planks that copied near the
+/// camera would smear them (unless too few sharp sources are left, [`fill::MIN_SOURCES`]).
+pub const SHARP_SOURCE: f64 = 2.0;
+
 /// Grazing rays are counted as meeting their plane at this cosine at least, so that one pixel
 /// at the horizon does not set the texel size of a whole floor.
 const MIN_COSINE: f64 = 0.05;
@@ -685,21 +690,22 @@ fn rectify(
         width: pw,
         height: ph,
     };
-    let rows: Vec<Vec<([f32; 3], Texel)>> = (0..rect.height)
+    let void = ([0.0; 3], Texel::Void, false);
+    let rows: Vec<Vec<([f32; 3], Texel, bool)>> = (0..rect.height)
         .into_par_iter()
         .map(|j| {
             (0..rect.width)
                 .map(|i| {
                     let Some((p, surface)) = rect.point(layout, i, j) else {
-                        return ([0.0; 3], Texel::Void);
+                        return void;
                     };
                     let Some(dir) = p.try_normalize() else {
-                        return ([0.0; 3], Texel::Void);
+                        return void;
                     };
-                    match hit(layout, dir) {
-                        Some(h) if h.surface == surface && h.label == label_of(surface) => {}
-                        _ => return ([0.0; 3], Texel::Void),
-                    }
+                    let h = match hit(layout, dir) {
+                        Some(h) if h.surface == surface && h.label == label_of(surface) => h,
+                        _ => return void,
+                    };
                     let (px, py) = eq.continuous_from_dir(dir);
                     let py = py.clamp(0.0, f64::from(ph - 1));
                     let (x0, y0) = (px.floor() as i64, py.floor() as u32);
@@ -708,8 +714,12 @@ fn rectify(
                     let (xa, xb) = (wrap(x0), wrap(x0 + 1));
                     if mask.get(xa, y0) || mask.get(xb, y0) || mask.get(xa, y1) || mask.get(xb, y1)
                     {
-                        return ([0.0; 3], Texel::Hole);
+                        return ([0.0; 3], Texel::Hole, false);
                     }
+                    // The side of the photo's pixel on the plane, against the texel's.
+                    let cos = h.normal.dot(dir).abs().max(MIN_COSINE);
+                    let side_m = h.t * (eq.pixel_solid_angle(y0) / cos).sqrt();
+                    let sharp = side_m <= SHARP_SOURCE * rect.texel_m;
                     let (tx, ty) = ((px - x0 as f64) as f32, (py - f64::from(y0)) as f32);
                     let mut v = [0.0f32; 3];
                     for (x, y, wt) in [
@@ -723,18 +733,21 @@ fn rectify(
                             v[k] += wt * f32::from(c[k]);
                         }
                     }
-                    (v, Texel::Known)
+                    (v, Texel::Known, sharp)
                 })
                 .collect()
         })
         .collect();
     let mut canvas = Canvas::void(rect.width, rect.height);
+    let mut sharp = vec![false; rect.width * rect.height];
     for (j, row) in rows.into_iter().enumerate() {
-        for (i, (v, t)) in row.into_iter().enumerate() {
+        for (i, (v, t, s)) in row.into_iter().enumerate() {
             canvas.rgb[j * rect.width + i] = v;
             canvas.texel[j * rect.width + i] = t;
+            sharp[j * rect.width + i] = s;
         }
     }
+    canvas.sharp = Some(sharp);
     canvas
 }
 

@@ -108,7 +108,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }));
     };
     let geometric = read_geometric(&args.bundle)?;
-    let layout = room_layout(&bundle, geometric.as_ref());
+    let layout = manhattan::choose::planar_layout(&bundle, geometric.as_ref());
     let options = RemovalOptions {
         fill: removal::fill::FillOptions {
             seed: args.seed,
@@ -206,24 +206,6 @@ pub fn print_report(report: &removal::RemovalReport) {
         );
     }
     println!("fill     {:.0} ms", report.seconds * 1e3);
-}
-
-/// The layout the room of `bundle` gets (the fit to its depth, or the photo's lines' where they
-/// win, as `vispi room` chooses), when it is plausible enough to be drawn as planes; `None`
-/// without depth and semantics.
-pub fn room_layout(bundle: &Bundle, geometric: Option<&Layout>) -> Option<Layout> {
-    let (depth, semantic) = (bundle.depth_m.as_ref()?, bundle.semantic.as_ref()?);
-    let fit = room::layout::fit_layout(
-        depth,
-        semantic,
-        bundle.normal.as_ref(),
-        &room::layout::LayoutOptions::default(),
-    )
-    .ok()?;
-    let (chosen, _) = manhattan::choose::automatic(bundle, &fit, geometric);
-    let layout = chosen.unwrap_or(fit.layout);
-    let choice = room::choose_geometry(room::Geometry::Auto, &layout);
-    (choice.used == room::Geometry::Planar).then_some(layout)
 }
 
 fn read_geometric(bundle: &Path) -> anyhow::Result<Option<Layout>> {

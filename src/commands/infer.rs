@@ -176,7 +176,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
         mask.map(|mask| {
             let geometric = prepared.layout.as_ref().ok().map(|g| &g.layout);
-            let layout = super::empty::room_layout(&bundle, geometric);
+            let layout = manhattan::choose::planar_layout(&bundle, geometric);
             let options = removal::RemovalOptions {
                 fill: removal::fill::FillOptions {
                     seed: args.seed,

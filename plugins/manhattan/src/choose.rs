@@ -120,6 +120,24 @@ pub fn automatic(
     }
 }
 
+/// The layout the room of `bundle` is drawn with when nobody corrected it — the fit to its
+/// depth, or the photo's lines' where [`automatic`] prefers them, as `vispi room` chooses — when
+/// it is plausible enough to be drawn as planes (`room::choose_geometry`); `None` without depth
+/// and semantics, when the fit fails, or when the room would be the depth mesh.
+pub fn planar_layout(bundle: &pano::Bundle, geometric: Option<&Layout>) -> Option<Layout> {
+    let (depth, semantic) = (bundle.depth_m.as_ref()?, bundle.semantic.as_ref()?);
+    let fit = room::layout::fit_layout(
+        depth,
+        semantic,
+        bundle.normal.as_ref(),
+        &room::layout::LayoutOptions::default(),
+    )
+    .ok()?;
+    let layout = automatic(bundle, &fit, geometric).0.unwrap_or(fit.layout);
+    let choice = room::choose_geometry(room::Geometry::Auto, &layout);
+    (choice.used == room::Geometry::Planar).then_some(layout)
+}
+
 /// Scores the depth's `fit` and the `lines`' layout (both in the depth's scale and the aligned
 /// frame) against the bundle's `depth_m` and `semantic` and the photo's `segments`, and chooses.
 pub fn choose(

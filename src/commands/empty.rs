@@ -4,16 +4,6 @@ use std::time::Instant;
 use anyhow::Context;
 use pano::{Bundle, BundleDir, Plane, Signal};
 use removal::{MaskMode, RemovalOptions};
-use room::Layout;
-
-/// The network's own clutter mask, kept beside the mask a removal used (`mask.png`), so that a
-/// second `vispi empty` starts again from the network's suggestion.
-pub const NETWORK_MASK_FILE: &str = "network-mask.png";
-/// What a removal did (`removal::RemovalReport`).
-pub const REPORT_FILE: &str = "removal-report.json";
-/// The width of the shipped model's input, pixels: the network's mask is good to one of these
-/// when `infer-report.json` does not say which model made it.
-const DEFAULT_MODEL_WIDTH: u32 = 256;
 
 /// `vispi empty BUNDLE [--mask MASK.png] [--mask-mode add|replace] [-o OUT] [--seed S]`.
 #[derive(Debug, clap::Args)]
@@ -63,52 +53,7 @@ impl From<MaskModeArg> for MaskMode {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let started = Instant::now();
     let dir = BundleDir::open(&args.bundle)?;
-    let mut bundle = Bundle::load(
-        &dir,
-        "empty",
-        &[Signal::Rgb],
-        &[
-            Signal::Depth,
-            Signal::Semantic,
-            Signal::Normal,
-            Signal::Mask,
-            Signal::Albedo,
-            Signal::Shading,
-        ],
-    )?;
-    let rgb = bundle.rgb.clone().context("the bundle's rgb")?;
-    let (w, h) = rgb.size();
-    let kept = args.bundle.join(NETWORK_MASK_FILE);
-    let network = if kept.exists() {
-        Some(pano::image_io::read_gray8(
-            &kept,
-            "clutter probability × 255",
-        )?)
-    } else {
-        bundle.mask.clone()
-    };
-    let user = args
-        .mask
-        .as_deref()
-        .map(|p| removal::mask::read_user_mask(p, w, h))
-        .transpose()?;
-    let model_width = model_width(&args.bundle).or(Some(DEFAULT_MODEL_WIDTH));
-    let (grow_network, grow_user) = removal::mask::grow_radii(w, model_width);
-    let Some(mask) = removal::mask::combine(
-        network.as_ref(),
-        user.as_ref(),
-        args.mask_mode.into(),
-        grow_network,
-        grow_user,
-    ) else {
-        anyhow::bail!(removal::RemovalError::Pano(pano::PanoError::MissingFile {
-            path: args.bundle.join("mask.png"),
-            step: "empty".into(),
-            what: "a clutter mask, or a mask of your own given with --mask",
-        }));
-    };
-    let geometric = read_geometric(&args.bundle)?;
-    let layout = manhattan::choose::planar_layout(&bundle, geometric.as_ref());
+    let mut bundle = Bundle::load(&dir, "empty", &[Signal::Rgb], &removal::bundle::WANTED)?;
     let options = RemovalOptions {
         fill: removal::fill::FillOptions {
             seed: args.seed,
@@ -117,11 +62,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         keep_canvases: args.canvases.is_some(),
         ..Default::default()
     };
-    let empty_room = match (&bundle.albedo, &bundle.shading) {
-        (Some(albedo), Some(shading)) => Some(removal::EmptyRoom { albedo, shading }),
-        _ => None,
-    };
-    let removal = removal::remove(&rgb, &mask, layout.as_ref(), empty_room, &options);
+    let user = args.mask.as_ref().map(|path| removal::bundle::UserMask {
+        path: path.clone(),
+        mode: args.mask_mode.into(),
+    });
+    let removal::bundle::Redone { removal, network } =
+        removal::bundle::redo(&args.bundle, &mut bundle, user.as_ref(), &options)?;
     if let Some(dir) = &args.canvases {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for c in &removal.canvases {
@@ -140,13 +86,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         copy_bundle(&args.bundle, &out)?;
     }
     if let Some(network) = &network {
-        let path = out.join(NETWORK_MASK_FILE);
+        let path = out.join(removal::bundle::NETWORK_MASK_FILE);
         if !path.exists() {
             pano::image_io::write_gray8_png(&path, network)?;
         }
     }
-    bundle.empty = Some(removal.empty.clone());
-    bundle.mask = Some(mask.map(|&m| if m { 255 } else { 0 }));
     write_removal(&out, &bundle, &removal.report)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&removal.report)?);
@@ -154,8 +98,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     print_report(&removal.report);
     println!(
-        "wrote    {}: empty.png, mask.png, {REPORT_FILE} ({:.2} s in all)",
+        "wrote    {}: empty.png, mask.png, {} ({:.2} s in all)",
         out.display(),
+        removal::bundle::REPORT_FILE,
         started.elapsed().as_secs_f64()
     );
     Ok(())
@@ -175,7 +120,7 @@ pub fn write_removal(
         pano::image_io::write_gray8_png(&out.join("mask.png"), mask)?;
     }
     pano::image_io::write_text(
-        &out.join(REPORT_FILE),
+        &out.join(removal::bundle::REPORT_FILE),
         &(serde_json::to_string_pretty(report)? + "\n"),
     )?;
     Ok(())
@@ -206,22 +151,6 @@ pub fn print_report(report: &removal::RemovalReport) {
         );
     }
     println!("fill     {:.0} ms", report.seconds * 1e3);
-}
-
-fn read_geometric(bundle: &Path) -> anyhow::Result<Option<Layout>> {
-    let path = bundle.join(room::build::GEOMETRIC_LAYOUT_FILE);
-    Ok(if path.exists() {
-        Some(room::build::read_layout(&path)?)
-    } else {
-        None
-    })
-}
-
-/// The model's input width, from `infer-report.json`.
-fn model_width(bundle: &Path) -> Option<u32> {
-    let text = std::fs::read_to_string(bundle.join("infer-report.json")).ok()?;
-    let report: serde_json::Value = serde_json::from_str(&text).ok()?;
-    report["model_resolution"][0].as_u64().map(|w| w as u32)
 }
 
 /// Copies the files of bundle folder `from` into `to` (created).

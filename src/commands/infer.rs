@@ -202,9 +202,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     bar.set_message("writing the bundle");
     write(&out, args, &prepared, &mut bundle)?;
     if let (Some(report), Some(network)) = (&removed, &network_mask) {
-        pano::image_io::write_gray8_png(&out.join(super::empty::NETWORK_MASK_FILE), network)?;
+        pano::image_io::write_gray8_png(&out.join(removal::bundle::NETWORK_MASK_FILE), network)?;
         pano::image_io::write_text(
-            &out.join(super::empty::REPORT_FILE),
+            &out.join(removal::bundle::REPORT_FILE),
             &(serde_json::to_string_pretty(report)? + "\n"),
         )?;
     }

@@ -21,6 +21,12 @@ pub enum RemovalError {
         photo_width: u32,
         photo_height: u32,
     },
+    #[error(transparent)]
+    Layout(#[from] room::RoomError),
+    #[error("{path} is missing; a removal needs the photo")]
+    NoPhoto { path: PathBuf },
+    #[error("{path} is missing and no mask of your own was given (--mask): nothing says what goes")]
+    NoMask { path: PathBuf },
     #[error("{path} marks nothing to remove; expected white (≥ 128) where things go")]
     MaskEmpty { path: PathBuf },
     #[error(
@@ -35,6 +41,7 @@ impl RemovalError {
     pub fn is_bad_input(&self) -> bool {
         match self {
             RemovalError::Pano(e) => e.is_bad_input(),
+            RemovalError::Layout(e) => e.is_bad_input(),
             _ => true,
         }
     }

@@ -10,6 +10,7 @@
 //! against OpenCV's inpainting are in this crate's README.
 
 pub mod blend;
+pub mod bundle;
 pub mod error;
 pub mod fill;
 pub mod mask;

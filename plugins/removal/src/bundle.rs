@@ -1,0 +1,114 @@
+//! A bundle's removal redone from its folder: what `vispi empty` does, and what a scene that
+//! references its own mask asks for when it opens.
+//!
+//! The network's suggestion is the bundle's `network-mask.png` (kept by `vispi infer` and by
+//! the first `vispi empty`, so that a second run starts again from it) or else its `mask.png`;
+//! the room's planes are the layout `vispi room` would draw (`manhattan::choose::planar_layout`,
+//! with the folder's `geometric-layout.ron`); the shadows are lifted with the bundle's albedo and
+//! shading when it has them.
+
+use std::path::{Path, PathBuf};
+
+use pano::{Bundle, Plane, Signal};
+
+use crate::RemovalError;
+use crate::mask::{self, MaskMode};
+use crate::planes::{EmptyRoom, Removal, RemovalOptions, remove};
+
+/// The network's own clutter mask, kept beside the mask a removal used (`mask.png`).
+pub const NETWORK_MASK_FILE: &str = "network-mask.png";
+/// What a removal did ([`crate::RemovalReport`]).
+pub const REPORT_FILE: &str = "removal-report.json";
+/// The width of the shipped model's input, pixels: the network's mask is good to one of these
+/// when the bundle's `infer-report.json` does not say which model made it.
+pub const DEFAULT_MODEL_WIDTH: u32 = 256;
+/// The signals a removal reads besides `rgb.png`, when the bundle has them.
+pub const WANTED: [Signal; 6] = [
+    Signal::Depth,
+    Signal::Semantic,
+    Signal::Normal,
+    Signal::Mask,
+    Signal::Albedo,
+    Signal::Shading,
+];
+
+/// The user's say: a mask file, and whether it adds to the network's or replaces it.
+#[derive(Clone, Debug)]
+pub struct UserMask {
+    pub path: PathBuf,
+    pub mode: MaskMode,
+}
+
+/// A removal redone: the result (its empty room and mask are also in the bundle now) and the
+/// network's suggestion it started from.
+#[derive(Debug)]
+pub struct Redone {
+    pub removal: Removal,
+    pub network: Option<Plane<u8>>,
+}
+
+/// Redoes the removal of `bundle`, loaded from folder `dir` (with [`WANTED`]): the network's
+/// mask united with or replaced by `user`'s, filled on the room's planes. Replaces the bundle's
+/// `empty` and `mask` (the mask used, 0 or 255). Fails on a bad user mask, on a bundle without a
+/// photo, and when nothing says what goes.
+pub fn redo(
+    dir: &Path,
+    bundle: &mut Bundle,
+    user: Option<&UserMask>,
+    options: &RemovalOptions,
+) -> Result<Redone, RemovalError> {
+    let rgb = bundle.rgb.clone().ok_or_else(|| RemovalError::NoPhoto {
+        path: dir.join("rgb.png"),
+    })?;
+    let (w, h) = rgb.size();
+    let kept = dir.join(NETWORK_MASK_FILE);
+    let network = if kept.exists() {
+        Some(pano::image_io::read_gray8(
+            &kept,
+            "clutter probability × 255",
+        )?)
+    } else {
+        bundle.mask.clone()
+    };
+    let user_mask = user
+        .map(|u| mask::read_user_mask(&u.path, w, h))
+        .transpose()?;
+    let model_width = model_width(dir).unwrap_or(DEFAULT_MODEL_WIDTH);
+    let (grow_network, grow_user) = mask::grow_radii(w, Some(model_width));
+    let mode = user.map_or(MaskMode::Add, |u| u.mode);
+    let used = mask::combine(
+        network.as_ref(),
+        user_mask.as_ref(),
+        mode,
+        grow_network,
+        grow_user,
+    )
+    .ok_or_else(|| RemovalError::NoMask {
+        path: dir.join("mask.png"),
+    })?;
+    let geometric_path = dir.join(room::build::GEOMETRIC_LAYOUT_FILE);
+    let geometric = if geometric_path.exists() {
+        Some(room::build::read_layout(&geometric_path)?)
+    } else {
+        None
+    };
+    let layout = manhattan::choose::planar_layout(bundle, geometric.as_ref());
+    let empty_room = match (&bundle.albedo, &bundle.shading) {
+        (Some(albedo), Some(shading)) => Some(EmptyRoom { albedo, shading }),
+        _ => None,
+    };
+    let mut removal = remove(&rgb, &used, layout.as_ref(), empty_room, options);
+    bundle.empty = Some(std::mem::replace(
+        &mut removal.empty,
+        Plane::filled(1, 1, [0; 3]),
+    ));
+    bundle.mask = Some(used.map(|&m| if m { 255 } else { 0 }));
+    Ok(Redone { removal, network })
+}
+
+/// The model's input width, from the bundle's `infer-report.json`.
+fn model_width(dir: &Path) -> Option<u32> {
+    let text = std::fs::read_to_string(dir.join("infer-report.json")).ok()?;
+    let report: serde_json::Value = serde_json::from_str(&text).ok()?;
+    report["model_resolution"][0].as_u64().map(|w| w as u32)
+}

@@ -121,6 +121,18 @@ fn adopt_opened_scene(
             String::new()
         }
     ));
+    if let Some(mask) = doc
+        .file()
+        .mask
+        .as_ref()
+        .filter(|_| doc.scene().mask_missing)
+    {
+        log.say(format!(
+            "warning: the scene's mask {} is missing (kept): the room is emptied with the \
+             network's mask alone",
+            doc.scene().resolve(mask).display()
+        ));
+    }
     document.doc = Some(doc);
     document.lights_base = Some(r.lights.clone());
     document.opening = false;

@@ -130,7 +130,9 @@ fn run_again(
         }
         source.request(&mut bundles, &mut inferences);
         let running = match &source {
-            SignalSource::Bundle(dir) => format!("reading the signals of {} again", dir.display()),
+            SignalSource::Bundle(dir, _) => {
+                format!("reading the signals of {} again", dir.display())
+            }
             SignalSource::Photograph(photo) => format!("inferring {} again", photo.display()),
         };
         log.say(format!("{running}…"));

@@ -1048,3 +1048,71 @@ fn the_bundle_read_again_rebuilds_the_room_and_keeps_the_user_s_work() {
     );
     assert_eq!(room_mesh_max_x(&mut app), wider);
 }
+
+/// The user's mask the scene references: the room opens emptied with it (added to the
+/// network's); a mask file that is missing opens the scene with a warning, the network's mask
+/// alone, and the reference kept.
+#[test]
+fn a_scene_opens_emptied_with_its_own_mask_and_a_missing_mask_is_kept() {
+    let path = scratch_scene("mask");
+    let folder = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let network = pano::image_io::read_gray8(
+        &workspace().join("assets/bundles/demo/mask.png"),
+        "the demo's clutter mask",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let (w, h) = network.size();
+    // A patch of floor the network leaves: rows 200–215, columns 40–63.
+    let patch = |x: u32, y: u32| (40..64).contains(&x) && (200..216).contains(&y);
+    assert!((0..w).all(|x| (0..h).all(|y| !patch(x, y) || network.get(x, y) == 0)));
+    let mask = pano::Plane::from_fn(w, h, |x, y| if patch(x, y) { 255 } else { 0 });
+    pano::image_io::write_gray8_png(&folder.join("user-mask.png"), &mask)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut scene = scene::Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.file.mask = Some(PathBuf::from("user-mask.png"));
+    scene.save().unwrap_or_else(|e| panic!("{e}"));
+
+    let mut first = app();
+    open(&mut first, &path);
+    let bundle = first
+        .world()
+        .resource::<room_bevy::RoomSource>()
+        .bundle
+        .clone();
+    let used = bundle.mask.as_ref().unwrap_or_else(|| panic!("no mask"));
+    assert_eq!(used.get(50, 208), 255, "the user's patch goes");
+    let marked = (0..w * h)
+        .filter(|&i| network.data()[i as usize] >= 128)
+        .count();
+    let kept = (0..w * h)
+        .filter(|&i| network.data()[i as usize] >= 128 && used.data()[i as usize] == 255)
+        .count();
+    assert_eq!(kept, marked, "the network's mask is added to");
+    let (rgb, empty) = (bundle.rgb.as_ref(), bundle.empty.as_ref());
+    let changed = (0..w * h)
+        .filter(|&i| patch(i % w, i / w))
+        .filter(|&i| rgb.map(|p| p.data()[i as usize]) != empty.map(|p| p.data()[i as usize]))
+        .count();
+    assert!(changed > 0, "the patch was filled");
+
+    std::fs::remove_file(folder.join("user-mask.png")).unwrap_or_else(|e| panic!("{e}"));
+    let mut second = app();
+    open(&mut second, &path);
+    let log = &second.world().resource::<EditorLog>().lines;
+    assert!(
+        log.iter()
+            .any(|l| l.contains("user-mask.png") && l.contains("missing")),
+        "{log:?}"
+    );
+    let bundle = second
+        .world()
+        .resource::<room_bevy::RoomSource>()
+        .bundle
+        .clone();
+    assert_eq!(bundle.mask.as_ref().map(|m| m.get(50, 208)), Some(0));
+    let doc = second.world().resource::<EditorDocument>().doc.as_ref();
+    assert_eq!(
+        doc.and_then(|d| d.file().mask.clone()),
+        Some(PathBuf::from("user-mask.png"))
+    );
+}

@@ -563,7 +563,7 @@ fn panels(
                         });
                     }
                     let again = match pipeline.source {
-                        Some(scene_bevy::SignalSource::Bundle(_)) => "Read the signals again",
+                        Some(scene_bevy::SignalSource::Bundle(..)) => "Read the signals again",
                         _ => "Infer the photograph again",
                     };
                     if ui

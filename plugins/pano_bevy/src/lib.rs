@@ -4,7 +4,8 @@
 //! [`OpenBundle`] message with the folder and the signals it wants; the plugin reads them on
 //! Bevy's `AsyncComputeTaskPool`, polls once per frame without waiting, and writes
 //! [`SignalsReady`] with the bundle, or [`BundleFailed`] with the error (a missing file, a
-//! corrupt image: nothing else changes).
+//! corrupt image: nothing else changes). A request may carry a [`BundleEdit`], run on the
+//! loaded bundle in the same task (a scene's own removal mask).
 //!
 //! [`SignalsReady`] is the message every consumer of signals listens to, whoever produced them:
 //! this plugin for a bundle on disk, the inference plugin for a photograph it has just run the
@@ -38,12 +39,28 @@ pub enum BundleSystems {
 }
 
 /// A request to load the bundle in `dir`: the `needed` signals must be there (else
-/// [`BundleFailed`]), the `wanted` ones are loaded when present.
+/// [`BundleFailed`]), the `wanted` ones are loaded when present; `edit`, when given, works on
+/// the loaded bundle in the same task, before it is announced.
 #[derive(Message, Debug, Clone)]
 pub struct OpenBundle {
     pub dir: PathBuf,
     pub needed: Vec<Signal>,
     pub wanted: Vec<Signal>,
+    pub edit: Option<BundleEdit>,
+}
+
+/// Work on a loaded bundle (of the folder given), off the frame and before anyone sees it: a
+/// scene's own removal mask applied, say. Its error fails the load ([`BundleFailed`]).
+#[derive(Clone)]
+#[allow(clippy::type_complexity)]
+pub struct BundleEdit(
+    pub Arc<dyn Fn(&std::path::Path, &mut Bundle) -> Result<(), PanoError> + Send + Sync>,
+);
+
+impl std::fmt::Debug for BundleEdit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("BundleEdit(..)")
+    }
 }
 
 impl OpenBundle {
@@ -53,6 +70,7 @@ impl OpenBundle {
             dir: dir.into(),
             needed: Vec::new(),
             wanted: Signal::ALL.to_vec(),
+            edit: None,
         }
     }
 }
@@ -100,7 +118,11 @@ fn start_loads(mut commands: Commands, mut requests: MessageReader<OpenBundle>) 
         let dir = request.dir.clone();
         let task = pool.spawn(async move {
             let bundle_dir = BundleDir::open(&request.dir)?;
-            Bundle::load(&bundle_dir, "open", &request.needed, &request.wanted)
+            let mut bundle = Bundle::load(&bundle_dir, "open", &request.needed, &request.wanted)?;
+            if let Some(edit) = &request.edit {
+                (edit.0)(&request.dir, &mut bundle)?;
+            }
+            Ok(bundle)
         });
         commands.spawn(LoadTask { dir, task });
     }
@@ -208,10 +230,57 @@ mod tests {
             dir: dir.clone(),
             needed: vec![Signal::Depth, Signal::Semantic],
             wanted: vec![],
+            edit: None,
         });
         let failed: BundleFailed = wait_for(&mut app);
         assert!(
             failed.error.to_string().contains("semantic.png"),
+            "{}",
+            failed.error
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_edit_works_on_the_bundle_before_it_is_announced_and_its_error_fails_the_load() {
+        let dir = scratch("edit");
+        BoxRoom::default()
+            .render(32)
+            .save(&BundleDir::create(&dir).unwrap())
+            .unwrap();
+        let mut app = app();
+        let clear = BundleEdit(Arc::new(|_: &std::path::Path, b: &mut Bundle| {
+            b.mask = Some(pano::Plane::filled(32, 16, 0));
+            Ok(())
+        }));
+        app.world_mut().write_message(OpenBundle {
+            edit: Some(clear),
+            ..OpenBundle::all(&dir)
+        });
+        let ready: SignalsReady = wait_for(&mut app);
+        assert!(
+            ready
+                .bundle
+                .mask
+                .as_ref()
+                .unwrap()
+                .data()
+                .iter()
+                .all(|&m| m == 0)
+        );
+        let refuse = BundleEdit(Arc::new(|dir: &std::path::Path, _: &mut Bundle| {
+            Err(PanoError::Invalid {
+                path: dir.join("mask.png"),
+                reason: "refused".into(),
+            })
+        }));
+        app.world_mut().write_message(OpenBundle {
+            edit: Some(refuse),
+            ..OpenBundle::all(&dir)
+        });
+        let failed: BundleFailed = wait_for(&mut app);
+        assert!(
+            failed.error.to_string().contains("refused"),
             "{}",
             failed.error
         );

@@ -33,7 +33,7 @@ pub const WANTED: [Signal; 6] = [
 ];
 
 /// The user's say: a mask file, and whether it adds to the network's or replaces it.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct UserMask {
     pub path: PathBuf,
     pub mode: MaskMode,
@@ -104,6 +104,18 @@ pub fn redo(
     ));
     bundle.mask = Some(used.map(|&m| if m { 255 } else { 0 }));
     Ok(Redone { removal, network })
+}
+
+/// `error` as the bundle format's error, for a bundle load that it fails: its own when it is
+/// one, else an invalid `mask` naming what was wrong.
+pub fn as_pano_error(error: RemovalError, mask: &Path) -> pano::PanoError {
+    match error {
+        RemovalError::Pano(e) => e,
+        other => pano::PanoError::Invalid {
+            path: mask.to_owned(),
+            reason: other.to_string(),
+        },
+    }
 }
 
 /// The model's input width, from the bundle's `infer-report.json`.

@@ -58,6 +58,13 @@ pub struct SceneFile {
     /// What the room is drawn as, when the user chose (planes or depth mesh); auto otherwise.
     #[serde(default, skip_serializing_if = "is_auto")]
     pub geometry: room::Geometry,
+    /// The user's removal mask (white = remove, in the frame of the bundle's `rgb.png`),
+    /// relative to the scene file's folder: the room is emptied with it when the scene opens.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mask: Option<PathBuf>,
+    /// Whether `mask` replaces the network's clutter mask instead of adding to it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mask_replaces: bool,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub furniture: Vec<Piece>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -149,6 +156,8 @@ impl SceneFile {
             camera_height_m: None,
             layout: None,
             geometry: room::Geometry::Auto,
+            mask: None,
+            mask_replaces: false,
             furniture: Vec::new(),
             cameras: Vec::new(),
         }
@@ -240,6 +249,9 @@ pub struct Scene {
     pub missing: Vec<usize>,
     /// Whether the source panorama or bundle does not exist.
     pub source_missing: bool,
+    /// Whether the file names a mask that does not exist. It stays in the scene and is saved as
+    /// it is; the room is emptied with the network's mask alone.
+    pub mask_missing: bool,
 }
 
 impl Scene {
@@ -256,11 +268,17 @@ impl Scene {
             path: path.to_owned(),
             missing: Vec::new(),
             source_missing: false,
+            mask_missing: false,
         };
         scene.missing = (0..scene.file.furniture.len())
             .filter(|&i| !scene.resolve(&scene.file.furniture[i].asset).exists())
             .collect();
         scene.source_missing = !scene.resolve(&scene.file.source).exists();
+        scene.mask_missing = scene
+            .file
+            .mask
+            .as_ref()
+            .is_some_and(|m| !scene.resolve(m).exists());
         scene
     }
 
@@ -292,6 +310,7 @@ impl Scene {
         let rebase = |p: &Path| relative_to(&normalise(&from.join(p)), &to);
         let mut file = self.file.clone();
         file.source = rebase(&file.source);
+        file.mask = file.mask.as_deref().map(rebase);
         for piece in &mut file.furniture {
             piece.asset = rebase(&piece.asset);
         }

@@ -41,6 +41,8 @@ fn full_scene() -> SceneFile {
     });
     file.camera_height_m = Some(1.6);
     file.geometry = room::Geometry::Depth;
+    file.mask = Some("bundle-mask.png".into());
+    file.mask_replaces = true;
     file.lights = Some(LightsFile {
         light_radius_m: 0.1,
         lights: Vec::new(),
@@ -54,8 +56,13 @@ fn a_scene_round_trips_through_its_text() {
     let file = full_scene();
     let text = file.to_ron();
     assert!(text.contains("geometry: depth"), "{text}");
-    // Auto is the default and is left out.
+    assert!(
+        text.contains("mask: \"bundle-mask.png\"") && text.contains("mask_replaces: true"),
+        "{text}"
+    );
+    // Auto is the default and is left out, as are no mask and a mask that adds.
     assert!(!SceneFile::new("bundle").to_ron().contains("geometry"));
+    assert!(!SceneFile::new("bundle").to_ron().contains("mask"));
     assert_eq!(
         SceneFile::from_ron(Path::new("s.ron"), &text).unwrap(),
         file
@@ -149,8 +156,12 @@ fn missing_assets_are_marked_and_saved_unchanged() {
     let scene = Scene::load(&path).unwrap();
     assert_eq!(scene.missing, vec![0]);
     assert!(!scene.source_missing);
+    // The mask file is not there either: marked, and kept in the file.
+    assert!(scene.mask_missing);
     scene.save().unwrap();
     assert_eq!(Scene::load(&path).unwrap().file, file);
+    std::fs::write(dir.join("bundle-mask.png"), b"png").unwrap();
+    assert!(!Scene::load(&path).unwrap().mask_missing);
 }
 
 #[test]
@@ -192,6 +203,10 @@ fn save_as_rewrites_relative_paths_for_the_new_folder() {
     assert!(!scene.source_missing);
     scene.save_as(&dir.join("scenes/mine/copy.ron")).unwrap();
     assert_eq!(scene.file.source, PathBuf::from("../../bundle"));
+    assert_eq!(
+        scene.file.mask,
+        Some(PathBuf::from("../../bundle-mask.png"))
+    );
     assert_eq!(
         scene.file.furniture[0].asset,
         PathBuf::from("../../assets/chair.glb")

@@ -32,7 +32,10 @@ use furniture_bevy::{FurnitureAsset, FurnitureBounds, FurnitureMissing};
 use inference_bevy::{InferenceFailed, RunInference};
 use lighting::output::LightsFile;
 use lighting_bevy::{FitLights, FittedLight, LightsFitted, SgAmbient, SgLight};
-use pano_bevy::{BundleFailed, OpenBundle, SignalsReady};
+use pano::Bundle;
+use pano_bevy::{BundleEdit, BundleFailed, OpenBundle, SignalsReady};
+use removal::bundle::UserMask;
+use removal::{MaskMode, RemovalOptions};
 use room_bevy::{RoomBuilt, RoomConfig, RoomFailed};
 use scene::{Piece, Scene, SceneError, SceneFile};
 
@@ -99,10 +102,11 @@ pub struct SceneFailed {
 #[derive(Resource, Debug, Clone)]
 pub struct CurrentScene(pub Scene);
 
-/// Where a scene's signals come from: a bundle folder is read, a photograph is inferred.
+/// Where a scene's signals come from: a bundle folder is read (and emptied again with the
+/// scene's own mask, when it has one that exists), a photograph is inferred.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum SignalSource {
-    Bundle(PathBuf),
+    Bundle(PathBuf, Option<UserMask>),
     Photograph(PathBuf),
 }
 
@@ -111,7 +115,20 @@ impl SignalSource {
     pub fn of(scene: &Scene) -> SignalSource {
         let source = scene.resolve(&scene.file.source);
         if source.is_dir() {
-            SignalSource::Bundle(source)
+            let mask = scene
+                .file
+                .mask
+                .as_ref()
+                .filter(|_| !scene.mask_missing)
+                .map(|m| UserMask {
+                    path: scene.resolve(m),
+                    mode: if scene.file.mask_replaces {
+                        MaskMode::Replace
+                    } else {
+                        MaskMode::Add
+                    },
+                });
+            SignalSource::Bundle(source, mask)
         } else {
             SignalSource::Photograph(source)
         }
@@ -125,8 +142,19 @@ impl SignalSource {
         inferences: &mut MessageWriter<RunInference>,
     ) {
         match self {
-            SignalSource::Bundle(dir) => {
-                bundles.write(OpenBundle::all(dir));
+            SignalSource::Bundle(dir, mask) => {
+                let edit = mask.clone().map(|mask| {
+                    BundleEdit(Arc::new(move |dir: &Path, bundle: &mut Bundle| {
+                        let options = RemovalOptions::default();
+                        removal::bundle::redo(dir, bundle, Some(&mask), &options)
+                            .map(|_| ())
+                            .map_err(|e| removal::bundle::as_pano_error(e, &mask.path))
+                    }))
+                });
+                bundles.write(OpenBundle {
+                    edit,
+                    ..OpenBundle::all(dir)
+                });
             }
             SignalSource::Photograph(panorama) => {
                 inferences.write(RunInference {

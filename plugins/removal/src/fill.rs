@@ -2,20 +2,22 @@
 //!
 //! The method is PatchMatch inpainting in the style of Wexler, Shechtman and Irani ("Space-time
 //! completion of video", 2007) with Barnes et al.'s randomised nearest-neighbour search
-//! ("PatchMatch", 2009): every hole texel's square patch gets the most similar patch that lies
-//! wholly in the known part of the image (its *source*); each hole texel then becomes the
-//! weighted mean of what the patches covering it say it is (the *vote*); search and vote
-//! alternate, coarse to fine over an image pyramid, the nearest-neighbour field of one level
-//! seeding the next. Copying whole patches by translation only keeps a texture's scale and
+//! ("PatchMatch", 2009): every hole texel's square patch gets the most similar patch that holds
+//! no hole (its *source*); each hole texel then becomes the weighted mean of what the patches
+//! covering it say it is (the *vote*, from every other patch in each direction); search and
+//! vote alternate, coarse to fine over an image pyramid, the nearest-neighbour field of one
+//! level seeding the next, the top level started from the holes' border inwards (onion peel).
+//! The finest field is copied centre by centre, which keeps the texture sharp where neighbours
+//! copy neighbours. Copying whole patches by translation only keeps a texture's scale and
 //! direction, which is why the planes are rectified first (`crate::planes`): on a rectified
 //! floor, floorboards run the same way and have the same width everywhere.
 //!
-//! Two refinements matter for rooms. A canvas may restrict sources to rows near the target's
+//! Three refinements matter for rooms. A canvas may restrict sources to rows near the target's
 //! ([`Canvas::max_row_shift`]): on the walls' strip a row is a height above the floor, so
-//! skirting boards, dados and wallpaper courses continue at their height. And the fill is
-//! blended into the known image in the gradient domain (`crate::blend`): the hole takes the
-//! fill's gradients and the photo's values at its border, so no seam is left where the light
-//! across the plane differs from the light where the patches came from.
+//! skirting boards, dados and wallpaper courses continue at their height. A copied patch may
+//! keep its texture but take the light of where it lands ([`Canvas::light_scale`]). And the
+//! fill is blended into the known image in the gradient domain (`crate::blend`): the hole takes
+//! the fill's gradients and the photo's values at its border, so no seam is left at the border.
 //!
 //! Search runs in parallel over fixed bands of rows (propagation stays inside a band), each band
 //! with its own random stream derived from the seed, the level, the iteration and the band: the

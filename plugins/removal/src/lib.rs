@@ -6,8 +6,10 @@
 //! layout rectified into a metric texture, its masked part filled there by exemplar-based
 //! synthesis ([`fill`]: PatchMatch, coarse to fine, deterministic by seed), blended in the
 //! gradient domain ([`blend`]) and projected back into the panorama at the photo's full
-//! resolution. `vispi empty` and `vispi infer --mask` are its command line; the measurements
-//! against OpenCV's inpainting are in this crate's README.
+//! resolution; the shadows the removed objects cast around them are lifted where the empty
+//! room's shading has none ([`shadow`]). [`bundle`] redoes a bundle's removal from its folder.
+//! `vispi empty` and `vispi infer --mask` are its command line, a scene's `mask:` its use in the
+//! editor; the measurements against OpenCV's inpainting are in this crate's README.
 
 pub mod blend;
 pub mod bundle;

@@ -429,6 +429,25 @@ pub(crate) fn apply_commands(
                 let label = format!("Draw the room as {}", geometry.label());
                 document.edit(&label, |f| f.geometry = geometry);
             }
+            EditorCommand::SetMask { mask, replaces } => {
+                if let Some(m) = mask.as_ref().filter(|m| !m.is_file()) {
+                    log.say(format!("{}: no such mask file", m.display()));
+                    continue;
+                }
+                let stored = document
+                    .doc
+                    .as_ref()
+                    .and_then(|d| mask.as_ref().map(|m| d.scene().relative(m)));
+                let replaces = *replaces && stored.is_some();
+                let label = match &stored {
+                    Some(m) => format!("Empty the room with {}", m.display()),
+                    None => "Empty the room with the network's mask".to_owned(),
+                };
+                document.edit(&label, |f| {
+                    f.mask = stored;
+                    f.mask_replaces = replaces;
+                });
+            }
             EditorCommand::Rename { index, name } => {
                 let (index, name) = (*index, name.trim().to_owned());
                 document.edit("Rename", |f| {

@@ -345,6 +345,14 @@ pub enum EditorCommand {
     /// Draw the room as its layout's planes, its depth mesh, or either as the layout allows;
     /// one edit.
     SetGeometry(room::Geometry),
+    /// Empty the room with the user's mask file at `mask` (a path as typed: absolute or from
+    /// the working folder; stored relative to the scene), added to the network's or replacing
+    /// it, or (`None`) with the network's alone; one edit. The signals are read again with it
+    /// (and again when it is undone).
+    SetMask {
+        mask: Option<std::path::PathBuf>,
+        replaces: bool,
+    },
 }
 
 /// What the editor told the user, the newest last (the status bar shows it).

@@ -24,7 +24,7 @@ pub(crate) fn plugin(app: &mut App) {
             Update,
             (
                 run_again.in_set(EditorSystems::Apply),
-                (follow_pipeline, note_source)
+                (follow_pipeline, note_source, follow_mask)
                     .chain()
                     .after(EditorSystems::Sync),
             ),
@@ -40,6 +40,8 @@ pub struct Pipeline {
     pub running: Option<String>,
     /// Where the current scene's signals come from (what running again does).
     pub source: Option<SignalSource>,
+    /// What the current signals were read from, with which mask.
+    pub read: Option<SignalSource>,
 }
 
 impl Default for Pipeline {
@@ -49,6 +51,7 @@ impl Default for Pipeline {
             stages: Vec::new(),
             running: None,
             source: None,
+            read: None,
         }
     }
 }
@@ -236,8 +239,46 @@ fn note_source(scene: Option<Res<CurrentScene>>, mut pipeline: ResMut<Pipeline>)
     if let Some(scene) = scene
         && (scene.is_changed() || pipeline.source.is_none())
     {
-        pipeline.source = Some(SignalSource::of(&scene.0));
+        let source = SignalSource::of(&scene.0);
+        if pipeline.read.is_none() {
+            pipeline.read = Some(source.clone());
+        }
+        pipeline.source = Some(source);
     }
+}
+
+/// Reads the bundle again, emptied with the document's mask, when that is not the mask its
+/// signals were read with: a mask set, changed or cleared, or such an edit undone or redone.
+fn follow_mask(
+    document: Res<EditorDocument>,
+    mut pipeline: ResMut<Pipeline>,
+    mut log: ResMut<EditorLog>,
+    mut bundles: MessageWriter<OpenBundle>,
+    mut inferences: MessageWriter<RunInference>,
+) {
+    let Some(doc) = document.doc.as_ref().filter(|_| !document.opening) else {
+        return;
+    };
+    let Some(SignalSource::Bundle(read_from, _)) = &pipeline.read else {
+        return;
+    };
+    let wanted = SignalSource::of(&scene::Scene::at(&doc.scene().path, doc.file().clone()));
+    let SignalSource::Bundle(dir, mask) = &wanted else {
+        return;
+    };
+    if dir != read_from || pipeline.read.as_ref() == Some(&wanted) || pipeline.running.is_some() {
+        return;
+    }
+    let running = match mask {
+        Some(m) => format!("emptying the room with {}", m.path.display()),
+        None => "emptying the room with the network's mask".to_owned(),
+    };
+    wanted.request(&mut bundles, &mut inferences);
+    log.say(format!("{running}…"));
+    pipeline.push(running.clone());
+    pipeline.running = Some(running);
+    pipeline.read = Some(wanted.clone());
+    pipeline.source = Some(wanted);
 }
 
 #[cfg(test)]

@@ -1116,3 +1116,55 @@ fn a_scene_opens_emptied_with_its_own_mask_and_a_missing_mask_is_kept() {
         Some(PathBuf::from("user-mask.png"))
     );
 }
+
+/// Setting the scene's mask in the editor is one edit: the bundle is read again emptied with
+/// it, undoing it reads it again without; a mask file that is not there is refused.
+#[test]
+fn the_removal_mask_set_in_the_editor_empties_the_room_and_undo_takes_it_back() {
+    let path = scratch_scene("set-mask");
+    let folder = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let patch = |x: u32, y: u32| (40..64).contains(&x) && (200..216).contains(&y);
+    let mask = pano::Plane::from_fn(512, 256, |x, y| if patch(x, y) { 255 } else { 0 });
+    let file = folder.join("user-mask.png");
+    pano::image_io::write_gray8_png(&file, &mask).unwrap_or_else(|e| panic!("{e}"));
+    let mut app = app();
+    open(&mut app, &path);
+    let marked = |app: &App| {
+        app.world()
+            .resource::<room_bevy::RoomSource>()
+            .bundle
+            .mask
+            .as_ref()
+            .map(|m| m.get(50, 208))
+    };
+    assert_eq!(marked(&app), Some(0));
+    command(
+        &mut app,
+        EditorCommand::SetMask {
+            mask: Some(folder.join("nowhere.png")),
+            replaces: false,
+        },
+    );
+    assert!(doc(&app).file().mask.is_none(), "a missing file is not set");
+    command(
+        &mut app,
+        EditorCommand::SetMask {
+            mask: Some(file.clone()),
+            replaces: false,
+        },
+    );
+    assert_eq!(doc(&app).file().mask, Some(PathBuf::from("user-mask.png")));
+    eprintln!(
+        "DEBUG source {:?} running {:?}",
+        app.world().resource::<Pipeline>().source,
+        app.world().resource::<Pipeline>().running
+    );
+    run_until(&mut app, "the room emptied with the mask", |app| {
+        marked(app) == Some(255)
+    });
+    command(&mut app, EditorCommand::Undo);
+    assert!(doc(&app).file().mask.is_none());
+    run_until(&mut app, "the room without the mask", |app| {
+        marked(app) == Some(0)
+    });
+}

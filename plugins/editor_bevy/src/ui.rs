@@ -184,6 +184,7 @@ struct PanelWorld<'w, 's> {
 
 fn panels(
     mut layout_wall: Local<usize>,
+    mut removal_form: Local<(String, bool)>,
     mut contexts: EguiContexts,
     mut commands: MessageWriter<EditorCommand>,
     mut bevy_commands: Commands,
@@ -589,6 +590,8 @@ fn panels(
                         });
                     }
                     thumbnails.show(ui);
+                    ui.separator();
+                    removal_panel(ui, doc.map(|d| d.file()), &mut removal_form, &mut commands);
                     ui.separator();
                     ui.heading("History");
                     if let Some(d) = doc {
@@ -1103,6 +1106,52 @@ fn group_window(
 
 /// What the room is drawn as, and the user's choice: the layout's planes, the depth mesh, or
 /// auto (the planes when the layout is plausible). A change is one edit, saved in the scene.
+/// What goes: the scene's own mask file (white = remove, in the bundle photo's frame), with
+/// the network's or instead of it, or the network's alone; each change one edit.
+fn removal_panel(
+    ui: &mut egui::Ui,
+    file: Option<&scene::SceneFile>,
+    (path, replaces): &mut (String, bool),
+    commands: &mut MessageWriter<EditorCommand>,
+) {
+    let Some(file) = file else {
+        return;
+    };
+    ui.heading("Removal");
+    ui.label(match &file.mask {
+        Some(m) if file.mask_replaces => format!("What goes: {} alone", m.display()),
+        Some(m) => format!("What goes: {} and the network's clutter", m.display()),
+        None => "What goes: the network's clutter".to_owned(),
+    });
+    ui.horizontal(|ui| {
+        ui.label("Mask");
+        ui.text_edit_singleline(path)
+            .on_hover_text("a PNG of the photo's aspect, white where things go");
+    });
+    ui.checkbox(replaces, "instead of the network's");
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(!path.trim().is_empty(), egui::Button::new("Empty with it"))
+            .on_hover_text("the room is filled again behind what the mask marks; one edit")
+            .clicked()
+        {
+            commands.write(EditorCommand::SetMask {
+                mask: Some(PathBuf::from(path.trim())),
+                replaces: *replaces,
+            });
+        }
+        if ui
+            .add_enabled(file.mask.is_some(), egui::Button::new("Network's only"))
+            .clicked()
+        {
+            commands.write(EditorCommand::SetMask {
+                mask: None,
+                replaces: false,
+            });
+        }
+    });
+}
+
 fn geometry_panel(
     ui: &mut egui::Ui,
     asked: Option<room::Geometry>,

@@ -66,11 +66,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         path: path.clone(),
         mode: args.mask_mode.into(),
     });
-    let removal::bundle::Redone { removal, network } =
-        removal::bundle::redo(&args.bundle, &mut bundle, user.as_ref(), &options)?;
+    let removal::bundle::Redone {
+        report,
+        canvases,
+        network,
+    } = removal::bundle::redo(&args.bundle, &mut bundle, user.as_ref(), &options)?;
     if let Some(dir) = &args.canvases {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        for c in &removal.canvases {
+        for c in &canvases {
             for (when, image) in [("before", &c.before), ("after", &c.after)] {
                 pano::image_io::write_rgb8_png(
                     &dir.join(format!("canvas-{}-{when}.png", c.surface)),
@@ -91,12 +94,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             pano::image_io::write_gray8_png(&path, network)?;
         }
     }
-    write_removal(&out, &bundle, &removal.report)?;
+    write_removal(&out, &bundle, &report)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&removal.report)?);
+        println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
-    print_report(&removal.report);
+    print_report(&report);
     println!(
         "wrote    {}: empty.png, mask.png, {} ({:.2} s in all)",
         out.display(),

@@ -13,7 +13,7 @@ use pano::{Bundle, Plane, Signal};
 
 use crate::RemovalError;
 use crate::mask::{self, MaskMode};
-use crate::planes::{EmptyRoom, Removal, RemovalOptions, remove};
+use crate::planes::{CanvasPictures, EmptyRoom, Removal, RemovalOptions, RemovalReport, remove};
 
 /// The network's own clutter mask, kept beside the mask a removal used (`mask.png`).
 pub const NETWORK_MASK_FILE: &str = "network-mask.png";
@@ -39,11 +39,12 @@ pub struct UserMask {
     pub mode: MaskMode,
 }
 
-/// A removal redone: the result (its empty room and mask are also in the bundle now) and the
-/// network's suggestion it started from.
+/// A removal redone (its empty room and the mask it used are in the bundle now): what it did,
+/// its canvases when they were asked for, and the network's suggestion it started from.
 #[derive(Debug)]
 pub struct Redone {
-    pub removal: Removal,
+    pub report: RemovalReport,
+    pub canvases: Vec<CanvasPictures>,
     pub network: Option<Plane<u8>>,
 }
 
@@ -97,13 +98,18 @@ pub fn redo(
         (Some(albedo), Some(shading)) => Some(EmptyRoom { albedo, shading }),
         _ => None,
     };
-    let mut removal = remove(&rgb, &used, layout.as_ref(), empty_room, options);
-    bundle.empty = Some(std::mem::replace(
-        &mut removal.empty,
-        Plane::filled(1, 1, [0; 3]),
-    ));
+    let Removal {
+        empty,
+        report,
+        canvases,
+    } = remove(&rgb, &used, layout.as_ref(), empty_room, options);
+    bundle.empty = Some(empty);
     bundle.mask = Some(used.map(|&m| if m { 255 } else { 0 }));
-    Ok(Redone { removal, network })
+    Ok(Redone {
+        report,
+        canvases,
+        network,
+    })
 }
 
 /// `error` as the bundle format's error, for a bundle load that it fails: its own when it is

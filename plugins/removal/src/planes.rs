@@ -138,7 +138,9 @@ pub const SHARP_SOURCE: f64 = 2.0;
 const MIN_COSINE: f64 = 0.05;
 
 /// Removes what `mask` marks from `photo`: on `layout`'s planes when one is given, else in the
-/// panorama (see the module docs). Pixels outside the mask keep their value exactly.
+/// panorama (see the module docs). Pixels outside the mask keep their value, but for the
+/// shadows lifted around it with `empty_room` ([`crate::shadow`], counted in the report). A mask
+/// of another size than the photo is taken at the nearest pixel.
 pub fn remove(
     photo: &Plane<[u8; 3]>,
     mask: &Plane<bool>,
@@ -151,6 +153,19 @@ pub fn remove(
     let eq = Equirect {
         width: w,
         height: h,
+    };
+    let resized;
+    let mask = if mask.size() == (w, h) {
+        mask
+    } else {
+        let (mw, mh) = mask.size();
+        resized = Plane::from_fn(w, h, |x, y| {
+            mask.get(
+                ((u64::from(x) * u64::from(mw)) / u64::from(w)) as u32,
+                ((u64::from(y) * u64::from(mh)) / u64::from(h)) as u32,
+            )
+        });
+        &resized
     };
     let masked: Vec<u32> = (0..w * h).filter(|&i| mask.data()[i as usize]).collect();
     let mut out: Vec<[f32; 3]> = photo.data().iter().map(|p| p.map(f32::from)).collect();

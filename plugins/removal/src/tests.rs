@@ -303,6 +303,17 @@ fn fills_at_the_edges() {
     c.texel.fill(Texel::Hole);
     fill::fill(&mut c, &FillOptions::default());
     assert!(c.rgb.iter().all(|p| p.iter().all(|v| v.is_finite())));
+    // A mask of another size is taken at the nearest pixel; a 1×1 mask that marks nothing.
+    let (photo, _) = render(&layout(), 32);
+    let tiny = Plane::filled(1, 1, false);
+    let removal = remove(
+        &photo,
+        &tiny,
+        Some(&layout()),
+        None,
+        &RemovalOptions::default(),
+    );
+    assert_eq!(removal.empty.data(), photo.data());
     // An empty mask changes nothing.
     let (photo, _) = render(&layout(), 32);
     let none = Plane::filled(64, 32, false);
@@ -478,4 +489,20 @@ fn shadows_of_what_goes_are_lifted_unless_the_empty_room_has_them() {
         remaining(&removal.empty) > 0.9,
         "a shade of the empty room was lifted"
     );
+    // A shading of NaN and infinities, and a black albedo: nothing is lifted, nothing breaks.
+    let broken = Plane::from_fn(512, 256, |x, _| {
+        glam::Vec3::splat(if x % 2 == 0 { f32::NAN } else { f32::INFINITY })
+    });
+    let black = Plane::filled(512, 256, [0u8; 3]);
+    for (albedo, shading) in [(&truth, &broken), (&black, &lit)] {
+        let room = crate::EmptyRoom { albedo, shading };
+        let removal = remove(
+            &photo,
+            &mask,
+            Some(&layout),
+            Some(room),
+            &RemovalOptions::default(),
+        );
+        assert_eq!(removal.report.canvases[0].lifted_pixels, 0);
+    }
 }

@@ -6,7 +6,7 @@
 //! (Neumann) border. `c` is smooth, so it is solved coarse to fine: Gauss–Seidel on a small
 //! coarse grid, then over-relaxed sweeps at each finer level started from the coarser answer.
 
-use crate::fill::{Canvas, Texel, add_scaled};
+use crate::canvas::{Canvas, Texel, add_scaled};
 
 /// Below this many free texels a level is solved directly.
 const DIRECT_TEXELS: usize = 256;
@@ -207,18 +207,8 @@ mod tests {
                     c.rgb[i] = if hole { [200.0; 3] } else { [100.0; 3] };
                 }
             }
-            for i in 0..size * size {
-                let (x, y) = (i % size, i / size);
-                let beside = c.texel[i] == Texel::Known
-                    && [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
-                        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                        (0..size as i64).contains(&nx)
-                            && (0..size as i64).contains(&ny)
-                            && c.texel[ny as usize * size + nx as usize] == Texel::Hole
-                    });
-                if beside {
-                    ring.push((i, [200.0; 3]));
-                }
+            for i in (0..size * size).filter(|&i| c.on_border(i)) {
+                ring.push((i, [200.0; 3]));
             }
             seamless(&mut c, &ring);
             for (p, t) in c.rgb.iter().zip(&c.texel) {

@@ -24,58 +24,10 @@
 //! result depends on the seed only, not on the thread count.
 
 use rayon::prelude::*;
+
+use crate::canvas::{Canvas, Texel, add_scaled, box_pass, chamfer};
 use serde::Serialize;
 use std::time::Instant;
-
-/// What a texel of a canvas is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Texel {
-    /// Not part of the image (outside the plane, or hidden from the camera): neither filled nor
-    /// a source.
-    Void,
-    /// Seen in the photo: a source.
-    Known,
-    /// To fill.
-    Hole,
-}
-
-/// An image with holes: `rgb` (any units; the product uses sRGB values 0–255), row-major.
-#[derive(Clone, Debug)]
-pub struct Canvas {
-    pub width: usize,
-    pub height: usize,
-    pub rgb: Vec<[f32; 3]>,
-    pub texel: Vec<Texel>,
-    /// Sources may lie at most this many rows above or below their target (`None`: anywhere).
-    pub max_row_shift: Option<usize>,
-    /// The scale, texels, above which a change across the canvas is light rather than texture
-    /// (`None`: copy patches as they are). With it, a copied patch keeps its texture but takes
-    /// the light of where it lands: the known image's light (its known-weighted blur at this
-    /// scale) continued smoothly into the holes from their border.
-    pub light_scale: Option<f32>,
-    /// Known texels sharp enough to be sources (`None`: all of them); ignored when fewer than
-    /// [`MIN_SOURCES`] patches would be left.
-    pub sharp: Option<Vec<bool>>,
-}
-
-impl Canvas {
-    /// A canvas of `width × height` void texels.
-    pub fn void(width: usize, height: usize) -> Canvas {
-        Canvas {
-            width,
-            height,
-            rgb: vec![[0.0; 3]; width * height],
-            texel: vec![Texel::Void; width * height],
-            max_row_shift: None,
-            light_scale: None,
-            sharp: None,
-        }
-    }
-
-    pub fn holes(&self) -> usize {
-        self.texel.iter().filter(|&&t| t == Texel::Hole).count()
-    }
-}
 
 /// How a canvas is filled.
 #[derive(Clone, Debug)]
@@ -279,18 +231,10 @@ fn light(level: &Level, scale: f32) -> Vec<[f32; 3]> {
     for (i, l) in light.iter_mut().enumerate() {
         add_scaled(l, profile[i / w], -1.0);
     }
-    let mut ring = Vec::new();
-    for (i, &t) in c.texel.iter().enumerate() {
-        let (x, y) = (i % w, i / w);
-        let beside = t == Texel::Known
-            && ((x > 0 && c.texel[i - 1] == Texel::Hole)
-                || (x + 1 < w && c.texel[i + 1] == Texel::Hole)
-                || (y > 0 && c.texel[i - w] == Texel::Hole)
-                || (y + 1 < h && c.texel[i + w] == Texel::Hole));
-        if beside {
-            ring.push((i, light[i]));
-        }
-    }
+    let ring: Vec<(usize, [f32; 3])> = (0..w * h)
+        .filter(|&i| c.on_border(i))
+        .map(|i| (i, light[i]))
+        .collect();
     let inside = crate::blend::harmonic(c, &ring);
     for (i, ((l, v), &t)) in light.iter_mut().zip(inside).zip(&c.texel).enumerate() {
         if t == Texel::Hole {
@@ -329,34 +273,6 @@ fn row_profile(c: &Canvas, light: &[[f32; 3]]) -> Vec<[f32; 3]> {
     profile.into_iter().map(|p| p.unwrap_or([0.0; 3])).collect()
 }
 
-/// One box-filter pass of half-width `radius` along lines of `len` texels (`step` apart within
-/// a line, `stride` between lines), edges clamped to the line; each texel carries `N` sums.
-pub(crate) fn box_pass<const N: usize>(
-    acc: &mut [[f32; N]],
-    len: usize,
-    lines: usize,
-    radius: usize,
-    step: usize,
-    stride: usize,
-) {
-    let mut prefix = vec![[0.0f32; N]; len + 1];
-    for l in 0..lines {
-        for k in 0..len {
-            let v = acc[l * stride + k * step];
-            for j in 0..N {
-                prefix[k + 1][j] = prefix[k][j] + v[j];
-            }
-        }
-        for k in 0..len {
-            let (a, b) = (k.saturating_sub(radius), (k + radius + 1).min(len));
-            let o = &mut acc[l * stride + k * step];
-            for j in 0..N {
-                o[j] = (prefix[b][j] - prefix[a][j]) / (b - a) as f32;
-            }
-        }
-    }
-}
-
 /// Each known texel's colour with a weight of 1, every other texel zero: the sums a
 /// known-weighted mean accumulates.
 fn known_sums(c: &Canvas) -> Vec<[f32; 4]> {
@@ -375,52 +291,10 @@ fn known_sums(c: &Canvas) -> Vec<[f32; 4]> {
 
 /// The largest distance (chessboard metric, texels) from a hole texel to the nearest texel that
 /// is not a hole: how wide the widest hole is, half.
-fn hole_depth(c: &Canvas) -> u32 {
-    let (w, h) = (c.width, c.height);
-    let mut d: Vec<u32> = c
-        .texel
-        .iter()
-        .map(|&t| if t == Texel::Hole { u32::MAX / 2 } else { 0 })
-        .collect();
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            let mut v = d[i];
-            if x > 0 {
-                v = v.min(d[i - 1] + 1);
-            }
-            if y > 0 {
-                v = v.min(d[i - w] + 1);
-                if x > 0 {
-                    v = v.min(d[i - w - 1] + 1);
-                }
-                if x + 1 < w {
-                    v = v.min(d[i - w + 1] + 1);
-                }
-            }
-            d[i] = v;
-        }
-    }
-    for y in (0..h).rev() {
-        for x in (0..w).rev() {
-            let i = y * w + x;
-            let mut v = d[i];
-            if x + 1 < w {
-                v = v.min(d[i + 1] + 1);
-            }
-            if y + 1 < h {
-                v = v.min(d[i + w] + 1);
-                if x + 1 < w {
-                    v = v.min(d[i + w + 1] + 1);
-                }
-                if x > 0 {
-                    v = v.min(d[i + w - 1] + 1);
-                }
-            }
-            d[i] = v;
-        }
-    }
-    d.into_iter().max().unwrap_or(0)
+fn hole_depth(c: &Canvas) -> f32 {
+    chamfer(c, |t| t != Texel::Hole, 1.0)
+        .into_iter()
+        .fold(0.0, f32::max)
 }
 
 /// Half the size: a coarse texel is a hole where any of its children is, else known where any
@@ -671,34 +545,17 @@ impl Level {
         let mut ring = vec![u32::MAX; w * h];
         let mut front: Vec<usize> = Vec::new();
         for (i, &t) in self.c.texel.iter().enumerate() {
-            if t == Texel::Hole {
-                let (x, y) = (i % w, i / w);
-                let beside = [
-                    (x > 0, i.wrapping_sub(1)),
-                    (x + 1 < w, i + 1),
-                    (y > 0, i.wrapping_sub(w)),
-                    (y + 1 < h, i + w),
-                ]
-                .iter()
-                .any(|&(inside, j)| inside && self.c.texel[j] != Texel::Hole);
-                if beside {
-                    ring[i] = 0;
-                    front.push(i);
-                }
+            if t == Texel::Hole && self.c.neighbours(i).any(|j| self.c.texel[j] != Texel::Hole) {
+                ring[i] = 0;
+                front.push(i);
             }
         }
         let mut rings: Vec<Vec<usize>> = Vec::new();
         while !front.is_empty() {
             let mut next = Vec::new();
             for &i in &front {
-                let (x, y) = (i % w, i / w);
-                for (inside, j) in [
-                    (x > 0, i.wrapping_sub(1)),
-                    (x + 1 < w, i + 1),
-                    (y > 0, i.wrapping_sub(w)),
-                    (y + 1 < h, i + w),
-                ] {
-                    if inside && self.c.texel[j] == Texel::Hole && ring[j] == u32::MAX {
+                for j in self.c.neighbours(i) {
+                    if self.c.texel[j] == Texel::Hole && ring[j] == u32::MAX {
                         ring[j] = ring[i] + 1;
                         next.push(j);
                     }
@@ -1038,22 +895,10 @@ impl Level {
     /// against which the gradient-domain blend measures its offset.
     fn ring_votes(&self, light: Option<&[[f32; 3]]>) -> Vec<(usize, [f32; 3])> {
         let weights = self.weights(true);
-        let (w, h) = (self.c.width, self.c.height);
-        let mut ring = Vec::new();
-        for (i, &t) in self.c.texel.iter().enumerate() {
-            if t != Texel::Known {
-                continue;
-            }
-            let (x, y) = (i % w, i / w);
-            let beside = (x > 0 && self.c.texel[i - 1] == Texel::Hole)
-                || (x + 1 < w && self.c.texel[i + 1] == Texel::Hole)
-                || (y > 0 && self.c.texel[i - w] == Texel::Hole)
-                || (y + 1 < h && self.c.texel[i + w] == Texel::Hole);
-            if beside && let Some(v) = self.vote_at(i, &weights, light) {
-                ring.push((i, v));
-            }
-        }
-        ring
+        (0..self.c.width * self.c.height)
+            .filter(|&i| self.c.on_border(i))
+            .filter_map(|i| self.vote_at(i, &weights, light).map(|v| (i, v)))
+            .collect()
     }
 }
 
@@ -1104,14 +949,6 @@ fn distance(
         d *= count / compared as f32;
     }
     d
-}
-
-/// `acc += weight · v`, per channel.
-#[inline]
-pub(crate) fn add_scaled(acc: &mut [f32; 3], v: [f32; 3], weight: f32) {
-    for (a, b) in acc.iter_mut().zip(v) {
-        *a += weight * b;
-    }
 }
 
 /// SplitMix64: small, fast, and a pure function of its seed.

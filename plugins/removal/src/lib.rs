@@ -13,6 +13,7 @@
 
 pub mod blend;
 pub mod bundle;
+pub mod canvas;
 pub mod error;
 pub mod fill;
 pub mod mask;

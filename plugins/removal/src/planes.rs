@@ -28,7 +28,8 @@ use room::Layout;
 use room::planar::{Hit, Surface, hit};
 use serde::Serialize;
 
-use crate::fill::{self, Canvas, FillOptions, FillStats, Texel, add_scaled};
+use crate::canvas::{Canvas, Texel, add_scaled};
+use crate::fill::{self, FillOptions, FillStats};
 use crate::shadow::{self, ShadowStats};
 
 /// The empty room's reflectance and shading (a bundle's `albedo.png` and `shading.exr`): with

@@ -14,7 +14,7 @@
 
 use serde::Serialize;
 
-use crate::fill::{Canvas, Texel};
+use crate::canvas::{Canvas, Texel, box_pass, chamfer};
 
 /// How far around a hole a shadow is looked for, metres (a bed's or a sofa's shadow under a
 /// lamp or a window reaches a few tens of centimetres past its footprint).
@@ -59,7 +59,7 @@ pub fn lift(
     far: f32,
 ) -> (Vec<f32>, ShadowStats) {
     let (w, h) = (canvas.width, canvas.height);
-    let distance = distance_to_holes(canvas);
+    let distance = chamfer(canvas, |t| t == Texel::Hole, std::f32::consts::SQRT_2);
     // Observed shading: linear luminance over albedo (where the albedo says something).
     let observed: Vec<f32> = canvas
         .rgb
@@ -126,39 +126,6 @@ pub fn brighten(srgb: [f32; 3], factor: f32) -> [f32; 3] {
     })
 }
 
-/// Chamfer distance (texels, steps of 1 and √2) from every texel to the nearest hole texel.
-fn distance_to_holes(c: &Canvas) -> Vec<f32> {
-    let (w, h) = (c.width, c.height);
-    let mut d: Vec<f32> = c
-        .texel
-        .iter()
-        .map(|&t| if t == Texel::Hole { 0.0 } else { f32::INFINITY })
-        .collect();
-    let diagonal = std::f32::consts::SQRT_2;
-    let steps: [(isize, isize, f32); 4] = [
-        (-1, 0, 1.0),
-        (0, -1, 1.0),
-        (-1, -1, diagonal),
-        (1, -1, diagonal),
-    ];
-    for pass in 0..2 {
-        for k in 0..w * h {
-            let i = if pass == 0 { k } else { w * h - 1 - k };
-            let (x, y) = ((i % w) as isize, (i / w) as isize);
-            let sign = if pass == 0 { 1 } else { -1 };
-            let mut v = d[i];
-            for &(dx, dy, cost) in &steps {
-                let (nx, ny) = (x + sign * dx, y + sign * dy);
-                if nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h {
-                    v = v.min(d[ny as usize * w + nx as usize] + cost);
-                }
-            }
-            d[i] = v;
-        }
-    }
-    d
-}
-
 /// The mean of `values` over the texels `take` accepts, in a window about `scale` texels wide
 /// (three box passes each way); `None` where the window holds none.
 fn blur(
@@ -173,8 +140,8 @@ fn blur(
         .map(|i| if take(i) { [values[i], 1.0] } else { [0.0; 2] })
         .collect();
     for _ in 0..3 {
-        crate::fill::box_pass(&mut acc, w, h, radius, 1, w);
-        crate::fill::box_pass(&mut acc, h, w, radius, w, 1);
+        box_pass(&mut acc, w, h, radius, 1, w);
+        box_pass(&mut acc, h, w, radius, w, 1);
     }
     acc.iter()
         .map(|a| (a[1] > 1e-4).then(|| a[0] / a[1]))

@@ -7,7 +7,8 @@ use pano::{Equirect, Plane};
 use room::Layout;
 use room::planar::{Surface, hit};
 
-use crate::fill::{self, Canvas, FillMethod, FillOptions, Texel};
+use crate::canvas::{Canvas, Texel};
+use crate::fill::{self, FillMethod, FillOptions};
 use crate::mask::{self, MaskMode};
 use crate::planes::{RemovalOptions, remove};
 

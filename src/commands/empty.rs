@@ -122,6 +122,11 @@ pub fn write_removal(
     if let Some(mask) = &bundle.mask {
         pano::image_io::write_gray8_png(&out.join("mask.png"), mask)?;
     }
+    write_report(out, report)
+}
+
+/// Writes `removal-report.json` into `out`.
+pub fn write_report(out: &Path, report: &removal::RemovalReport) -> anyhow::Result<()> {
     pano::image_io::write_text(
         &out.join(removal::bundle::REPORT_FILE),
         &(serde_json::to_string_pretty(report)? + "\n"),

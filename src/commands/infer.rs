@@ -165,34 +165,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let network_mask = bundle.mask.clone();
     let removed = if args.fill == FillArg::Planes {
         bar.set_message("removing the clutter");
-        let (grow_network, grow_user) =
-            removal::mask::grow_radii(rgb.width(), Some(model.contract.width));
-        let mask = removal::mask::combine(
-            network_mask.as_ref(),
-            user_mask.as_ref(),
-            args.mask_mode.into(),
-            grow_network,
-            grow_user,
-        );
-        mask.map(|mask| {
-            let geometric = prepared.layout.as_ref().ok().map(|g| &g.layout);
-            let layout = manhattan::choose::planar_layout(&bundle, geometric);
-            let options = removal::RemovalOptions {
-                fill: removal::fill::FillOptions {
-                    seed: args.seed,
-                    ..Default::default()
-                },
+        let masks = removal::bundle::Masks {
+            network: network_mask.as_ref(),
+            user: user_mask.as_ref(),
+            mode: args.mask_mode.into(),
+            model_width: model.contract.width,
+        };
+        let options = removal::RemovalOptions {
+            fill: removal::fill::FillOptions {
+                seed: args.seed,
                 ..Default::default()
-            };
-            let empty_room = match (&bundle.albedo, &bundle.shading) {
-                (Some(albedo), Some(shading)) => Some(removal::EmptyRoom { albedo, shading }),
-                _ => None,
-            };
-            let removal = removal::remove(&rgb, &mask, layout.as_ref(), empty_room, &options);
-            bundle.empty = Some(removal.empty);
-            bundle.mask = Some(mask.map(|&m| if m { 255 } else { 0 }));
-            removal.report
-        })
+            },
+            ..Default::default()
+        };
+        let geometric = prepared.layout.as_ref().ok().map(|g| &g.layout);
+        removal::bundle::empty(&mut bundle, &masks, geometric, &options).map(|(report, _)| report)
     } else {
         None
     };
@@ -203,10 +190,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     write(&out, args, &prepared, &mut bundle)?;
     if let (Some(report), Some(network)) = (&removed, &network_mask) {
         pano::image_io::write_gray8_png(&out.join(removal::bundle::NETWORK_MASK_FILE), network)?;
-        pano::image_io::write_text(
-            &out.join(removal::bundle::REPORT_FILE),
-            &(serde_json::to_string_pretty(report)? + "\n"),
-        )?;
+        super::empty::write_report(&out, report)?;
     }
     times.push(("write bundle", clock.elapsed()));
     bar.finish_and_clear();

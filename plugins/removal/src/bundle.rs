@@ -10,6 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use pano::{Bundle, Plane, Signal};
+use room::Layout;
 
 use crate::RemovalError;
 use crate::mask::{self, MaskMode};
@@ -58,10 +59,13 @@ pub fn redo(
     user: Option<&UserMask>,
     options: &RemovalOptions,
 ) -> Result<Redone, RemovalError> {
-    let rgb = bundle.rgb.clone().ok_or_else(|| RemovalError::NoPhoto {
-        path: dir.join("rgb.png"),
-    })?;
-    let (w, h) = rgb.size();
+    let (w, h) = bundle
+        .rgb
+        .as_ref()
+        .map(Plane::size)
+        .ok_or_else(|| RemovalError::NoPhoto {
+            path: dir.join("rgb.png"),
+        })?;
     let kept = dir.join(NETWORK_MASK_FILE);
     let network = if kept.exists() {
         Some(pano::image_io::read_gray8(
@@ -74,26 +78,61 @@ pub fn redo(
     let user_mask = user
         .map(|u| mask::read_user_mask(&u.path, w, h))
         .transpose()?;
-    let model_width = model_width(dir).unwrap_or(DEFAULT_MODEL_WIDTH);
-    let (grow_network, grow_user) = mask::grow_radii(w, Some(model_width));
-    let mode = user.map_or(MaskMode::Add, |u| u.mode);
-    let used = mask::combine(
-        network.as_ref(),
-        user_mask.as_ref(),
-        mode,
-        grow_network,
-        grow_user,
-    )
-    .ok_or_else(|| RemovalError::NoMask {
-        path: dir.join("mask.png"),
-    })?;
     let geometric_path = dir.join(room::build::GEOMETRIC_LAYOUT_FILE);
     let geometric = if geometric_path.exists() {
         Some(room::build::read_layout(&geometric_path)?)
     } else {
         None
     };
-    let layout = manhattan::choose::planar_layout(bundle, geometric.as_ref());
+    let masks = Masks {
+        network: network.as_ref(),
+        user: user_mask.as_ref(),
+        mode: user.map_or(MaskMode::Add, |u| u.mode),
+        model_width: model_width(dir).unwrap_or(DEFAULT_MODEL_WIDTH),
+    };
+    let (report, canvases) =
+        empty(bundle, &masks, geometric.as_ref(), options).ok_or_else(|| RemovalError::NoMask {
+            path: dir.join("mask.png"),
+        })?;
+    Ok(Redone {
+        report,
+        canvases,
+        network,
+    })
+}
+
+/// What goes, for [`empty`]: the network's clutter probability (× 255) and the user's marks
+/// (a share of each pixel, at the photo's size), combined by `mode`; the network's mask is good
+/// to one pixel of a model `model_width` wide.
+#[derive(Clone, Copy, Debug)]
+pub struct Masks<'a> {
+    pub network: Option<&'a Plane<u8>>,
+    pub user: Option<&'a Plane<f32>>,
+    pub mode: MaskMode,
+    pub model_width: u32,
+}
+
+/// Empties `bundle` (in memory) of what `masks` mark: on the planes of the layout `vispi room`
+/// would draw (`manhattan::choose::planar_layout`, with the photo's lines' `geometric` layout),
+/// the shadows lifted with the bundle's albedo and shading when it has them. Replaces the
+/// bundle's `empty` and `mask` (the mask used, 0 or 255) and returns what the removal did;
+/// `None`, changing nothing, when the bundle has no photo or no mask says what goes.
+pub fn empty(
+    bundle: &mut Bundle,
+    masks: &Masks,
+    geometric: Option<&Layout>,
+    options: &RemovalOptions,
+) -> Option<(RemovalReport, Vec<CanvasPictures>)> {
+    let rgb = bundle.rgb.as_ref()?;
+    let (grow_network, grow_user) = mask::grow_radii(rgb.width(), Some(masks.model_width));
+    let used = mask::combine(
+        masks.network,
+        masks.user,
+        masks.mode,
+        grow_network,
+        grow_user,
+    )?;
+    let layout = manhattan::choose::planar_layout(bundle, geometric);
     let empty_room = match (&bundle.albedo, &bundle.shading) {
         (Some(albedo), Some(shading)) => Some(EmptyRoom { albedo, shading }),
         _ => None,
@@ -102,14 +141,10 @@ pub fn redo(
         empty,
         report,
         canvases,
-    } = remove(&rgb, &used, layout.as_ref(), empty_room, options);
+    } = remove(rgb, &used, layout.as_ref(), empty_room, options);
     bundle.empty = Some(empty);
     bundle.mask = Some(used.map(|&m| if m { 255 } else { 0 }));
-    Ok(Redone {
-        report,
-        canvases,
-        network,
-    })
+    Some((report, canvases))
 }
 
 /// `error` as the bundle format's error, for a bundle load that it fails: its own when it is

@@ -90,6 +90,15 @@ fn mask_where(
     Plane::from_vec(2 * height, height, where_.iter().map(keep).collect()).expect("size")
 }
 
+/// `remove` with the default options and no empty-room signals.
+fn remove_plainly(
+    photo: &Plane<[u8; 3]>,
+    mask: &Plane<bool>,
+    layout: Option<&Layout>,
+) -> crate::Removal {
+    remove(photo, mask, layout, None, &RemovalOptions::default())
+}
+
 /// With `VISPI_DEBUG_DIR` set, writes `image` there to look at.
 fn debug_png(name: &str, image: &Plane<[u8; 3]>) {
     if let Ok(dir) = std::env::var("VISPI_DEBUG_DIR") {
@@ -143,13 +152,7 @@ fn a_tiled_floor_keeps_its_period() {
             *p = [128, 128, 128];
         }
     }
-    let removal = remove(
-        &hidden,
-        &mask,
-        Some(&layout),
-        None,
-        &RemovalOptions::default(),
-    );
+    let removal = remove_plainly(&hidden, &mask, Some(&layout));
     let ours = error(&removal.empty, &photo, &mask);
     let smooth = smooth_error(&photo, &mask);
     debug_png("floor-fill", &removal.empty);
@@ -184,13 +187,7 @@ fn striped_walls_keep_their_stripes_and_the_skirting_its_height() {
     });
     let masked = mask.data().iter().filter(|&&m| m).count();
     assert!(masked > 300, "the patch covers {masked} pixels");
-    let removal = remove(
-        &photo,
-        &mask,
-        Some(&layout),
-        None,
-        &RemovalOptions::default(),
-    );
+    let removal = remove_plainly(&photo, &mask, Some(&layout));
     debug_png("wall-fill", &removal.empty);
     let ours = error(&removal.empty, &photo, &mask);
     let smooth = smooth_error(&photo, &mask);
@@ -258,7 +255,7 @@ fn without_a_layout_the_panorama_is_filled_in_place() {
     let mask = mask_where(&where_, 128, |&(s, p)| {
         s == Surface::Floor && (0.3..1.0).contains(&p.x) && p.z > 0.4
     });
-    let removal = remove(&photo, &mask, None, None, &RemovalOptions::default());
+    let removal = remove_plainly(&photo, &mask, None);
     assert!(!removal.report.planar);
     assert_eq!(removal.report.canvases[0].surface, "panorama");
     assert_eq!(
@@ -304,29 +301,14 @@ fn fills_at_the_edges() {
     c.texel.fill(Texel::Hole);
     fill::fill(&mut c, &FillOptions::default());
     assert!(c.rgb.iter().all(|p| p.iter().all(|v| v.is_finite())));
-    // A mask of another size is taken at the nearest pixel; a 1×1 mask that marks nothing.
+    // An empty mask changes nothing, at the photo's size or another (taken at the nearest
+    // pixel: a 1×1 mask).
     let (photo, _) = render(&layout(), 32);
-    let tiny = Plane::filled(1, 1, false);
-    let removal = remove(
-        &photo,
-        &tiny,
-        Some(&layout()),
-        None,
-        &RemovalOptions::default(),
-    );
-    assert_eq!(removal.empty.data(), photo.data());
-    // An empty mask changes nothing.
-    let (photo, _) = render(&layout(), 32);
-    let none = Plane::filled(64, 32, false);
-    let removal = remove(
-        &photo,
-        &none,
-        Some(&layout()),
-        None,
-        &RemovalOptions::default(),
-    );
-    assert_eq!(removal.empty.data(), photo.data());
-    assert!(removal.report.canvases.is_empty());
+    for none in [Plane::filled(64, 32, false), Plane::filled(1, 1, false)] {
+        let removal = remove_plainly(&photo, &none, Some(&layout()));
+        assert_eq!(removal.empty.data(), photo.data());
+        assert!(removal.report.canvases.is_empty());
+    }
 }
 
 fn write_mask(
@@ -444,19 +426,22 @@ fn shadows_of_what_goes_are_lifted_unless_the_empty_room_has_them() {
         }
         left / was
     };
+    let with_room = |room| {
+        remove(
+            &photo,
+            &mask,
+            Some(&layout),
+            Some(room),
+            &RemovalOptions::default(),
+        )
+    };
     // The empty room is lit evenly: the darkening is the object's shadow, lifted.
     let lit = Plane::filled(512, 256, glam::Vec3::ONE);
     let room = crate::EmptyRoom {
         albedo: &truth,
         shading: &lit,
     };
-    let removal = remove(
-        &photo,
-        &mask,
-        Some(&layout),
-        Some(room),
-        &RemovalOptions::default(),
-    );
+    let removal = with_room(room);
     let left = remaining(&removal.empty);
     let floor_report = &removal.report.canvases[0];
     assert!(floor_report.lifted_pixels > 100, "{floor_report:?}");
@@ -479,13 +464,7 @@ fn shadows_of_what_goes_are_lifted_unless_the_empty_room_has_them() {
         albedo: &truth,
         shading: &shade,
     };
-    let removal = remove(
-        &photo,
-        &mask,
-        Some(&layout),
-        Some(room),
-        &RemovalOptions::default(),
-    );
+    let removal = with_room(room);
     assert!(
         remaining(&removal.empty) > 0.9,
         "a shade of the empty room was lifted"
@@ -497,13 +476,7 @@ fn shadows_of_what_goes_are_lifted_unless_the_empty_room_has_them() {
     let black = Plane::filled(512, 256, [0u8; 3]);
     for (albedo, shading) in [(&truth, &broken), (&black, &lit)] {
         let room = crate::EmptyRoom { albedo, shading };
-        let removal = remove(
-            &photo,
-            &mask,
-            Some(&layout),
-            Some(room),
-            &RemovalOptions::default(),
-        );
+        let removal = with_room(room);
         assert_eq!(removal.report.canvases[0].lifted_pixels, 0);
     }
 }

@@ -6,7 +6,7 @@
 //! (Neumann) border. `c` is smooth, so it is solved coarse to fine: Gauss–Seidel on a small
 //! coarse grid, then over-relaxed sweeps at each finer level started from the coarser answer.
 
-use crate::canvas::{Canvas, Texel, add_scaled};
+use crate::canvas::{Canvas, Texel, add_scaled, children};
 
 /// Below this many free texels a level is solved directly.
 const DIRECT_TEXELS: usize = 256;
@@ -115,12 +115,7 @@ fn coarsen(g: &Grid) -> Grid {
     for y in 0..h2 {
         for x in 0..w2 {
             let (mut sum, mut n, mut free) = ([0.0f32; 3], 0.0f32, false);
-            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                let (cx, cy) = (2 * x + dx, 2 * y + dy);
-                if cx >= g.w || cy >= g.h {
-                    continue;
-                }
-                let i = cy * g.w + cx;
+            for i in children(g.w, g.h, x, y) {
                 match g.kind[i] {
                     Kind::Free => free = true,
                     Kind::Fixed => {

@@ -70,6 +70,21 @@ impl Canvas {
     }
 }
 
+/// The texels (indices, row-major in a `width × height` grid) of the 2 × 2 block under texel
+/// `(x, y)` of the grid half its size; fewer at an odd edge.
+pub(crate) fn children(
+    width: usize,
+    height: usize,
+    x: usize,
+    y: usize,
+) -> impl Iterator<Item = usize> {
+    [(0, 0), (1, 0), (0, 1), (1, 1)]
+        .into_iter()
+        .map(move |(dx, dy)| (2 * x + dx, 2 * y + dy))
+        .filter(move |&(cx, cy)| cx < width && cy < height)
+        .map(move |(cx, cy)| cy * width + cx)
+}
+
 /// `acc += weight · v`, per channel.
 #[inline]
 pub(crate) fn add_scaled(acc: &mut [f32; 3], v: [f32; 3], weight: f32) {

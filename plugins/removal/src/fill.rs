@@ -25,7 +25,7 @@
 
 use rayon::prelude::*;
 
-use crate::canvas::{Canvas, Texel, add_scaled, box_pass, chamfer};
+use crate::canvas::{Canvas, Texel, add_scaled, box_pass, chamfer, children};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -306,12 +306,7 @@ fn downsample(c: &Canvas) -> Canvas {
     for y in 0..h2 {
         for x in 0..w2 {
             let (mut sum, mut n, mut hole) = ([0.0f32; 3], 0.0f32, false);
-            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                let (cx, cy) = (2 * x + dx, 2 * y + dy);
-                if cx >= c.width || cy >= c.height {
-                    continue;
-                }
-                let i = cy * c.width + cx;
+            for i in children(c.width, c.height, x, y) {
                 match c.texel[i] {
                     Texel::Hole => hole = true,
                     Texel::Known => {

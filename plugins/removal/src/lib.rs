@@ -14,10 +14,13 @@
 pub mod blend;
 pub mod bundle;
 pub mod canvas;
+pub mod cut;
+pub mod draft;
 pub mod error;
 pub mod fill;
 pub mod mask;
 pub mod planes;
+pub mod select;
 pub mod shadow;
 
 pub use error::RemovalError;

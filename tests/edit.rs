@@ -423,3 +423,103 @@ fn the_mouse_drags_the_sofa_by_the_gizmo_against_the_wall_and_the_keyboard_undoe
         );
     }
 }
+
+/// Issue 22, item 4, with real input: `M` opens the mask painter over the photograph, the mouse
+/// paints a stroke with the brush, Enter applies it (saved beside the scene, the room emptied
+/// again with it), Ctrl+Z and Ctrl+Y undo and redo it as one edit, Ctrl+S saves the scene
+/// naming the mask, and the scene opens again with it.
+#[test]
+fn a_mask_painted_with_the_brush_is_applied_undone_saved_and_opened_again() {
+    let dir = Scratch::new("edit-paint");
+    let scene = dir.path("room.ron");
+    std::fs::write(
+        &scene,
+        format!("(version: 1, source: {:?})", repo("assets/bundles/demo")),
+    )
+    .unwrap();
+    let display = Display::start();
+    let size = ["--size", "1280x720"];
+    let mut editor = Editor::start(&display, &[&[scene.as_str()], &size[..]].concat());
+    editor.wait_for("open: 0 pieces");
+    pause(3.0);
+    display.xdotool(&[
+        "search",
+        "--onlyvisible",
+        "--name",
+        ".",
+        "windowfocus",
+        "--sync",
+    ]);
+    display.xdotool(&["mousemove", "640", "360"]);
+    display.xdotool(&["key", "m"]);
+    pause(6.0);
+    // The photo fills the painter's middle (about x 128–1152, y 105–617 at this size): a
+    // stroke across it at mid-height, in steps as a hand moves.
+    display.xdotool(&["mousemove", "300", "360"]);
+    pause(1.0);
+    display.xdotool(&["mousedown", "1"]);
+    pause(1.0);
+    for i in 1..=8 {
+        let x = 300 + 700 * i / 8;
+        display.xdotool(&["mousemove", &x.to_string(), "360"]);
+        pause(0.5);
+    }
+    pause(1.0);
+    display.xdotool(&["mouseup", "1"]);
+    pause(2.0);
+    display.xdotool(&["key", "Return"]);
+    editor.wait_for("mask drawn:");
+    editor.wait_for("new signals");
+    let masks: Vec<PathBuf> = std::fs::read_dir(dir.path(""))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            name.starts_with("room.mask-") && name.ends_with(".png")
+        })
+        .collect();
+    assert_eq!(masks.len(), 1, "{masks:?}");
+    let mask = image::open(&masks[0]).unwrap().to_luma8();
+    assert_eq!(
+        mask.dimensions(),
+        (512, 256),
+        "the mask is in the photo's frame"
+    );
+    // The stroke is a band across the middle that the network's suggestion did not have.
+    let (w, h) = mask.dimensions();
+    let row = (0..h)
+        .max_by_key(|&y| (0..w).filter(|&x| mask.get_pixel(x, y)[0] > 127).count())
+        .unwrap();
+    let across = (0..w).filter(|&x| mask.get_pixel(x, row)[0] > 127).count();
+    assert!(
+        across as f64 > 0.5 * f64::from(w) && (row as f64 - f64::from(h) / 2.0).abs() < 40.0,
+        "no stroke across the middle: row {row} has {across} of {w} marked"
+    );
+
+    // Escape closes the painter; the editor's shortcuts are back.
+    display.xdotool(&["key", "Escape"]);
+    pause(2.0);
+    display.ctrl("z");
+    editor.wait_for("undid Empty the room with");
+    editor.wait_for("emptying the room with the network's mask");
+    display.ctrl("y");
+    editor.wait_for("redid Empty the room with");
+    editor.wait_for("emptying the room with");
+    display.ctrl("s");
+    editor.wait_for("saved");
+    let saved = scene::Scene::load(Path::new(&scene)).unwrap();
+    let name = masks[0].file_name().unwrap();
+    assert_eq!(saved.file.mask.as_deref(), Some(Path::new(name)));
+    assert!(saved.file.mask_replaces && !saved.mask_missing);
+    drop(editor);
+
+    // Opened again, with its mask and no warning.
+    let mut again = Editor::start(&display, &[&[scene.as_str()], &size[..]].concat());
+    again.wait_for("open: 0 pieces");
+    pause(2.0);
+    assert!(
+        !again.seen.iter().any(|l| l.contains("missing")),
+        "{:?}",
+        again.seen
+    );
+}

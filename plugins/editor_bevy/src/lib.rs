@@ -30,6 +30,9 @@
 //! * **Pipeline** (`pipeline`): the stages of opening as they finish, the signals as thumbnails,
 //!   and the first stage run again (the photograph inferred, or the bundle read, again) after it
 //!   changed on disk: the room is rebuilt, the user's lights, furniture and layout edits stay.
+//! * **Removal** (`paint`): the scene's mask file, or a mask drawn over the photograph (brush,
+//!   box, a click's object), saved beside the scene and applied as one edit; the room is
+//!   emptied again with it off the frame.
 //! * **Panels** ([`ui`], egui): file, pipeline, asset browser, outliner, inspector (exact fields
 //!   in metres and degrees, material overrides), lights, views, history.
 //! * **Shortcuts**: Ctrl+Z, Ctrl+Shift+Z (and Ctrl+Y), Ctrl+S, Ctrl+Shift+S, Delete, Ctrl+D, F,
@@ -57,6 +60,7 @@ pub mod drag;
 mod groups;
 pub mod layout;
 mod lights;
+mod paint;
 mod pipeline;
 mod shortcuts;
 pub mod ui;
@@ -404,6 +408,7 @@ impl Plugin for EditorPlugin {
                 groups::plugin,
                 layout::plugin,
                 views::plugin,
+                paint::plugin,
                 pipeline::plugin,
             ));
     }

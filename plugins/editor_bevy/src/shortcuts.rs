@@ -19,7 +19,9 @@ pub(crate) fn plugin(app: &mut App) {
         .add_systems(
             Update,
             (
-                keyboard.run_if(keyboard_free),
+                keyboard
+                    .run_if(keyboard_free)
+                    .run_if(crate::paint::painter_closed),
                 click_to_select.run_if(pointer_free),
             )
                 .in_set(EditorSystems::Input),

@@ -137,6 +137,7 @@ struct PanelState<'w> {
     prompt: ResMut<'w, Prompt>,
     light_panel: ResMut<'w, LightPanel>,
     thumbnails: ResMut<'w, Thumbnails>,
+    painter: ResMut<'w, crate::paint::MaskPainter>,
     area: Option<ResMut<'w, ViewArea>>,
 }
 
@@ -201,6 +202,7 @@ fn panels(
         mut prompt,
         mut light_panel,
         mut thumbnails,
+        mut painter,
         area: mut area_res,
     } = state;
     let PanelWorld {
@@ -591,7 +593,13 @@ fn panels(
                     }
                     thumbnails.show(ui);
                     ui.separator();
-                    removal_panel(ui, doc.map(|d| d.file()), &mut removal_form, &mut commands);
+                    removal_panel(
+                        ui,
+                        doc.map(|d| d.file()),
+                        &mut removal_form,
+                        &mut painter,
+                        &mut commands,
+                    );
                     ui.separator();
                     ui.heading("History");
                     if let Some(d) = doc {
@@ -1112,12 +1120,20 @@ fn removal_panel(
     ui: &mut egui::Ui,
     file: Option<&scene::SceneFile>,
     (path, replaces): &mut (String, bool),
+    painter: &mut crate::paint::MaskPainter,
     commands: &mut MessageWriter<EditorCommand>,
 ) {
     let Some(file) = file else {
         return;
     };
     ui.heading("Removal");
+    if ui
+        .button("Draw the mask…")
+        .on_hover_text("brush, box or a click on an object, over the photograph (M)")
+        .clicked()
+    {
+        painter.open = true;
+    }
     ui.label(match &file.mask {
         Some(m) if file.mask_replaces => format!("What goes: {} alone", m.display()),
         Some(m) => format!("What goes: {} and the network's clutter", m.display()),

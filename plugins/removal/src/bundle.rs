@@ -66,15 +66,7 @@ pub fn redo(
         .ok_or_else(|| RemovalError::NoPhoto {
             path: dir.join("rgb.png"),
         })?;
-    let kept = dir.join(NETWORK_MASK_FILE);
-    let network = if kept.exists() {
-        Some(pano::image_io::read_gray8(
-            &kept,
-            "clutter probability × 255",
-        )?)
-    } else {
-        bundle.mask.clone()
-    };
+    let network = network_suggestion(dir, bundle)?;
     let user_mask = user
         .map(|u| mask::read_user_mask(&u.path, w, h))
         .transpose()?;
@@ -99,6 +91,47 @@ pub fn redo(
         canvases,
         network,
     })
+}
+
+/// The network's suggestion for the bundle loaded from `dir`: its `network-mask.png`, else its
+/// mask (clutter probability × 255).
+pub fn network_suggestion(dir: &Path, bundle: &Bundle) -> Result<Option<Plane<u8>>, RemovalError> {
+    let kept = dir.join(NETWORK_MASK_FILE);
+    if kept.exists() {
+        return Ok(Some(pano::image_io::read_gray8(
+            &kept,
+            "clutter probability × 255",
+        )?));
+    }
+    Ok(bundle.mask.clone())
+}
+
+/// What a removal of the bundle loaded from `dir` with `user`'s mask takes away, at the photo's
+/// size, before the user's marks grow (they grow when the mask is used): where a mask drawn by
+/// hand starts, so that drawing on it and using it as the only mask takes away the same. `None`
+/// when the bundle has no photo or nothing says what goes.
+pub fn what_goes(
+    dir: &Path,
+    bundle: &Bundle,
+    user: Option<&UserMask>,
+) -> Result<Option<Plane<bool>>, RemovalError> {
+    let Some((w, h)) = bundle.rgb.as_ref().map(Plane::size) else {
+        return Ok(None);
+    };
+    let network = network_suggestion(dir, bundle)?;
+    let user_mask = user
+        .map(|u| mask::read_user_mask(&u.path, w, h))
+        .transpose()?;
+    let model = model_width(dir).unwrap_or(DEFAULT_MODEL_WIDTH);
+    let (grow_network, _) = mask::grow_radii(w, Some(model));
+    let mode = user.map_or(MaskMode::Add, |u| u.mode);
+    Ok(mask::combine(
+        network.as_ref(),
+        user_mask.as_ref(),
+        mode,
+        grow_network,
+        0,
+    ))
 }
 
 /// What goes, for [`empty`]: the network's clutter probability (× 255) and the user's marks

@@ -374,6 +374,48 @@ fn user_masks_are_checked_resampled_and_combined() {
     // Growing wraps in longitude.
     let edge = Plane::from_fn(40, 20, |x, _| x == 0);
     assert!(mask::grow(&edge, 2).get(38, 0));
+    // Where a hand-drawn mask starts: the network's kept suggestion grown as a removal grows
+    // it, and the user's marks as they are (they grow when used), united or replaced.
+    let (w, h) = (512, 256);
+    let bundle = pano::Bundle {
+        rgb: Some(Plane::filled(w, h, [90, 90, 90])),
+        mask: Some(Plane::filled(w, h, 255)),
+        ..pano::Bundle::default()
+    };
+    assert!(
+        crate::bundle::what_goes(&dir, &pano::Bundle::default(), None)
+            .expect("no photo is no error")
+            .is_none()
+    );
+    let from_bundle = crate::bundle::what_goes(&dir, &bundle, None).expect("its own mask");
+    assert_eq!(mask::share(&from_bundle.expect("a mask")), 1.0);
+    write_mask(&dir, crate::bundle::NETWORK_MASK_FILE, w, h, |x, _| {
+        if x == 300 { 255 } else { 0 }
+    });
+    let user = crate::bundle::UserMask {
+        path: write_mask(
+            &dir,
+            "user.png",
+            w,
+            h,
+            |x, _| if x == 100 { 255 } else { 0 },
+        ),
+        mode: MaskMode::Add,
+    };
+    let grow = mask::grow_radii(w, Some(crate::bundle::DEFAULT_MODEL_WIDTH)).0;
+    let added = crate::bundle::what_goes(&dir, &bundle, Some(&user))
+        .expect("good masks")
+        .expect("a mask");
+    assert!(added.get(300 + grow, 9) && !added.get(301 + grow, 9));
+    assert!(added.get(100, 9) && !added.get(101, 9) && !added.get(99, 9));
+    let replaced = crate::bundle::UserMask {
+        mode: MaskMode::Replace,
+        ..user
+    };
+    let alone = crate::bundle::what_goes(&dir, &bundle, Some(&replaced))
+        .expect("good masks")
+        .expect("a mask");
+    assert!(alone.get(100, 9) && !alone.get(300, 9));
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -73,7 +73,7 @@ pub struct MaskPainter {
     /// The signals the drawing is over: their folder and bundle.
     source: Option<(PathBuf, Arc<Bundle>)>,
     drawing: Option<Drawing>,
-    preparing: Option<Task<Result<(Plane<[u8; 3]>, MaskDraft), String>>>,
+    preparing: Option<Task<Result<Started, String>>>,
     selecting: Option<Task<(Mark, Plane<bool>)>>,
     /// A drag under way: where it started and where it was last, in draft pixels.
     drag: Option<([f32; 2], [f32; 2])>,
@@ -98,6 +98,9 @@ impl Default for MaskPainter {
         }
     }
 }
+
+/// The photo at the draft's size and the draft it starts as.
+type Started = (Plane<[u8; 3]>, MaskDraft);
 
 /// The photo at the draft's size (what a click selects in), the drawing, and their textures.
 struct Drawing {
@@ -228,11 +231,7 @@ fn prepare(mut painter: ResMut<MaskPainter>, pipeline: Res<Pipeline>) {
 }
 
 /// The photo at the draft's size and the draft, started from what the last removal took away.
-fn start(
-    dir: &Path,
-    bundle: &Bundle,
-    user: Option<UserMask>,
-) -> Result<(Plane<[u8; 3]>, MaskDraft), String> {
+fn start(dir: &Path, bundle: &Bundle, user: Option<UserMask>) -> Result<Started, String> {
     let rgb = bundle.rgb.as_ref().ok_or("the signals have no photo")?;
     let (w, _) = MaskDraft::size_for(rgb.width(), rgb.height());
     let photo =
@@ -646,4 +645,73 @@ fn marks_image(mask: &Plane<bool>, r: [u32; 4], shown: (u32, u32)) -> egui::Colo
         [(r[2] - r[0]) as usize, (r[3] - r[1]) as usize],
         &bytes,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A drawing is saved beside the scene under a name of its pixels: the same drawing is the
+    /// same file (written once), another drawing another file, and the first stays.
+    #[test]
+    fn drawings_are_saved_beside_the_scene_by_their_pixels() {
+        let dir = std::env::temp_dir().join(format!("vispi-paint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let scene = dir.join("living.ron");
+        let mut draft = MaskDraft::new(64, 32, None);
+        assert!(
+            save_beside(&draft, &scene).is_err(),
+            "an empty drawing is refused"
+        );
+        draft.brush(10.0, 16.0, 0.3, Mark::Remove);
+        let first = save_beside(&draft, &scene).unwrap();
+        assert_eq!(first.parent(), Some(dir.as_path()));
+        let name = first.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(name.starts_with("living.mask-"), "{name}");
+        assert_eq!(save_beside(&draft, &scene).unwrap(), first);
+        draft.brush(40.0, 16.0, 0.3, Mark::Remove);
+        let second = save_beside(&draft, &scene).unwrap();
+        assert_ne!(second, first);
+        assert!(first.is_file() && second.is_file());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// New signals of the same photo keep the drawing (the room emptied again with it); those
+    /// of another photo start it again.
+    #[test]
+    fn the_drawing_stays_for_the_same_photo_only() {
+        let mut app = App::new();
+        app.add_message::<SignalsReady>()
+            .init_resource::<MaskPainter>()
+            .add_systems(Update, follow_signals);
+        let bundle = |w: u32| {
+            Arc::new(Bundle {
+                rgb: Some(Plane::filled(w, w / 2, [100, 100, 100])),
+                ..Bundle::default()
+            })
+        };
+        let send = |app: &mut App, dir: &str, w: u32| {
+            app.world_mut().write_message(SignalsReady {
+                dir: PathBuf::from(dir),
+                bundle: bundle(w),
+            });
+            app.update();
+        };
+        send(&mut app, "room", 64);
+        let drawn = |app: &mut App| {
+            app.world_mut().resource_mut::<MaskPainter>().drawing = Some(Drawing {
+                photo: Arc::new(Plane::filled(64, 32, [0; 3])),
+                draft: MaskDraft::new(64, 32, None),
+                textures: None,
+            });
+        };
+        drawn(&mut app);
+        send(&mut app, "room", 64);
+        assert!(app.world().resource::<MaskPainter>().drawing.is_some());
+        send(&mut app, "room", 128);
+        assert!(app.world().resource::<MaskPainter>().drawing.is_none());
+        drawn(&mut app);
+        send(&mut app, "other", 128);
+        assert!(app.world().resource::<MaskPainter>().drawing.is_none());
+    }
 }

@@ -523,3 +523,50 @@ fn a_mask_painted_with_the_brush_is_applied_undone_saved_and_opened_again() {
         again.seen
     );
 }
+
+/// CPU seconds the process `pid` has used (user and system), from `/proc/PID/stat`.
+fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // The fields after the command (in parentheses, which may hold spaces): utime and stime are
+    // the 12th and 13th of them, in clock ticks (100 a second on Linux).
+    let after = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    ticks / 100.0
+}
+
+/// Issue 23, item 1: left alone, the editor sleeps (it draws no frames, so it uses no CPU);
+/// the mouse over the view wakes it, and it sleeps again once the input stops.
+#[test]
+fn the_editor_sleeps_when_idle_and_wakes_on_input() {
+    let display = Display::start();
+    let demo = repo("scenes/demo.ron");
+    let mut editor = Editor::start(&display, &[demo.to_str().unwrap(), "--size", "1280x720"]);
+    editor.wait_for("open: 9 pieces");
+    let pid = editor.child.id();
+    let idle = |what: &str| {
+        // The frames the last input asked for finish first.
+        pause(8.0);
+        let before = cpu_seconds(pid);
+        pause(3.0);
+        let used = cpu_seconds(pid) - before;
+        assert!(
+            used < 0.15,
+            "{what}: {used:.2} CPU seconds in 3 s with nothing happening"
+        );
+    };
+    idle("after opening");
+    let before = cpu_seconds(pid);
+    for i in 0..12 {
+        let x = 500 + 15 * i;
+        display.xdotool(&["mousemove", &x.to_string(), "400"]);
+        pause(0.25);
+    }
+    pause(1.0);
+    let used = cpu_seconds(pid) - before;
+    assert!(
+        used > 0.3,
+        "the mouse over the view woke nothing: {used:.2} CPU seconds"
+    );
+    idle("after the mouse stopped");
+}

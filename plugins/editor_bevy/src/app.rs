@@ -119,6 +119,13 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
         .resource_mut::<EguiGlobalSettings>()
         .auto_create_primary_context = false;
     app.add_systems(Startup, spawn_panel_camera);
+    // A scripted screenshot counts frames, so it runs them; a window for a person sleeps until
+    // something changes.
+    app.insert_resource(if options.screenshot.is_some() {
+        bevy::winit::WinitSettings::continuous()
+    } else {
+        crate::redraw::on_demand()
+    });
     app.insert_resource(options.view)
         .insert_resource(crate::views::SplitView(options.split))
         .insert_resource(crate::views::StereoView(options.stereo));

@@ -62,6 +62,7 @@ pub mod layout;
 mod lights;
 mod paint;
 mod pipeline;
+pub mod redraw;
 mod shortcuts;
 pub mod ui;
 pub mod views;
@@ -410,6 +411,7 @@ impl Plugin for EditorPlugin {
                 views::plugin,
                 paint::plugin,
                 pipeline::plugin,
+                redraw::plugin,
             ));
     }
 }

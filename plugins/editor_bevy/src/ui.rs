@@ -150,6 +150,7 @@ struct PanelWorld<'w, 's> {
     also: Res<'w, crate::AlsoSelected>,
     log: Res<'w, EditorLog>,
     pipeline: Res<'w, Pipeline>,
+    busy: Res<'w, crate::redraw::Busy>,
     pieces: Query<
         'w,
         's,
@@ -211,6 +212,7 @@ fn panels(
         also,
         log,
         pipeline,
+        busy,
         mut pieces,
         mut lights,
         layouts,
@@ -370,6 +372,11 @@ fn panels(
     // Status bar.
     egui::Panel::bottom("status").show(&mut root, |ui| {
         ui.horizontal(|ui| {
+            if let Some(what) = &busy.0 {
+                ui.spinner();
+                ui.strong(what);
+                ui.separator();
+            }
             ui.label(log.last());
         });
     });

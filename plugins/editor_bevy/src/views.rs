@@ -399,6 +399,7 @@ fn walk(
     mut rig: ResMut<Rig>,
     room: Res<RoomCollision>,
     pieces: Query<(&Transform, &FurnitureBounds), With<ScenePiece>>,
+    mut redraw: MessageWriter<bevy::window::RequestRedraw>,
 ) {
     if *view != ViewMode::Walk {
         return;
@@ -417,6 +418,8 @@ fn walk(
     let Some(dir) = dir.try_normalize() else {
         return;
     };
+    // The window sleeps without input; a held key is no new input, so the walk asks for frames.
+    redraw.write(bevy::window::RequestRedraw);
     let fast = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
     let speed = WALK_SPEED_M_S * if fast { 3.0 } else { 1.0 };
     let wanted = Quat::from_rotation_y(rig.yaw) * dir * speed * time.delta_secs().min(0.1);

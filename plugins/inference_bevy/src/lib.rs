@@ -83,8 +83,9 @@ pub struct Inferring {
     pub panorama: PathBuf,
 }
 
-#[derive(Component)]
-struct RunTask(Task<Result<Finished, InferenceError>>);
+/// On an entity while an inference runs (the editor keeps its window drawing while one does).
+#[derive(Component, Debug)]
+pub struct RunTask(Task<Result<Finished, InferenceError>>);
 
 struct Finished {
     ready: SignalsReady,

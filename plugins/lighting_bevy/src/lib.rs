@@ -121,9 +121,9 @@ impl SgLight {
     }
 }
 
-/// A fit in flight.
-#[derive(Component)]
-struct FitTask(Task<Result<FitResult, LightingError>>);
+/// On an entity while a light fit runs (the editor keeps its window drawing while one does).
+#[derive(Component, Debug)]
+pub struct FitTask(Task<Result<FitResult, LightingError>>);
 
 impl Plugin for LightingPlugin {
     fn build(&self, app: &mut App) {

@@ -90,9 +90,9 @@ pub struct BundleFailed {
     pub error: Arc<PanoError>,
 }
 
-/// A load in flight.
-#[derive(Component)]
-struct LoadTask {
+/// On an entity while a bundle is read (the editor keeps its window drawing while one is).
+#[derive(Component, Debug)]
+pub struct LoadTask {
     dir: PathBuf,
     task: Task<Result<Bundle, PanoError>>,
 }

@@ -175,9 +175,9 @@ impl Built {
     }
 }
 
-/// A build in flight.
-#[derive(Component)]
-struct BuildTask(Task<Result<Built, RoomError>>);
+/// On an entity while a room is built (the editor keeps its window drawing while one is).
+#[derive(Component, Debug)]
+pub struct BuildTask(Task<Result<Built, RoomError>>);
 
 /// Marks a rebuild with a corrected layout: a newer one makes it moot.
 #[derive(Component)]

@@ -230,7 +230,7 @@ pub fn frame_times(
     frames: usize,
 ) -> Result<Vec<Duration>, RenderError> {
     let plan = plan(app, view, width, height)?;
-    let (cameras, _) = spawn_cameras(app, &plan);
+    let (cameras, _) = spawn_cameras(app, &plan, (width, height), true);
     for _ in 0..4 {
         app.update();
     }
@@ -431,9 +431,15 @@ struct Shot {
 
 type Captures = Arc<Mutex<Vec<Option<Vec<u8>>>>>;
 
-/// A camera for every shot of `plan`, each drawing into its own image.
-fn spawn_cameras(app: &mut App, plan: &Plan) -> (Vec<Entity>, Vec<Handle<Image>>) {
-    let (shots, width, height) = (&plan.shots, plan.width, plan.height);
+/// A camera for every shot of `plan`, each drawing into its own image `width`×`height`
+/// (the plan's size, or a small one to prepare with), active or not.
+fn spawn_cameras(
+    app: &mut App,
+    plan: &Plan,
+    (width, height): (u32, u32),
+    active: bool,
+) -> (Vec<Entity>, Vec<Handle<Image>>) {
+    let shots = &plan.shots;
     let skybox = app.world().resource::<SgLightBuffer>().environment.clone();
     let world = app.world_mut();
     let mut cameras = Vec::new();
@@ -451,6 +457,7 @@ fn spawn_cameras(app: &mut App, plan: &Plan) -> (Vec<Entity>, Vec<Handle<Image>>
             Camera3d::default(),
             Camera {
                 clear_color: ClearColorConfig::Custom(plan.clear),
+                is_active: active,
                 ..default()
             },
             RenderTarget::Image(target.clone().into()),
@@ -472,13 +479,23 @@ fn spawn_cameras(app: &mut App, plan: &Plan) -> (Vec<Entity>, Vec<Handle<Image>>
 }
 
 /// Renders every shot of `plan` at once and reads the images back.
+///
+/// A frame costs what its cameras draw (on a software rasteriser, about a second for six
+/// 512-pixel faces), so the shots draw once: the frames before it, in which meshes, textures
+/// and the skybox reach the GPU and the pipelines compile, are drawn by cameras of the same kind
+/// into images of [`PREPARE_SIDE`] pixels, and the frames after it, which only wait for the
+/// read-back, draw nothing.
 fn capture(app: &mut App, plan: &Plan) -> Result<Vec<Plane<Vec3>>, RenderError> {
     let (shots, width, height) = (&plan.shots, plan.width, plan.height);
-    let (cameras, targets) = spawn_cameras(app, plan);
-    // Meshes, textures and the skybox reach the GPU over the next frames.
+    let (preparing, _) = spawn_cameras(app, plan, (PREPARE_SIDE, PREPARE_SIDE), true);
+    let (cameras, targets) = spawn_cameras(app, plan, (width, height), false);
     for _ in 0..4 {
         app.update();
     }
+    for camera in preparing {
+        app.world_mut().despawn(camera);
+    }
+    set_active(app, &cameras, true);
     let captures: Captures = Arc::new(Mutex::new(vec![None; shots.len()]));
     for (i, target) in targets.iter().enumerate() {
         let captures = captures.clone();
@@ -490,6 +507,9 @@ fn capture(app: &mut App, plan: &Plan) -> Result<Vec<Plane<Vec3>>, RenderError> 
                 }
             });
     }
+    // The frame that draws the shots and copies them out.
+    app.update();
+    set_active(app, &cameras, false);
     let start = Instant::now();
     let all_back = |c: &Captures| {
         c.lock()
@@ -518,6 +538,17 @@ fn capture(app: &mut App, plan: &Plan) -> Result<Vec<Plane<Vec3>>, RenderError> 
             decode_rgba16f(&bytes, width, height, shot.mirror)
         })
         .collect()
+}
+
+/// The side of the images the cameras draw into while the scene reaches the GPU, pixels.
+const PREPARE_SIDE: u32 = 16;
+
+fn set_active(app: &mut App, cameras: &[Entity], active: bool) {
+    for &entity in cameras {
+        if let Some(mut camera) = app.world_mut().get_mut::<Camera>(entity) {
+            camera.is_active = active;
+        }
+    }
 }
 
 /// Rows of RGBA16F (row padding allowed) as linear RGB, mirrored left to right if asked.

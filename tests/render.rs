@@ -323,3 +323,52 @@ fn a_staged_room_has_no_black_where_the_empty_one_is_lit() {
     assert!(changed > lit / 20, "the furniture is not in the picture");
     assert_eq!(blackened, 0);
 }
+
+/// Issue 23, item 3: the quality levels render. Fast leaves out the shadows: the sideboard no
+/// longer darkens the floor in front of it, so a staged room at fast quality is the empty
+/// room's photograph on the floor there; the furniture is still drawn.
+#[test]
+fn the_fast_quality_renders_without_the_shadows() {
+    let dir = Scratch::new("render-quality");
+    let sideboard = format!(
+        "(asset: {:?}, translation_m: (2.0, -1.68, 0.0), rotation_deg: (0.0, -90.0, 0.0))",
+        repo("assets/furniture/sideboard.glb")
+    );
+    let empty = render_view(&dir, &demo_scene(&dir, ""), "pano", "256x128", "plain.png");
+    let staged = demo_scene(&dir, &sideboard);
+    let shot = |quality: &str| {
+        let out = dir.path(&format!("{quality}.png"));
+        let args = ["render", &staged, "--view", "pano", "--size", "256x128"];
+        let run = vispi(&[&args[..], &["--quality", quality, "-o", &out]].concat());
+        assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+        read_rgb(&out)
+    };
+    let (full, fast) = (shot("full"), shot("fast"));
+    let luma = |img: &image::RgbImage, xs: std::ops::Range<u32>, ys: std::ops::Range<u32>| {
+        let mut sum = 0.0;
+        for y in ys.clone() {
+            for x in xs.clone() {
+                let p = img.get_pixel(x, y);
+                sum += f64::from(p[0]) + f64::from(p[1]) + f64::from(p[2]);
+            }
+        }
+        sum / (xs.len() * ys.len()) as f64
+    };
+    // The floor in front of the piece (as in the test above): darker at full quality only.
+    let (plain, lit, shadowed) = (
+        luma(&empty, 184..200, 94..99),
+        luma(&fast, 184..200, 94..99),
+        luma(&full, 184..200, 94..99),
+    );
+    assert!(shadowed < 0.95 * plain, "{shadowed} vs {plain}");
+    assert!((lit - plain).abs() < 0.01 * plain, "{lit} vs {plain}");
+    // The piece itself (columns 175–208, rows 78–92) is drawn at both.
+    let piece = |img: &image::RgbImage| luma(img, 186..198, 80..90);
+    assert!(
+        (piece(&fast) - luma(&empty, 186..198, 80..90)).abs() > 10.0,
+        "no sideboard at fast quality"
+    );
+    assert!((piece(&full) - piece(&fast)).abs() < 0.5 * piece(&full));
+    let run = vispi(&["render", &staged, "--quality", "best"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+}

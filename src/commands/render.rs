@@ -6,7 +6,8 @@ use pano::Plane;
 use pano::image_io::{Compression, write_exr, write_rgb8_png};
 use render::{RenderError, View};
 
-/// `vispi render SCENE [-o OUT] [--view camera|stereo|pano|top|front|side] [--size WxH]`.
+/// `vispi render SCENE [-o OUT] [--view camera|stereo|pano|top|front|side] [--size WxH]
+/// [--quality full|fast]`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The scene file (RON) to render
@@ -28,6 +29,16 @@ pub struct Args {
     /// and the room build run first when the scene needs them)
     #[arg(long, default_value_t = 300)]
     pub timeout: u64,
+    /// Every shading term (full), or a preview without the shadows and the furniture's
+    /// specular and reflections (fast: on a software rasteriser several times quicker)
+    #[arg(long, value_enum, default_value_t = QualityArg::Full)]
+    pub quality: QualityArg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum QualityArg {
+    Full,
+    Fast,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -94,6 +105,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let start = Instant::now();
     let mut app = render::headless_app();
+    if args.quality == QualityArg::Fast {
+        app.insert_resource(render::SgQuality::FAST);
+    }
     render::open(&mut app, &args.scene, Duration::from_secs(args.timeout))
         .map_err(|e| tagged(e, &args.scene))?;
     let opened = start.elapsed();

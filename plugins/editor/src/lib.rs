@@ -30,6 +30,7 @@ pub mod group;
 pub mod layout;
 pub mod placement;
 pub mod pose;
+pub mod prefs;
 pub mod recent;
 
 pub use document::{Document, Edit};

@@ -9,10 +9,16 @@ pub const RECENT_LIMIT: usize = 10;
 
 /// Where the list lives on this machine, if there is a home or config folder.
 pub fn default_path() -> Option<PathBuf> {
+    config_file("recent.ron")
+}
+
+/// The file `name` in VISPI's configuration folder (`$XDG_CONFIG_HOME/vispi`, or
+/// `~/.config/vispi`), if there is a home or config folder.
+pub fn config_file(name: &str) -> Option<PathBuf> {
     let config = std::env::var_os("XDG_CONFIG_HOME")
         .map(PathBuf::from)
         .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))?;
-    Some(config.join("vispi").join("recent.ron"))
+    Some(config.join("vispi").join(name))
 }
 
 /// Reads the list at `path`; nothing when it is missing or not a list of paths.
@@ -34,10 +40,15 @@ pub fn push(mut list: Vec<PathBuf>, scene: &Path) -> Vec<PathBuf> {
 
 /// Writes `list` to `path` through a temporary file.
 pub fn write(path: &Path, list: &[PathBuf]) -> std::io::Result<()> {
+    write_ron(path, &list)
+}
+
+/// Writes `value` as RON to `path` through a temporary file, making its folder if need be.
+pub fn write_ron(path: &Path, value: &impl serde::Serialize) -> std::io::Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    let text = ron::ser::to_string_pretty(list, ron::ser::PrettyConfig::default())
+    let text = ron::ser::to_string_pretty(value, ron::ser::PrettyConfig::default())
         .map_err(std::io::Error::other)?;
     let tmp = path.with_extension(format!("ron.{}.tmp", std::process::id()));
     std::fs::write(&tmp, text + "\n")?;

@@ -126,6 +126,9 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
     } else {
         crate::redraw::on_demand()
     });
+    app.insert_resource(crate::quality::ViewQuality::remembered(
+        editor::prefs::default_path(),
+    ));
     app.insert_resource(options.view)
         .insert_resource(crate::views::SplitView(options.split))
         .insert_resource(crate::views::StereoView(options.stereo));

@@ -33,6 +33,8 @@
 //! * **Removal** (`paint`): the scene's mask file, or a mask drawn over the photograph (brush,
 //!   box, a click's object), saved beside the scene and applied as one edit; the room is
 //!   emptied again with it off the frame.
+//! * **Redraw on demand and quality** ([`redraw`], [`quality`]): the window sleeps until input
+//!   or work it waits on; the view drops its costliest terms while it moves (View menu).
 //! * **Panels** ([`ui`], egui): file, pipeline, asset browser, outliner, inspector (exact fields
 //!   in metres and degrees, material overrides), lights, views, history.
 //! * **Shortcuts**: Ctrl+Z, Ctrl+Shift+Z (and Ctrl+Y), Ctrl+S, Ctrl+Shift+S, Delete, Ctrl+D, F,
@@ -62,6 +64,7 @@ pub mod layout;
 mod lights;
 mod paint;
 mod pipeline;
+pub mod quality;
 pub mod redraw;
 mod shortcuts;
 pub mod ui;
@@ -411,6 +414,7 @@ impl Plugin for EditorPlugin {
                 views::plugin,
                 paint::plugin,
                 pipeline::plugin,
+                quality::plugin,
                 redraw::plugin,
             ));
     }

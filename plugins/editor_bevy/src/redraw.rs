@@ -5,16 +5,21 @@
 //! events (`on_demand`, as `WinitSettings::desktop_app` but without its periodic wake-ups); egui
 //! asks for a frame when its panels animate (bevy_egui writes `RequestRedraw`); and while the
 //! editor waits for background work — a bundle read, an inference, a fit, a room built, furniture
-//! loading, an object being selected, a scene opening or the room being emptied again —
+//! loading, an object being selected, a scene opening, the room being emptied again, shaders
+//! compiling (a mesh is not drawn until its pipeline is ready) —
 //! [`keep_awake`] asks for the next frame, and the status bar says what is under way ([`Busy`]);
 //! the walk asks for frames while its keys move the walker. bevy_egui 0.42 tells egui the
 //! modifier keys every frame, which egui takes as input to answer at once: the window would never
 //! sleep, so [`drop_unchanged_modifiers`] keeps only the changes. A scripted screenshot runs continuously, so its frames are counted.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
+use bevy::render::render_resource::PipelineCache;
+use bevy::render::{Render, RenderApp, RenderSystems};
 use bevy::window::RequestRedraw;
 use bevy::winit::{UpdateMode, WinitSettings};
 use bevy_egui::{EguiInput, EguiPreUpdateSet, egui};
@@ -26,8 +31,15 @@ use crate::paint::MaskPainter;
 use crate::pipeline::Pipeline;
 
 pub(crate) fn plugin(app: &mut App) {
+    let compiling = Compiling::default();
+    if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
+        render_app
+            .insert_resource(compiling.clone())
+            .add_systems(Render, note_compiling.in_set(RenderSystems::Cleanup));
+    }
     // Registered by the window plugin; here too for the headless editor, where nothing reads it.
-    app.add_message::<RequestRedraw>()
+    app.insert_resource(compiling)
+        .add_message::<RequestRedraw>()
         .init_resource::<Busy>()
         .add_systems(
             PreUpdate,
@@ -48,6 +60,23 @@ pub fn on_demand() -> WinitSettings {
         focused_mode: UpdateMode::reactive(IDLE_WAIT),
         unfocused_mode: UpdateMode::reactive_low_power(IDLE_WAIT),
     }
+}
+
+/// Whether the renderer is compiling pipelines. A mesh whose pipeline is not ready is left out
+/// of the frame, so the window must draw again once it is (after a scene opens, or the quality
+/// changes the materials' variants). The render world sets it every frame.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct Compiling(Arc<AtomicBool>);
+
+impl Compiling {
+    pub fn get(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+fn note_compiling(cache: Res<PipelineCache>, compiling: Res<Compiling>) {
+    let waiting = cache.waiting_pipelines().next().is_some();
+    compiling.0.store(waiting, Ordering::Relaxed);
 }
 
 /// What the editor is waiting for, if anything.
@@ -76,6 +105,7 @@ fn keep_awake(
     document: Res<EditorDocument>,
     pipeline: Res<Pipeline>,
     painter: Res<MaskPainter>,
+    compiling: Res<Compiling>,
     work: Work,
     mut busy: ResMut<Busy>,
     mut redraw: MessageWriter<RequestRedraw>,
@@ -91,6 +121,7 @@ fn keep_awake(
             (!work.loading.is_empty(), "loading furniture"),
             (painter.busy(), "selecting"),
             (document.opening, "opening the scene"),
+            (compiling.get(), "preparing shaders"),
         ]
         .into_iter()
         .find(|(yes, _)| *yes)
@@ -136,6 +167,7 @@ mod tests {
             .init_resource::<EditorDocument>()
             .init_resource::<Pipeline>()
             .init_resource::<MaskPainter>()
+            .init_resource::<Compiling>()
             .init_resource::<Busy>()
             .add_systems(Update, keep_awake);
         app.update();

@@ -138,6 +138,7 @@ struct PanelState<'w> {
     light_panel: ResMut<'w, LightPanel>,
     thumbnails: ResMut<'w, Thumbnails>,
     painter: ResMut<'w, crate::paint::MaskPainter>,
+    quality: ResMut<'w, crate::quality::ViewQuality>,
     area: Option<ResMut<'w, ViewArea>>,
 }
 
@@ -204,6 +205,7 @@ fn panels(
         mut light_panel,
         mut thumbnails,
         mut painter,
+        mut quality,
         area: mut area_res,
     } = state;
     let PanelWorld {
@@ -363,6 +365,25 @@ fn panels(
                     egui::Checkbox::new(&mut split.0, "Split: top plan beside the view"),
                 );
                 ui.checkbox(&mut stereo.0, "Stereo: two eyes side by side");
+                ui.separator();
+                ui.label("Quality");
+                for q in editor::prefs::Quality::ALL {
+                    let hover = match q {
+                        editor::prefs::Quality::Full => "every shading term, always",
+                        editor::prefs::Quality::Adaptive => {
+                            "no shadows or reflections while the view or a piece moves; \
+                             everything once it rests"
+                        }
+                        editor::prefs::Quality::Fast => "no shadows or reflections",
+                    };
+                    if ui
+                        .radio(quality.choice == q, q.label())
+                        .on_hover_text(hover)
+                        .clicked()
+                    {
+                        quality.choice = q;
+                    }
+                }
             });
             ui.separator();
             ui.label(title.clone());

@@ -16,6 +16,7 @@ fn app() -> App {
             count: 0,
             occluders: Handle::default(),
             environment: None,
+            quality: sg_material::SgQuality::FULL,
         })
         .add_plugins(FurniturePlugin);
     app

@@ -18,6 +18,7 @@
 //! lights' linear units, no tone mapping, so [`srgb8`] of a camera view at the centre gives the
 //! photo's own pixel codes where no furniture stands.
 
+pub use sg_material::SgQuality;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -111,6 +112,11 @@ impl Plugin for VispiPlugins {
 /// Bevy without a window, with every VISPI plugin, pipelines compiled before the frame that
 /// needs them (no frame misses a mesh), ready to update.
 pub fn headless_app() -> App {
+    headless_app_with(|_| {})
+}
+
+/// [`headless_app`] with `more` added before the plugins finish (a diagnostics plugin, say).
+pub fn headless_app_with(more: impl FnOnce(&mut App)) -> App {
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
@@ -128,6 +134,7 @@ pub fn headless_app() -> App {
             }),
     )
     .add_plugins(VispiPlugins);
+    more(&mut app);
     // What `App::run` does first: wait for the render device, then finish the plugins.
     while app.plugins_state() == PluginsState::Adding {
         bevy::tasks::tick_global_task_pools_on_main_thread();

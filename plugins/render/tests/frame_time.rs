@@ -6,8 +6,9 @@
 //! ```
 //!
 //! (or the built test binary with `--ignored --nocapture`). It prints the median and 90th
-//! percentile of 30 frames for shadows with 1024² and 512² cube maps, without shadows, and the
-//! empty room, all in one run on one device.
+//! percentile of 30 frames for shadows with 1024² and 512² cube maps, without shadows, at the
+//! fast quality (`SgQuality::FAST`), and the empty room at both qualities, all in one run on
+//! one device. `passes` and `terms` below split a frame by render pass and by shading term.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stdout)]
 
@@ -111,7 +112,94 @@ fn frame_time_at_1280x720_with_50_pieces() {
         summary(label, times);
     }
     app.insert_resource(SgShadows::default());
+    // What the editor draws while its view or a piece moves (adaptive quality).
+    app.insert_resource(render::SgQuality::FAST);
+    summary("50 pieces, fast quality", frames(&mut app));
+    app.insert_resource(render::SgQuality::FULL);
     render::open(&mut app, &scene(&dir, 0), Duration::from_secs(120)).unwrap();
     summary("empty room, shadows, 1024² maps", frames(&mut app));
+    app.insert_resource(render::SgQuality::FAST);
+    summary("empty room, fast quality", frames(&mut app));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Where a frame's time goes, per render pass, from Bevy's render diagnostics (timestamp
+/// queries where the device has them — Mesa's lavapipe does — and the CPU time of recording
+/// each pass): 1280×720, the corner camera, 10 frames after the warm-up, the 50-piece room and
+/// the empty room, one run. A measurement, not a check:
+///
+/// ```sh
+/// cargo test --workspace --test frame_time passes -- --ignored --nocapture
+/// ```
+#[test]
+#[ignore = "a measurement: run with --ignored --nocapture"]
+fn frame_passes_at_1280x720() {
+    use bevy::diagnostic::DiagnosticsStore;
+    let dir = std::env::temp_dir().join(format!("vispi-frame-passes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut app = render::headless_app_with(|app| {
+        app.add_plugins(bevy::render::diagnostic::RenderDiagnosticsPlugin);
+    });
+    for n in [50, 0] {
+        render::open(&mut app, &scene(&dir, n), Duration::from_secs(120)).unwrap();
+        let times = render::frame_times(&mut app, View::Camera, 1280, 720, 10).unwrap();
+        summary(&format!("{n} pieces: whole frame"), times);
+        let store = app.world().resource::<DiagnosticsStore>();
+        let mut rows: Vec<(String, f64)> = store
+            .iter()
+            .filter(|d| d.path().as_str().starts_with("render/"))
+            .filter_map(|d| Some((d.path().as_str().to_owned(), d.average()?)))
+            .collect();
+        rows.sort_by(|a, b| b.1.total_cmp(&a.1));
+        for (path, ms) in rows {
+            if path.ends_with("elapsed_gpu") || path.ends_with("elapsed_cpu") {
+                println!("| {n} pieces: {path} | {ms:.1} ms |");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// What each shading term costs: the 50-piece room at 1280×720 (corner camera, 10 frames after
+/// the warm-up, one run) with terms switched off on every material — the furniture's specular
+/// (its GGX lobes and the photograph's reflection), the room's differential shadows and contact
+/// shadows (the photo then shows as it is), and both. A measurement, not a check:
+///
+/// ```sh
+/// cargo test --workspace --test frame_time terms -- --ignored --nocapture
+/// ```
+#[test]
+#[ignore = "a measurement: run with --ignored --nocapture"]
+fn frame_terms_at_1280x720() {
+    use sg_material::SgMaterial;
+    let dir = std::env::temp_dir().join(format!("vispi-frame-terms-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut app = render::headless_app();
+    render::open(&mut app, &scene(&dir, 50), Duration::from_secs(120)).unwrap();
+    println!("| 50 pieces | median ms | p90 ms | fps |");
+    println!("|---|---|---|---|");
+    // (furniture specular, room shadows, furniture shadows)
+    for (label, specular, room_shadows, piece_shadows) in [
+        ("everything", true, true, true),
+        ("no furniture specular or reflections", false, true, true),
+        ("no room shadows (the photo as it is)", true, false, true),
+        ("no furniture shadows", true, true, false),
+        ("no specular, no shadows", false, false, false),
+        ("everything again", true, true, true),
+    ] {
+        let mut materials = app
+            .world_mut()
+            .resource_mut::<bevy::asset::Assets<SgMaterial>>();
+        for (_, m) in materials.iter_mut() {
+            if m.unlit {
+                m.shadows = room_shadows;
+            } else {
+                m.shadows = piece_shadows;
+                m.specular = specular;
+            }
+        }
+        let times = render::frame_times(&mut app, View::Camera, 1280, 720, 10).unwrap();
+        summary(label, times);
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

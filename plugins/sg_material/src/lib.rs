@@ -41,8 +41,8 @@
 //! |---|---|
 //! | schedule | `PostUpdate`, after transform propagation |
 //! | sets | [`SgMaterialSystems::Upload`] |
-//! | reads | `SgLight` + `GlobalTransform`, `SgOccluder` + `GlobalTransform`, `SgAmbient`, `SgShadows`, `RoomSurface` (added) |
-//! | writes | the `SgLightBuffer` storage buffers, `SgMaterial` assets (light count), the lights' `PointLight` (shadow maps only), the room's `MeshMaterial3d<SgMaterial>` and `NotShadowCaster` |
+//! | reads | `SgLight` + `GlobalTransform`, `SgOccluder` + `GlobalTransform`, `SgAmbient`, `SgShadows`, `SgQuality`, `RoomSurface` (added) |
+//! | writes | the `SgLightBuffer` storage buffers, `SgMaterial` assets (light count, quality), the lights' `PointLight` (shadow maps only), the room's `MeshMaterial3d<SgMaterial>` and `NotShadowCaster` |
 
 use bevy::asset::{RenderAssetUsages, uuid_handle};
 use bevy::light::{NotShadowCaster, PointLightShadowMap};
@@ -96,6 +96,8 @@ pub struct SgLightBuffer {
     /// The room's photograph as a cube map with mips ([`panorama_cubemap`]), once there is a
     /// room: the background ([`photo_skybox`]) and what specular surfaces reflect.
     pub environment: Option<Handle<Image>>,
+    /// The [`SgQuality`] the materials are at (new ones start at it).
+    pub quality: SgQuality,
 }
 
 /// A box that darkens the photographed room's ambient light around it (a soft contact shadow):
@@ -121,6 +123,35 @@ impl Default for SgShadows {
             enabled: true,
             map_size: 1024,
         }
+    }
+}
+
+/// Which of the costly shading terms the materials draw (all, by default). On a software
+/// rasteriser the shadows are most of a frame and the furniture's specular a tenth of it
+/// (README, "Frame time"): an editor leaves them out while its view moves.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SgQuality {
+    /// The lights' shadows on the furniture, and the room's differential and contact shadows
+    /// (without them the room is the photograph as it is).
+    pub shadows: bool,
+    /// The furniture's specular lobes and the photograph's reflection.
+    pub specular: bool,
+}
+
+impl SgQuality {
+    pub const FULL: SgQuality = SgQuality {
+        shadows: true,
+        specular: true,
+    };
+    pub const FAST: SgQuality = SgQuality {
+        shadows: false,
+        specular: false,
+    };
+}
+
+impl Default for SgQuality {
+    fn default() -> Self {
+        SgQuality::FULL
     }
 }
 
@@ -177,6 +208,8 @@ pub struct SgMaterial {
     pub shadows: bool,
     /// Lights compiled into the shader; kept equal to [`SgLightBuffer::count`] by the plugin.
     pub light_count: u32,
+    /// The terms drawn; kept equal to the [`SgQuality`] resource by the plugin.
+    pub quality: SgQuality,
 }
 
 /// The pipeline variant of a material: what its shader compiles in.
@@ -195,12 +228,12 @@ impl From<&SgMaterial> for SgMaterialKey {
     fn from(m: &SgMaterial) -> Self {
         SgMaterialKey {
             light_count: m.light_count,
-            specular: m.specular,
+            specular: m.specular && m.quality.specular,
             textured: m.texture.is_some(),
             unlit: m.unlit,
             projected: m.projected && m.texture.is_some(),
-            shadows: m.shadows,
-            environment: m.specular && !m.unlit && m.environment.is_some(),
+            shadows: m.shadows && m.quality.shadows,
+            environment: m.specular && m.quality.specular && !m.unlit && m.environment.is_some(),
         }
     }
 }
@@ -219,6 +252,7 @@ impl SgMaterial {
             projected: false,
             shadows: true,
             light_count: lights.count,
+            quality: lights.quality,
         }
     }
 
@@ -238,6 +272,7 @@ impl SgMaterial {
             projected: false,
             shadows: true,
             light_count: lights.count,
+            quality: lights.quality,
         }
     }
 
@@ -325,13 +360,21 @@ impl Plugin for SgMaterialPlugin {
             count: 0,
             occluders,
             environment: None,
+            quality: SgQuality::FULL,
         })
         .init_resource::<SgAmbient>()
         .init_resource::<SgShadows>()
+        .init_resource::<SgQuality>()
         .add_plugins(MaterialPlugin::<SgMaterial>::default())
         .add_systems(
             PostUpdate,
-            (upload_lights, upload_occluders, texture_rooms, shadow_maps)
+            (
+                upload_lights,
+                upload_occluders,
+                texture_rooms,
+                shadow_maps,
+                follow_quality,
+            )
                 .in_set(SgMaterialSystems::Upload)
                 .after(TransformSystems::Propagate),
         );
@@ -380,6 +423,28 @@ fn upload_lights(
             if let Some(mut m) = materials.get_mut(id) {
                 m.light_count = count;
             }
+        }
+    }
+}
+
+/// Puts every material at the [`SgQuality`] asked for, in a frame where it changed.
+fn follow_quality(
+    quality: Res<SgQuality>,
+    mut state: ResMut<SgLightBuffer>,
+    mut materials: ResMut<Assets<SgMaterial>>,
+) {
+    if state.quality == *quality {
+        return;
+    }
+    state.quality = *quality;
+    let stale: Vec<_> = materials
+        .iter()
+        .filter(|(_, m)| m.quality != *quality)
+        .map(|(id, _)| id)
+        .collect();
+    for id in stale {
+        if let Some(mut m) = materials.get_mut(id) {
+            m.quality = *quality;
         }
     }
 }

@@ -176,11 +176,8 @@ impl Display {
         (out.status.code().unwrap_or(-1), stderr)
     }
 
-    /// Ctrl+`key` typed into the editor's window, which gets the keyboard first (there is no
-    /// window manager to give it). Ctrl is held for a second around the key, as a hand holds it:
-    /// a software-rendered frame takes up to a second, and a chord pressed and let go within
-    /// one frame is a key without Ctrl by the time the frame reads it.
-    fn ctrl(&self, key: &str) {
+    /// Gives the editor's window the keyboard.
+    fn focus(&self) {
         self.xdotool(&[
             "search",
             "--onlyvisible",
@@ -189,6 +186,14 @@ impl Display {
             "windowfocus",
             "--sync",
         ]);
+    }
+
+    /// Ctrl+`key` typed into the editor's window, which gets the keyboard first (there is no
+    /// window manager to give it). Ctrl is held for a second around the key, as a hand holds it:
+    /// a software-rendered frame takes up to a second, and a chord pressed and let go within
+    /// one frame is a key without Ctrl by the time the frame reads it.
+    fn ctrl(&self, key: &str) {
+        self.focus();
         self.xdotool(&["keydown", "ctrl"]);
         pause(1.0);
         self.xdotool(&["keydown", key]);
@@ -442,14 +447,7 @@ fn a_mask_painted_with_the_brush_is_applied_undone_saved_and_opened_again() {
     let mut editor = Editor::start(&display, &[&[scene.as_str()], &size[..]].concat());
     editor.wait_for("open: 0 pieces");
     pause(3.0);
-    display.xdotool(&[
-        "search",
-        "--onlyvisible",
-        "--name",
-        ".",
-        "windowfocus",
-        "--sync",
-    ]);
+    display.focus();
     display.xdotool(&["mousemove", "640", "360"]);
     display.xdotool(&["key", "m"]);
     pause(6.0);

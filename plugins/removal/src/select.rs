@@ -424,9 +424,18 @@ fn flood(colour: &[[f32; 3]], w: usize, h: usize, click: usize) -> Vec<bool> {
     let tolerance2 = (2.5 * spread)
         .clamp(FLOOD_TOLERANCE, 2.0 * FLOOD_TOLERANCE)
         .powi(2);
-    let mut inside = vec![false; w * h];
-    let mut stack = vec![click];
-    inside[click] = true;
+    grow_from(vec![click], w, h, |q| {
+        distance2(&colour[q], &mean) <= tolerance2
+    })
+}
+
+/// The cells of a grid `w × h` reached from `seeds` through 4-neighbours that `takes`.
+fn grow_from(seeds: Vec<usize>, w: usize, h: usize, takes: impl Fn(usize) -> bool) -> Vec<bool> {
+    let mut reached = vec![false; w * h];
+    for &p in &seeds {
+        reached[p] = true;
+    }
+    let mut stack = seeds;
     while let Some(p) = stack.pop() {
         let (x, y) = (p % w, p / w);
         let around = [
@@ -436,43 +445,25 @@ fn flood(colour: &[[f32; 3]], w: usize, h: usize, click: usize) -> Vec<bool> {
             (y + 1 < h).then(|| p + w),
         ];
         for q in around.into_iter().flatten() {
-            if !inside[q] && distance2(&colour[q], &mean) <= tolerance2 {
-                inside[q] = true;
+            if !reached[q] && takes(q) {
+                reached[q] = true;
                 stack.push(q);
             }
         }
     }
-    inside
+    reached
 }
 
 /// `object` (a grid `w × h`) with its holes filled: what the background cannot reach from the
 /// grid's edge (the gap between cushions, a dark seat inside a light frame) goes with it.
 fn without_holes(object: &[bool], w: usize, h: usize) -> Vec<bool> {
-    let mut outside = vec![false; w * h];
-    let mut stack: Vec<usize> = (0..w * h)
+    let edge: Vec<usize> = (0..w * h)
         .filter(|&p| {
             let (x, y) = (p % w, p / w);
             !object[p] && (x == 0 || y == 0 || x + 1 == w || y + 1 == h)
         })
         .collect();
-    for &p in &stack {
-        outside[p] = true;
-    }
-    while let Some(p) = stack.pop() {
-        let (x, y) = (p % w, p / w);
-        let around = [
-            (x > 0).then(|| p - 1),
-            (x + 1 < w).then(|| p + 1),
-            (y > 0).then(|| p - w),
-            (y + 1 < h).then(|| p + w),
-        ];
-        for q in around.into_iter().flatten() {
-            if !object[q] && !outside[q] {
-                outside[q] = true;
-                stack.push(q);
-            }
-        }
-    }
+    let outside = grow_from(edge, w, h, |q| !object[q]);
     outside.iter().map(|&o| !o).collect()
 }
 

@@ -1155,11 +1155,6 @@ fn the_removal_mask_set_in_the_editor_empties_the_room_and_undo_takes_it_back() 
         },
     );
     assert_eq!(doc(&app).file().mask, Some(PathBuf::from("user-mask.png")));
-    eprintln!(
-        "DEBUG source {:?} running {:?}",
-        app.world().resource::<Pipeline>().source,
-        app.world().resource::<Pipeline>().running
-    );
     run_until(&mut app, "the room emptied with the mask", |app| {
         marked(app) == Some(255)
     });

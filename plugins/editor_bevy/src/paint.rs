@@ -118,9 +118,15 @@ impl MaskPainter {
         }
     }
 
-    /// Whether a selection is being computed.
-    pub fn busy(&self) -> bool {
-        self.preparing.is_some() || self.selecting.is_some()
+    /// What the painter is computing off the frame, if anything.
+    pub fn busy(&self) -> Option<&'static str> {
+        if self.preparing.is_some() {
+            Some("preparing the mask")
+        } else if self.selecting.is_some() {
+            Some("selecting")
+        } else {
+            None
+        }
     }
 
     /// The share of the photo the drawing marks, when there is one.
@@ -305,7 +311,6 @@ pub fn save_beside(draft: &MaskDraft, scene_path: &Path) -> Result<PathBuf, Stri
     Ok(path)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn painter_window(
     mut contexts: EguiContexts,
     mut painter: ResMut<MaskPainter>,
@@ -343,9 +348,9 @@ fn painter_window(
                 if let Some(share) = painter.share() {
                     ui.label(format!("{:.1} % goes", 100.0 * share));
                 }
-                if painter.busy() {
+                if let Some(what) = painter.busy() {
                     ui.spinner();
-                    ui.label("selecting…");
+                    ui.label(format!("{what}…"));
                 }
                 if let Some(running) = &pipeline.running {
                     ui.spinner();
@@ -378,18 +383,16 @@ fn painter_window(
                 {
                     painter.drawing = None;
                 }
+                let can_apply = document.doc.is_some() && pipeline.running.is_none();
                 let apply = ui
-                    .add_enabled(
-                        document.doc.is_some() && pipeline.running.is_none(),
-                        egui::Button::new("Apply"),
-                    )
+                    .add_enabled(can_apply, egui::Button::new("Apply"))
                     .on_hover_text(
                         "saved beside the scene and used as its only mask; the room is emptied \
                          again with it (one edit: Ctrl+Z returns to the mask before)",
                     );
                 let enter = !ctx.egui_wants_keyboard_input()
                     && ui.input(|i| i.key_pressed(egui::Key::Enter));
-                if (apply.clicked() || enter && pipeline.running.is_none())
+                if (apply.clicked() || enter && can_apply)
                     && let (Some(doc), Some(d)) = (document.doc.as_ref(), painter.drawing.as_ref())
                 {
                     match save_beside(&d.draft, &doc.scene().path) {
@@ -627,8 +630,8 @@ fn shrink_rgb(photo: &Plane<[u8; 3]>, w: u32, h: u32) -> egui::ColorImage {
     egui::ColorImage::from_rgb([w as usize, h as usize], &bytes)
 }
 
-/// The marks of `mask` over the shown rectangle `r` (shown pixels of a `shown`-sized view), as
-/// translucent red.
+/// The marks of `mask` over the shown rectangle `r` (shown pixels of a `shown`-sized view), in
+/// [`MARK_COLOUR`].
 fn marks_image(mask: &Plane<bool>, r: [u32; 4], shown: (u32, u32)) -> egui::ColorImage {
     let (w, h) = mask.size();
     let bytes: Vec<u8> = (r[1]..r[3])

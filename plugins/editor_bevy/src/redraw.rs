@@ -9,8 +9,9 @@
 //! compiling (a mesh is not drawn until its pipeline is ready) —
 //! [`keep_awake`] asks for the next frame, and the status bar says what is under way ([`Busy`]);
 //! the walk asks for frames while its keys move the walker. bevy_egui 0.42 tells egui the
-//! modifier keys every frame, which egui takes as input to answer at once: the window would never
-//! sleep, so [`drop_unchanged_modifiers`] keeps only the changes. A scripted screenshot runs continuously, so its frames are counted.
+//! modifier keys every frame, which egui takes as input to answer at once: the window would
+//! never sleep, so [`drop_unchanged_modifiers`] keeps only the changes. A scripted screenshot
+//! runs continuously, so its frames are counted.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -37,8 +38,9 @@ pub(crate) fn plugin(app: &mut App) {
             .insert_resource(compiling.clone())
             .add_systems(Render, note_compiling.in_set(RenderSystems::Cleanup));
     }
-    // Registered by the window plugin; here too for the headless editor, where nothing reads it.
     app.insert_resource(compiling)
+        // Registered by the window plugin; here too for the headless editor, where nothing
+        // reads it.
         .add_message::<RequestRedraw>()
         .init_resource::<Busy>()
         .add_systems(
@@ -114,18 +116,19 @@ fn keep_awake(
         Some(running.clone())
     } else {
         [
-            (!work.inferring.is_empty(), "inferring the photograph"),
-            (!work.reading.is_empty(), "reading the signals"),
-            (!work.building.is_empty(), "building the room"),
-            (!work.fitting.is_empty(), "fitting the lights"),
-            (!work.loading.is_empty(), "loading furniture"),
-            (painter.busy(), "selecting"),
-            (document.opening, "opening the scene"),
-            (compiling.get(), "preparing shaders"),
+            (!work.inferring.is_empty()).then_some("inferring the photograph"),
+            (!work.reading.is_empty()).then_some("reading the signals"),
+            (!work.building.is_empty()).then_some("building the room"),
+            (!work.fitting.is_empty()).then_some("fitting the lights"),
+            (!work.loading.is_empty()).then_some("loading furniture"),
+            painter.busy(),
+            document.opening.then_some("opening the scene"),
+            compiling.get().then_some("preparing shaders"),
         ]
         .into_iter()
-        .find(|(yes, _)| *yes)
-        .map(|(_, what)| what.to_owned())
+        .flatten()
+        .next()
+        .map(str::to_owned)
     };
     if what.is_some() {
         redraw.write(RequestRedraw);

@@ -12,9 +12,10 @@
 //! * **A box** is GrabCut's own start: outside it is background, inside it starts as object.
 //! * **A click** has no box, so it makes one: the pixels connected to the click by a colour like
 //!   the click's (a flood fill, out to [`CLICK_REACH`] on the sphere) give the box, grown by
-//!   [`CLICK_MARGIN`] of its size each way. Inside, it starts as object, as a box does, but it is
-//!   not bound to the box: only a ring of background around it, [`CLICK_MARGIN`] wide again, is
-//!   sure. The click itself is object, and the object is the part connected to it. An object of
+//!   [`CLICK_MARGIN`] of its size each way, and is then used as a box is; the window reaches
+//!   [`CLICK_MARGIN`] further again, a ring of background for its mixture to learn from. The
+//!   first object mixture is learnt from the flood, whose core is sure object, as the click
+//!   itself is, and the object is the part connected to the click, its holes filled. An object of
 //!   one colour (a wardrobe, a chair, a rug) is found whole; an object of many colours (a
 //!   patterned quilt) only where its colour runs, and is better marked by a box.
 //!
@@ -110,7 +111,6 @@ pub fn select(photo: &Plane<[u8; 3]>, seed: Seed) -> Plane<bool> {
             reach.paste(&erode(&region, cw, ch), &mut sure);
             let start = Start {
                 inside: grown,
-                bound: true,
                 click: Some((cx, cy)),
                 seen: Some((seen, sure)),
             };
@@ -137,7 +137,6 @@ pub fn select(photo: &Plane<[u8; 3]>, seed: Seed) -> Plane<bool> {
             let window = Window::enclosing(widen(inside, 0.1, (w, h)), (w, h));
             let start = Start {
                 inside,
-                bound: true,
                 click: None,
                 seen: None,
             };
@@ -200,12 +199,11 @@ struct Window {
 }
 
 /// How the labels start: object inside the box `inside` (columns unwrapped as the window's),
-/// bound to it or not, the working image's pixel clicked, which must be object, and what is
+/// background outside it; the working image's pixel clicked, which must be object, and what is
 /// surely of the object's colours.
 #[derive(Clone, Debug)]
 struct Start {
     inside: [i64; 4],
-    bound: bool,
     click: Option<(u32, u32)>,
     /// The working image's pixels the first object mixture is learnt from (when not the
     /// box's), and those inside them that are surely object.
@@ -331,7 +329,7 @@ impl Window {
         }
         let mut hard: Vec<Hard> = (0..w * h)
             .map(|p| {
-                if self.on_border(p % w, p / w) || (start.bound && !inside[p]) {
+                if self.on_border(p % w, p / w) || !inside[p] {
                     Hard::Background
                 } else {
                     Hard::Free
@@ -381,8 +379,7 @@ impl Window {
     }
 }
 
-/// `region` (a grid `w × h`) less its cells next to one outside it; the cell it started from
-/// stays.
+/// `region` (a grid `w × h`) less its cells next to one outside it or on the grid's edge.
 fn erode(region: &[bool], w: usize, h: usize) -> Vec<bool> {
     (0..w * h)
         .map(|p| {

@@ -59,6 +59,13 @@ fn scene(dir: &Path, n: usize) -> PathBuf {
     path
 }
 
+/// A fresh folder for a measurement's scenes.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vispi-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 fn summary(label: &str, mut times: Vec<Duration>) {
     times.sort();
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
@@ -70,8 +77,7 @@ fn summary(label: &str, mut times: Vec<Duration>) {
 #[test]
 #[ignore = "a measurement: run with --ignored --nocapture"]
 fn frame_time_at_1280x720_with_50_pieces() {
-    let dir = std::env::temp_dir().join(format!("vispi-frame-time-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("frame-time");
     let mut app = render::headless_app();
     let adapter = app
         .world()
@@ -135,8 +141,7 @@ fn frame_time_at_1280x720_with_50_pieces() {
 #[ignore = "a measurement: run with --ignored --nocapture"]
 fn frame_passes_at_1280x720() {
     use bevy::diagnostic::DiagnosticsStore;
-    let dir = std::env::temp_dir().join(format!("vispi-frame-passes-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("frame-passes");
     let mut app = render::headless_app_with(|app| {
         app.add_plugins(bevy::render::diagnostic::RenderDiagnosticsPlugin);
     });
@@ -172,8 +177,7 @@ fn frame_passes_at_1280x720() {
 #[ignore = "a measurement: run with --ignored --nocapture"]
 fn frame_terms_at_1280x720() {
     use sg_material::SgMaterial;
-    let dir = std::env::temp_dir().join(format!("vispi-frame-terms-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("frame-terms");
     let mut app = render::headless_app();
     render::open(&mut app, &scene(&dir, 50), Duration::from_secs(120)).unwrap();
     println!("| 50 pieces | median ms | p90 ms | fps |");

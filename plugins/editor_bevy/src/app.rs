@@ -126,9 +126,17 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
     } else {
         crate::redraw::on_demand()
     });
-    app.insert_resource(crate::quality::ViewQuality::remembered(
-        editor::prefs::default_path(),
-    ));
+    // A scripted screenshot shows the scene as it looks at rest, whenever its last frame comes
+    // (adaptive quality would draw it coarse within 0.4 s of a piece settling), and neither
+    // reads nor writes the user's preferences.
+    app.insert_resource(if options.screenshot.is_some() {
+        crate::quality::ViewQuality {
+            choice: editor::prefs::Quality::Full,
+            remember_at: None,
+        }
+    } else {
+        crate::quality::ViewQuality::remembered(editor::prefs::default_path())
+    });
     app.insert_resource(options.view)
         .insert_resource(crate::views::SplitView(options.split))
         .insert_resource(crate::views::StereoView(options.stereo));

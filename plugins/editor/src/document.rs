@@ -60,6 +60,11 @@ impl Document {
         self.saved.as_ref() != Some(&self.scene.file)
     }
 
+    /// Whether the scene has been read from or written to its file (not a new scene).
+    pub fn is_on_disk(&self) -> bool {
+        self.saved.is_some()
+    }
+
     /// Applies `change` as one undoable edit named `label`. An edit that changes nothing leaves
     /// no entry. Clears the redo stack. Returns whether the file changed.
     pub fn edit(&mut self, label: impl Into<String>, change: impl FnOnce(&mut SceneFile)) -> bool {

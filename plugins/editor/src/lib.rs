@@ -21,6 +21,8 @@
 //! * [`layout`]: corrections to the room's layout (walls and corners moved, corners added and
 //!   removed, heights, doors and windows), each checked to still be a room.
 //! * [`recent`]: the list of recently opened scenes, kept in the user's config folder.
+//! * [`recovery`]: autosave on a thread of its own, and the work it holds offered back when the
+//!   scene opens again after a crash.
 //!
 //! Conventions are VISPI's: metres, right-handed, +Y up; the file's angles are degrees, applied
 //! yaw first (Y, then X, then Z).
@@ -32,6 +34,7 @@ pub mod placement;
 pub mod pose;
 pub mod prefs;
 pub mod recent;
+pub mod recovery;
 
 pub use document::{Document, Edit};
 

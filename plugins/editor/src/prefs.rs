@@ -32,10 +32,21 @@ impl Quality {
 }
 
 /// What the editor remembers.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Prefs {
     pub quality: Quality,
+    /// Seconds of changes between autosaves; 0: off.
+    pub autosave_s: u32,
+}
+
+impl Default for Prefs {
+    fn default() -> Self {
+        Prefs {
+            quality: Quality::default(),
+            autosave_s: crate::recovery::DEFAULT_EVERY_S,
+        }
+    }
 }
 
 /// Where the preferences live on this machine, if there is a home or config folder.
@@ -66,6 +77,7 @@ mod tests {
             std::env::temp_dir().join(format!("vispi-prefs-{}/editor.ron", std::process::id()));
         let prefs = Prefs {
             quality: Quality::Fast,
+            autosave_s: 0,
         };
         assert!(write(&file, &prefs).is_ok());
         assert_eq!(read(&file), prefs);
@@ -76,6 +88,7 @@ mod tests {
         // A file that leaves a field out: the default for it, what it has for the rest.
         std::fs::write(&file, "(quality: full)").ok();
         assert_eq!(read(&file).quality, Quality::Full);
+        assert_eq!(read(&file).autosave_s, 60);
         assert_eq!(read(Path::new("/no/such/editor.ron")), Prefs::default());
         assert_eq!(Prefs::default().quality, Quality::Adaptive);
         let _ = std::fs::remove_dir_all(file.parent().unwrap_or(Path::new("/nonexistent")));

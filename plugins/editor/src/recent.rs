@@ -21,6 +21,15 @@ pub fn config_file(name: &str) -> Option<PathBuf> {
     Some(config.join("vispi").join(name))
 }
 
+/// VISPI's cache folder (`$XDG_CACHE_HOME/vispi`, or `~/.cache/vispi`), if there is a home or
+/// cache folder.
+pub fn cache_folder() -> Option<PathBuf> {
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    Some(cache.join("vispi"))
+}
+
 /// Reads the list at `path`; nothing when it is missing or not a list of paths.
 pub fn read(path: &Path) -> Vec<PathBuf> {
     std::fs::read_to_string(path)

@@ -373,26 +373,21 @@ fn relative_to(target: &Path, base: &Path) -> PathBuf {
 }
 
 /// Writes `text` to `path` through a temporary file in the same folder, keeping the previous
-/// file as `path.bak`. The previous file stays in place until the new one replaces it.
+/// file as `path.bak`. The previous file stays in place until the new one replaces it, and the
+/// `.bak` is itself replaced whole: a process killed at any instant leaves both files either as
+/// they were or as they should be.
 pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), SceneError> {
     let fail = |source| SceneError::Write {
         path: path.to_owned(),
         source,
     };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-    let Some(name) = name else {
-        return Err(fail(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a file name",
-        )));
-    };
-    let tmp = folder_of(path).join(format!(".{name}.{}.tmp", std::process::id()));
+    let tmp = temporary_beside(path).map_err(fail)?;
     let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        if path.exists() {
-            std::fs::copy(path, bak_path(path))?;
+        write_synced(&tmp, text.as_bytes())?;
+        match std::fs::read(path) {
+            Ok(previous) => replace_file(&bak_path(path), &previous)?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e),
         }
         std::fs::rename(&tmp, path)
     })();
@@ -400,6 +395,38 @@ pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), SceneError> {
         let _ = std::fs::remove_file(&tmp);
     }
     written.map_err(fail)
+}
+
+/// Replaces the file at `path` with `bytes` whole: they are written and synced to a temporary
+/// file in the same folder, which is then renamed over `path`. Whoever reads `path`, at any
+/// instant and even after the writer was killed, finds the old contents or the new ones.
+pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temporary_beside(path)?;
+    let written = write_synced(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
+/// A name for a temporary file beside `path`, unique to this process and call.
+fn temporary_beside(path: &Path) -> std::io::Result<PathBuf> {
+    static COUNT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name")
+    })?;
+    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    Ok(folder_of(path).join(format!(
+        ".{}.{}-{n}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    )))
+}
+
+fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut f = std::fs::File::create(path)?;
+    f.write_all(bytes)?;
+    f.sync_all()
 }
 
 /// Where [`Scene::save`] keeps the previous version of `path`.

@@ -11,6 +11,7 @@ use std::process::Command;
 const ENGINE_FREE: &[&str] = &[
     "editor",
     "furniture",
+    "fuzz",
     "inference",
     "manhattan",
     "lighting",

@@ -42,6 +42,13 @@ pub struct Args {
     /// The wall --place-group places against
     #[arg(long, requires = "place_group")]
     pub wall: Option<usize>,
+    /// Take the work autosaved before a crash (or a kill) without asking
+    #[arg(long)]
+    pub recover: bool,
+    /// Autosave unsaved work after this many seconds of changes, for this session (0: off)
+    /// [default: the File menu's choice, 60 s unless changed]
+    #[arg(long, value_name = "SECONDS")]
+    pub autosave: Option<u32>,
     /// Window size, WIDTHxHEIGHT
     #[arg(long, value_parser = super::render::parse_size, default_value = "1280x720")]
     pub size: (u32, u32),
@@ -65,6 +72,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .or(args.select_light.map(Selected::Light)),
         place: args.place.clone(),
         place_group: args.place_group.clone().map(|path| (path, args.wall)),
+        recover: args.recover,
+        autosave_s: args.autosave,
     };
     editor_bevy::run(&options)?;
     if let Some(shot) = &options.screenshot {

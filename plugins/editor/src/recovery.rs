@@ -78,7 +78,9 @@ pub fn recovery_path(scene: &Path, on_disk: bool) -> Option<PathBuf> {
 
 /// Every place a recovery file of `scene` may be.
 pub fn candidates(scene: &Path) -> Vec<PathBuf> {
-    std::iter::once(beside(scene)).chain(in_cache(scene)).collect()
+    std::iter::once(beside(scene))
+        .chain(in_cache(scene))
+        .collect()
 }
 
 fn beside(scene: &Path) -> PathBuf {
@@ -274,6 +276,8 @@ pub struct Autosave {
     sent: Option<(PathBuf, SceneFile)>,
     /// The last thing the thread did.
     pub last: Option<Outcome>,
+    /// The document's work was thrown away: nothing more is sent until another opens.
+    stopped: bool,
 }
 
 impl Autosave {
@@ -295,8 +299,10 @@ impl Autosave {
     pub fn follow(&mut self, doc: &Document) -> Vec<Outcome> {
         let path = &doc.scene().path;
         let want = match self.every {
-            Some(every) if doc.is_dirty() => recovery_path(path, doc.is_on_disk())
-                .map(|recovery| (recovery, doc.file(), every)),
+            _ if self.stopped => None,
+            Some(every) if doc.is_dirty() => {
+                recovery_path(path, doc.is_on_disk()).map(|recovery| (recovery, doc.file(), every))
+            }
             _ => None,
         };
         match want {
@@ -322,7 +328,7 @@ impl Autosave {
                 });
                 self.sent = Some((recovery, file.clone()));
             }
-            None if !doc.is_dirty() => {
+            None if !doc.is_dirty() && !self.stopped => {
                 if let Some((old, _)) = self.sent.take() {
                     let mut paths = candidates(path);
                     if !paths.contains(&old) {
@@ -348,9 +354,15 @@ impl Autosave {
         self.saver.send(Message::Clean(paths));
     }
 
+    /// Nothing more of this document is autosaved (its work was thrown away as it closes).
+    pub fn stop(&mut self) {
+        self.stopped = true;
+    }
+
     /// Another document is open: what was sent belongs to the last one.
     pub fn reset(&mut self) {
         self.sent = None;
+        self.stopped = false;
     }
 }
 
@@ -359,7 +371,8 @@ mod tests {
     use super::*;
 
     fn folder(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("vispi-recovery-{}-{name}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("vispi-recovery-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).ok();
         dir
@@ -420,13 +433,14 @@ mod tests {
         autosave.follow(&doc);
         assert!(wait_for(|| {
             autosave.follow(&doc);
-            autosave.last == Some(Outcome::Written {
-                path: recovery.clone(),
-                at: match &autosave.last {
-                    Some(Outcome::Written { at, .. }) => *at,
-                    _ => SystemTime::UNIX_EPOCH,
-                },
-            })
+            autosave.last
+                == Some(Outcome::Written {
+                    path: recovery.clone(),
+                    at: match &autosave.last {
+                        Some(Outcome::Written { at, .. }) => *at,
+                        _ => SystemTime::UNIX_EPOCH,
+                    },
+                })
         }));
         assert!(recovery.exists());
         let found = find(&scene_path, Some(&SceneFile::new("bundle")));
@@ -482,10 +496,15 @@ mod tests {
         let scene_path = dir.join("photo.ron");
         let cached = in_cache(&scene_path);
         assert_eq!(recovery_path(&scene_path, false), cached);
-        assert_eq!(recovery_path(&scene_path, true), Some(dir.join("photo.ron.autosave")));
-        assert!(cached.as_ref().is_some_and(|c| c.starts_with(
-            crate::recent::cache_folder().unwrap_or_default()
-        )));
+        assert_eq!(
+            recovery_path(&scene_path, true),
+            Some(dir.join("photo.ron.autosave"))
+        );
+        assert!(
+            cached
+                .as_ref()
+                .is_some_and(|c| c.starts_with(crate::recent::cache_folder().unwrap_or_default()))
+        );
         assert_ne!(in_cache(&dir.join("other.ron")), cached);
 
         let write = |path: &Path, scene: &Path, x: f32| {
@@ -510,8 +529,15 @@ mod tests {
         assert_eq!(find(&scene_path, None), None, "cut short");
         write(&beside_file, &scene_path, 2.0);
         std::thread::sleep(Duration::from_millis(20));
-        assert!(scene::replace_file(&scene_path, SceneFile::new("photo.jpg").to_ron().as_bytes()).is_ok());
-        assert_eq!(find(&scene_path, Some(&SceneFile::new("photo.jpg"))), None, "older than the scene");
+        assert!(
+            scene::replace_file(&scene_path, SceneFile::new("photo.jpg").to_ron().as_bytes())
+                .is_ok()
+        );
+        assert_eq!(
+            find(&scene_path, Some(&SceneFile::new("photo.jpg"))),
+            None,
+            "older than the scene"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

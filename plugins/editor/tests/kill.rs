@@ -129,7 +129,9 @@ fn read_log(lines: &[String]) -> Result<Log, String> {
 /// Checks the folder after a kill against what the child said; which instant the kill landed in.
 fn check(dir: &Path, log: &Log) -> Result<&'static str, String> {
     let path = dir.join("room.ron");
-    let on_disk = Scene::load(&path).map_err(|e| format!("the scene: {e}"))?.file;
+    let on_disk = Scene::load(&path)
+        .map_err(|e| format!("the scene: {e}"))?
+        .file;
     let s = step_of(&on_disk).ok_or("the scene is none of the saved states")?;
     if s != log.saved && Some(s) != log.saving {
         return Err(format!(
@@ -139,13 +141,16 @@ fn check(dir: &Path, log: &Log) -> Result<&'static str, String> {
     }
     let bak = scene::bak_path(&path);
     if bak.exists() {
-        let old = Scene::load(&bak).map_err(|e| format!("the .bak: {e}"))?.file;
-        step_of(&old).filter(|&b| b <= s).ok_or("the .bak is no earlier save")?;
+        let old = Scene::load(&bak)
+            .map_err(|e| format!("the .bak: {e}"))?
+            .file;
+        step_of(&old)
+            .filter(|&b| b <= s)
+            .ok_or("the .bak is no earlier save")?;
     }
     for candidate in recovery::candidates(&path) {
         if let Ok(text) = std::fs::read_to_string(&candidate) {
-            RecoveryFile::from_ron(&text)
-                .map_err(|e| format!("{}: {e}", candidate.display()))?;
+            RecoveryFile::from_ron(&text).map_err(|e| format!("{}: {e}", candidate.display()))?;
         }
     }
     let offered = recovery::find(&path, Some(&on_disk))
@@ -190,8 +195,7 @@ fn parent() -> Result<(), String> {
         rng
     };
     let me = std::env::current_exe().map_err(|e| e.to_string())?;
-    let dir: PathBuf =
-        std::env::temp_dir().join(format!("vispi-kill-{}", std::process::id()));
+    let dir: PathBuf = std::env::temp_dir().join(format!("vispi-kill-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let mut landed: std::collections::BTreeMap<&str, u32> = Default::default();
@@ -225,7 +229,10 @@ fn parent() -> Result<(), String> {
         let lines = reader.join().map_err(|_| "the reader panicked")?;
         let log = read_log(&lines)?;
         let at = check(&dir, &log).map_err(|e| {
-            format!("kill {kill} (seed {seed}): {e}; the child said {:?}", lines.last())
+            format!(
+                "kill {kill} (seed {seed}): {e}; the child said {:?}",
+                lines.last()
+            )
         })?;
         *landed.entry(at).or_default() += 1;
         steps += log.autosaving.unwrap_or(log.autosaved);
@@ -238,7 +245,9 @@ fn parent() -> Result<(), String> {
     );
     for at in ["during a save", "during an autosave"] {
         if landed.get(at).copied().unwrap_or(0) == 0 {
-            return Err(format!("no kill landed {at}: the test proves nothing there"));
+            return Err(format!(
+                "no kill landed {at}: the test proves nothing there"
+            ));
         }
     }
     Ok(())

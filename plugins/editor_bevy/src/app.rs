@@ -38,6 +38,11 @@ pub struct EditOptions {
     pub place: Vec<PathBuf>,
     /// Place this group file, against this wall (`None`: the wall ahead of the camera).
     pub place_group: Option<(PathBuf, Option<usize>)>,
+    /// Take work autosaved before a crash without asking.
+    pub recover: bool,
+    /// Seconds of changes between autosaves for this session (0: off); `None`: the user's
+    /// preference.
+    pub autosave_s: Option<u32>,
 }
 
 /// Why the editor could not start, or a scripted run failed.
@@ -103,6 +108,8 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
             ..default()
         }),
         exit_condition: ExitCondition::OnPrimaryClosed,
+        // The close button asks first when the work is unsaved (`autosave`).
+        close_when_requested: false,
         ..default()
     }))
     .add_plugins(EguiPlugin::default())
@@ -137,6 +144,23 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
     } else {
         crate::quality::ViewQuality::remembered(editor::prefs::default_path())
     });
+    // A scripted run leaves nothing behind: it autosaves nothing (it still shows what a recovery
+    // file offers, for the documentation's screenshot).
+    let prefs = editor::prefs::default_path().filter(|_| options.screenshot.is_none());
+    let every_s = match (options.screenshot.is_some(), options.autosave_s) {
+        (true, _) => 0,
+        (false, Some(s)) => s,
+        (false, None) => prefs
+            .as_deref()
+            .map_or(editor::recovery::DEFAULT_EVERY_S, |p| {
+                editor::prefs::read(p).autosave_s
+            }),
+    };
+    app.insert_resource(crate::autosave::Autosaving::new(
+        every_s,
+        prefs.filter(|_| options.autosave_s.is_none()),
+        options.recover,
+    ));
     app.insert_resource(options.view)
         .insert_resource(crate::views::SplitView(options.split))
         .insert_resource(crate::views::StereoView(options.stereo));

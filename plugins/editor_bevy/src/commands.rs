@@ -153,9 +153,13 @@ pub(crate) fn apply_commands(
     pieces: Query<(Entity, &Transform, &FurnitureBounds, &ScenePiece)>,
     cameras: Query<&GlobalTransform, With<crate::views::EditorCamera>>,
     mut recent: Local<Option<Vec<std::path::PathBuf>>>,
+    mut unsaved: ResMut<crate::autosave::UnsavedPrompt>,
 ) {
     for command in commands.read() {
         match command {
+            EditorCommand::Open(path)
+                if !unsaved
+                    .may_open(path, document.doc.as_ref().is_some_and(Document::is_dirty)) => {}
             EditorCommand::Open(path) => match open_request(path) {
                 Ok(request) => {
                     log.say(format!("opening {}", path.display()));
@@ -182,6 +186,9 @@ pub(crate) fn apply_commands(
                     }
                 }
             },
+            // The autosave module's.
+            EditorCommand::Quit | EditorCommand::Recover { .. } | EditorCommand::SetAutosave(_) => {
+            }
             _ if document.doc.is_none() => log.say("the scene is still opening"),
             EditorCommand::Undo => {
                 // The furniture list may change under the indices: one piece stays selected.

@@ -33,11 +33,13 @@
 //! * **Removal** (`paint`): the scene's mask file, or a mask drawn over the photograph (brush,
 //!   box, a click's object), saved beside the scene and applied as one edit; the room is
 //!   emptied again with it off the frame.
+//! * **Autosave and recovery** ([`autosave`]): unsaved work written every minute of changes on a
+//!   thread of its own, offered back after a crash; closing with unsaved changes asks.
 //! * **Redraw on demand and quality** ([`redraw`], [`quality`]): the window sleeps until input
 //!   or work it waits on; the view drops its costliest terms while it moves (View menu).
 //! * **Panels** ([`ui`], egui): file, pipeline, asset browser, outliner, inspector (exact fields
 //!   in metres and degrees, material overrides), lights, views, history.
-//! * **Shortcuts**: Ctrl+Z, Ctrl+Shift+Z (and Ctrl+Y), Ctrl+S, Ctrl+Shift+S, Delete, Ctrl+D, F,
+//! * **Shortcuts**: Ctrl+Z, Ctrl+Shift+Z (and Ctrl+Y), Ctrl+S, Ctrl+Shift+S, Ctrl+Q, Delete, Ctrl+D, F,
 //!   G/R/S or W/E/R for the gizmo modes, L for local/world axes, B back to wall, Esc.
 //!
 //! | | |
@@ -57,6 +59,7 @@ use lighting::output::{LightRecord, LightsFile};
 use scene::MaterialOverride;
 
 pub mod app;
+pub mod autosave;
 mod commands;
 pub mod drag;
 mod groups;
@@ -274,8 +277,16 @@ pub enum EditorCommand {
     Redo,
     Save,
     SaveAs(PathBuf),
-    /// Open another scene file, panorama or bundle.
+    /// Open another scene file, panorama or bundle (asking first when the work is unsaved).
     Open(PathBuf),
+    /// Close the editor (asking first when the work is unsaved).
+    Quit,
+    /// Take the work autosaved before a crash (one edit), or throw it away.
+    Recover {
+        accept: bool,
+    },
+    /// Autosave after this many seconds of changes (0: off), remembered for the next session.
+    SetAutosave(u32),
     Select(Option<Selected>),
     /// Add piece `index` to the selection, or take it out ([`AlsoSelected`]).
     SelectAlso(usize),
@@ -406,6 +417,7 @@ impl Plugin for EditorPlugin {
             )
             .add_plugins((
                 commands::plugin,
+                autosave::plugin,
                 shortcuts::plugin,
                 drag::plugin,
                 lights::plugin,

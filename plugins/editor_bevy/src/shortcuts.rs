@@ -62,6 +62,8 @@ fn keyboard(
             commands.write(EditorCommand::Save);
         } else if pressed(KeyCode::KeyD) {
             commands.write(EditorCommand::Duplicate);
+        } else if pressed(KeyCode::KeyQ) {
+            commands.write(EditorCommand::Quit);
         }
         return;
     }

@@ -152,6 +152,7 @@ struct PanelWorld<'w, 's> {
     log: Res<'w, EditorLog>,
     pipeline: Res<'w, Pipeline>,
     busy: Res<'w, crate::redraw::Busy>,
+    autosave: Res<'w, crate::autosave::Autosaving>,
     pieces: Query<
         'w,
         's,
@@ -215,6 +216,7 @@ fn panels(
         log,
         pipeline,
         busy,
+        autosave,
         mut pieces,
         mut lights,
         layouts,
@@ -267,6 +269,20 @@ fn panels(
                         .unwrap_or_default();
                     prompt.open = Some((PromptKind::SaveAs, current));
                 }
+                ui.menu_button("Autosave", |ui| {
+                    let every = autosave.every_s();
+                    let choices = [
+                        (30, "every 30 s"),
+                        (60, "every minute"),
+                        (300, "every 5 minutes"),
+                        (0, "off"),
+                    ];
+                    for (s, label) in choices {
+                        if ui.radio(every == s, label).clicked() && every != s {
+                            commands.write(EditorCommand::SetAutosave(s));
+                        }
+                    }
+                });
                 ui.separator();
                 ui.label("Recent");
                 let file = editor::recent::default_path();
@@ -282,6 +298,10 @@ fn panels(
                     if ui.button(path.display().to_string()).clicked() {
                         commands.write(EditorCommand::Open(path));
                     }
+                }
+                ui.separator();
+                if ui.button("Quit  Ctrl+Q").clicked() {
+                    commands.write(EditorCommand::Quit);
                 }
             });
             ui.menu_button("Edit", |ui| {
@@ -399,6 +419,11 @@ fn panels(
                 ui.separator();
             }
             ui.label(log.last());
+            if let Some(status) = autosave.status() {
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    ui.weak(status);
+                });
+            }
         });
     });
 

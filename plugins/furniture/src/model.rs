@@ -17,6 +17,9 @@ pub enum FurnitureError {
     Write { path: PathBuf, reason: String },
 }
 
+/// The largest furniture file read, bytes: a piece with 4K textures is a few tens of MB.
+pub const MAX_FILE_BYTES: u64 = 512 << 20;
+
 /// An sRGB RGBA8 image (a base-colour texture).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
@@ -79,7 +82,44 @@ pub struct Model {
 impl Model {
     /// Reads a `.gltf` (with the buffers and images it refers to) or `.glb` file: its default
     /// scene, or its first one when none is marked default.
+    ///
+    /// A file over [`MAX_FILE_BYTES`] is refused before it is read. The `gltf` crate panics on
+    /// some malformed files (found by fuzzing: an out-of-range index in its validation, an
+    /// accessor of an unexpected type in its reader); such a panic is caught here and is an
+    /// error like any other, so that an editor reading a user's file keeps running.
     pub fn load(path: &Path) -> Result<Model, FurnitureError> {
+        let size = std::fs::metadata(path)
+            .map_err(|e| FurnitureError::Read {
+                path: path.to_path_buf(),
+                reason: e.to_string(),
+            })?
+            .len();
+        if size > MAX_FILE_BYTES {
+            return Err(FurnitureError::Read {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "{} MB; furniture files are read up to {} MB",
+                    size >> 20,
+                    MAX_FILE_BYTES >> 20
+                ),
+            });
+        }
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Model::read(path))).unwrap_or_else(
+            |panic| {
+                let message = panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                    .unwrap_or_default();
+                Err(FurnitureError::Content {
+                    path: path.to_path_buf(),
+                    reason: format!("malformed glTF (the glTF reader failed: {message})"),
+                })
+            },
+        )
+    }
+
+    fn read(path: &Path) -> Result<Model, FurnitureError> {
         let (document, buffers, images) = gltf::import(path).map_err(|e| FurnitureError::Read {
             path: path.to_path_buf(),
             reason: e.to_string(),

@@ -145,9 +145,57 @@ fn exr_error(path: &Path, e: exr::error::Error) -> PanoError {
     }
 }
 
+/// Refuses a header that claims more pixels than the file could hold, before anything is
+/// allocated for them (a file cut short, or forged). The bounds are the formats' own: deflate
+/// (PNG, EXR's ZIP) expands at most 1032:1, so a PNG holds at most 1100 bytes of raw rows a byte
+/// of file; a JPEG's DC scan takes at least one bit an 8×8 block of luma, so at most 512 pixels a
+/// byte; EXR's codecs reach about 1000:1 on 16-bit samples, so 4096 pixels a byte is generous.
+fn check_plausible(path: &Path, format: Format, width: u32, height: u32) -> Result<(), PanoError> {
+    let len = fs::metadata(path)
+        .map_err(|e| PanoError::io(path, e))?
+        .len();
+    let pixels = u64::from(width) * u64::from(height);
+    let possible = match format {
+        Format::Png => {
+            // IHDR: bit depth and colour type at bytes 24 and 25.
+            let mut head = [0u8; 26];
+            let bits_per_pixel = fs::File::open(path)
+                .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+                .ok()
+                .map(|()| {
+                    let channels = match head[25] {
+                        2 => 3,
+                        4 => 2,
+                        6 => 4,
+                        _ => 1,
+                    };
+                    u64::from(head[24]).max(1) * channels
+                });
+            let Some(bpp) = bits_per_pixel else {
+                return Ok(()); // Too short for a header: the decoder says why.
+            };
+            let raw = (u64::from(width) * bpp).div_ceil(8).saturating_add(1) * u64::from(height);
+            len.saturating_mul(1100) >= raw
+        }
+        Format::Jpeg => len.saturating_mul(512) >= pixels,
+        Format::Exr => len.saturating_mul(4096) >= pixels,
+    };
+    if possible {
+        return Ok(());
+    }
+    Err(PanoError::Invalid {
+        path: path.to_owned(),
+        reason: format!(
+            "the header claims {width}×{height} pixels, more than a {len}-byte {} file can              hold: it is cut short or damaged",
+            format.name()
+        ),
+    })
+}
+
 fn decode(path: &Path) -> Result<image::DynamicImage, PanoError> {
     let format = format_of(path)?;
-    dimensions(path)?;
+    let (width, height) = dimensions(path)?;
+    check_plausible(path, format, width, height)?;
     open_reader(path, true)?
         .decode()
         .map_err(|e| image_error(path, format, e))
@@ -190,6 +238,8 @@ pub(crate) fn read_exr_channels(
     path: &Path,
     alternatives: &[&[&str]],
 ) -> Result<Vec<Plane<f32>>, PanoError> {
+    let (width, height) = dimensions(path)?;
+    check_plausible(path, Format::Exr, width, height)?;
     let image = exrs::read()
         .no_deep_data()
         .largest_resolution_level()

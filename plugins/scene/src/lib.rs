@@ -412,9 +412,9 @@ pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// A name for a temporary file beside `path`, unique to this process and call.
 fn temporary_beside(path: &Path) -> std::io::Result<PathBuf> {
     static COUNT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let name = path.file_name().ok_or_else(|| {
-        std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name")
-    })?;
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"))?;
     let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     Ok(folder_of(path).join(format!(
         ".{}.{}-{n}.tmp",

@@ -221,10 +221,15 @@ struct Editor {
 impl Editor {
     fn start(display: &Display, args: &[&str]) -> Editor {
         use std::io::BufRead;
+        // Preferences, the recent list and recovery files of scenes never saved stay in the
+        // test's own folders, not the user's.
+        let home = std::env::temp_dir().join(format!("vispi-test-home-{}", std::process::id()));
         let mut child = Command::new(env!("CARGO_BIN_EXE_vispi"))
             .arg("edit")
             .args(args)
             .env("DISPLAY", &display.name)
+            .env("XDG_CONFIG_HOME", home.join("config"))
+            .env("XDG_CACHE_HOME", home.join("cache"))
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()
@@ -543,8 +548,16 @@ fn the_editor_sleeps_when_idle_and_wakes_on_input() {
     editor.wait_for("open: 9 pieces");
     let pid = editor.child.id();
     let idle = |what: &str| {
-        // The frames the last input asked for finish first.
-        pause(8.0);
+        // The work the last input started finishes first (pieces read, pipelines compiled,
+        // the room emptied: seconds, more on a loaded machine with other editors under test).
+        let settling = std::time::Instant::now();
+        loop {
+            let before = cpu_seconds(pid);
+            pause(1.0);
+            if cpu_seconds(pid) - before < 0.05 || settling.elapsed().as_secs() > 90 {
+                break;
+            }
+        }
         let before = cpu_seconds(pid);
         pause(3.0);
         let used = cpu_seconds(pid) - before;
@@ -567,4 +580,86 @@ fn the_editor_sleeps_when_idle_and_wakes_on_input() {
         "the mouse over the view woke nothing: {used:.2} CPU seconds"
     );
     idle("after the mouse stopped");
+}
+
+/// Issue 25: the editor killed (`kill -9`) a second after an autosave loses nothing: started
+/// again with `--recover` it has the work back; Ctrl+Q then asks, Esc keeps it open, Ctrl+Q and
+/// Enter save and close it, and the recovery file goes with the save.
+#[test]
+fn work_autosaved_before_a_kill_is_recovered_and_quitting_asks_to_save() {
+    let display = Display::start();
+    let dir = Scratch::new("edit-recover");
+    let scene = dir.path("scene.ron");
+    let mut demo = scene::Scene::load(&repo("scenes/demo.ron")).unwrap();
+    demo.save_as(Path::new(&scene)).unwrap();
+    let recovery = format!("{scene}.autosave");
+    let pieces = |path: &str| {
+        let text = std::fs::read_to_string(path).unwrap();
+        match editor::recovery::RecoveryFile::from_ron(&text) {
+            Ok(r) => r.file.furniture.len(),
+            Err(_) => scene::SceneFile::from_ron(Path::new(path), &text)
+                .unwrap()
+                .furniture
+                .len(),
+        }
+    };
+    let size = ["--size", "1280x720"];
+    let mut editor = Editor::start(
+        &display,
+        &[
+            &[scene.as_str(), "--autosave", "1", "--select", "0"],
+            &size[..],
+        ]
+        .concat(),
+    );
+    editor.wait_for("open: 9 pieces");
+    pause(3.0);
+    display.focus();
+    display.xdotool(&["key", "Delete"]);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !Path::new(&recovery).exists() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no autosave within a minute"
+        );
+        pause(0.2);
+    }
+    pause(1.0);
+    editor.child.kill().unwrap();
+    let _ = editor.child.wait();
+    assert_eq!(pieces(&scene), 9, "the scene file is as saved");
+    assert_eq!(pieces(&recovery), 8, "the recovery file holds the deletion");
+
+    let mut again = Editor::start(
+        &display,
+        &[&[scene.as_str(), "--recover"], &size[..]].concat(),
+    );
+    again.wait_for("recovered the work autosaved");
+    pause(3.0);
+    display.ctrl("q");
+    pause(2.0);
+    display.xdotool(&["key", "Escape"]);
+    pause(2.0);
+    assert!(again.child.try_wait().unwrap().is_none(), "Esc closed it");
+    display.ctrl("q");
+    pause(2.0);
+    display.xdotool(&["key", "Return"]);
+    again.wait_for("saved");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let status = loop {
+        if let Some(status) = again.child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the editor did not close"
+        );
+        pause(0.2);
+    };
+    assert!(status.success(), "{status}");
+    assert_eq!(pieces(&scene), 8, "saved on the way out");
+    assert!(
+        !Path::new(&recovery).exists(),
+        "the recovery file outlived the save"
+    );
 }

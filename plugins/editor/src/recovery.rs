@@ -167,7 +167,8 @@ enum Message {
 #[derive(Debug)]
 pub struct Autosaver {
     to_thread: Option<mpsc::Sender<Message>>,
-    outcomes: mpsc::Receiver<Outcome>,
+    /// Behind a lock so that the saver can live in shared state (an ECS resource).
+    outcomes: std::sync::Mutex<mpsc::Receiver<Outcome>>,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -187,7 +188,7 @@ impl Autosaver {
             .ok();
         Autosaver {
             to_thread: Some(to_thread),
-            outcomes,
+            outcomes: std::sync::Mutex::new(outcomes),
             thread,
         }
     }
@@ -201,7 +202,10 @@ impl Autosaver {
 
     /// What the thread has done since the last call.
     pub fn outcomes(&self) -> Vec<Outcome> {
-        self.outcomes.try_iter().collect()
+        self.outcomes
+            .lock()
+            .map(|rx| rx.try_iter().collect())
+            .unwrap_or_default()
     }
 }
 

@@ -18,14 +18,16 @@ use std::time::SystemTime;
 use bevy::app::AppExit;
 use bevy::prelude::*;
 use bevy::window::{RequestRedraw, WindowCloseRequested};
-use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
+use bevy_egui::{EguiContexts, egui};
 use editor::recovery::{self, Autosave, Found, Outcome};
 use scene_bevy::SceneReady;
 
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems};
 
 pub(crate) fn plugin(app: &mut App) {
-    app.init_resource::<Autosaving>()
+    // The window plugin registers it; a headless editor has no window to close.
+    app.add_message::<WindowCloseRequested>()
+        .init_resource::<Autosaving>()
         .init_resource::<UnsavedPrompt>()
         .add_systems(
             Update,
@@ -39,8 +41,7 @@ pub(crate) fn plugin(app: &mut App) {
                 .chain()
                 .in_set(EditorSystems::Apply)
                 .after(crate::commands::apply_commands),
-        )
-        .add_systems(EguiPrimaryContextPass, windows);
+        );
 }
 
 /// Autosave's state in the editor.
@@ -290,9 +291,10 @@ fn ago(at: SystemTime) -> String {
     }
 }
 
-/// The recovery offer and the unsaved-changes question, each a modal window.
+/// The recovery offer and the unsaved-changes question, each a modal window (added by the
+/// panels' plugin). Enter recovers, or saves; Esc cancels closing.
 #[allow(clippy::too_many_arguments)]
-fn windows(
+pub(crate) fn windows(
     mut contexts: EguiContexts,
     mut autosaving: ResMut<Autosaving>,
     mut prompt: ResMut<UnsavedPrompt>,
@@ -300,11 +302,19 @@ fn windows(
     mut commands: MessageWriter<EditorCommand>,
     mut exit: MessageWriter<AppExit>,
     mut redraw: MessageWriter<RequestRedraw>,
+    mut shown: Local<bool>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?.clone();
     let Some(doc) = document.doc.as_ref() else {
         return Ok(());
     };
+    // A window is laid out over its first frames: draw those even when nothing else moves.
+    let showing = autosaving.offer.is_some() || prompt.asking.is_some();
+    if showing && !*shown {
+        redraw.write(RequestRedraw);
+    }
+    *shown = showing;
+    let enter = ctx.input(|i| i.key_pressed(egui::Key::Enter));
     let name = doc
         .scene()
         .path
@@ -333,7 +343,7 @@ fn windows(
             ));
             ui.label(found.path.display().to_string());
             ui.horizontal(|ui| {
-                if ui.button("Recover").clicked() {
+                if ui.button("Recover  Enter").clicked() {
                     answer = Some(true);
                 }
                 if ui.button("Discard it").clicked() {
@@ -341,6 +351,9 @@ fn windows(
                 }
             });
         });
+        if enter {
+            answer = answer.or(Some(true));
+        }
         if let Some(accept) = answer {
             commands.write(EditorCommand::Recover { accept });
             redraw.write(RequestRedraw);
@@ -364,13 +377,18 @@ fn windows(
             ui.colored_label(egui::Color32::LIGHT_RED, failed);
         }
         ui.horizontal(|ui| {
-            for (label, choice) in [("Save", 0), ("Discard", 1), ("Cancel", 2)] {
+            for (label, choice) in [("Save  Enter", 0), ("Discard", 1), ("Cancel  Esc", 2)] {
                 if ui.button(label).clicked() {
                     answer = Some(choice);
                 }
             }
         });
     });
+    if enter {
+        answer = answer.or(Some(0));
+    } else if ctx.input(|i| i.key_pressed(egui::Key::Escape)) {
+        answer = answer.or(Some(2));
+    }
     let Some(choice) = answer else {
         return Ok(());
     };

@@ -55,6 +55,7 @@ fn remember(quality: Res<ViewQuality>, mut log: ResMut<EditorLog>) {
     if let Some(path) = &quality.remember_at {
         let prefs = Prefs {
             quality: quality.choice,
+            ..editor::prefs::read(path)
         };
         if let Err(err) = editor::prefs::write(path, &prefs) {
             log.say(format!(

@@ -1164,3 +1164,83 @@ fn the_removal_mask_set_in_the_editor_empties_the_room_and_undo_takes_it_back() 
         marked(app) == Some(0)
     });
 }
+
+/// Issue 25: unsaved work is autosaved; closing with it asks and closes nothing; after a crash
+/// the scene offers it again, recovering is one edit, and a save removes the recovery file;
+/// with nothing unsaved, closing closes.
+#[test]
+fn unsaved_work_is_autosaved_offered_after_a_crash_and_closing_asks_first() {
+    use crate::autosave::{Autosaving, Then, UnsavedPrompt};
+    let path = scratch_scene("autosave");
+    let recovery = path.with_extension("ron.autosave");
+    let start = |path: &Path| {
+        let mut app = app();
+        app.insert_resource(Autosaving::new(1, None, false));
+        open(&mut app, path);
+        app
+    };
+    let mut app = start(&path);
+    command(&mut app, EditorCommand::Select(Some(Selected::Piece(0))));
+    command(&mut app, EditorCommand::Delete);
+    assert_eq!(doc(&app).file().furniture.len(), 8);
+    run_until(&mut app, "the autosave", |_| recovery.exists());
+    let close = |app: &mut App| {
+        app.world_mut()
+            .write_message(bevy::window::WindowCloseRequested {
+                window: Entity::PLACEHOLDER,
+            });
+        app.update();
+    };
+    close(&mut app);
+    assert_eq!(
+        app.world().resource::<UnsavedPrompt>().asking,
+        Some(Then::Quit)
+    );
+    assert_eq!(app.should_exit(), None, "closed with unsaved work");
+    // The crash: the app goes without a save.
+    drop(app);
+    assert!(recovery.exists());
+    assert_eq!(
+        scene::Scene::load(&path)
+            .map(|s| s.file.furniture.len())
+            .ok(),
+        Some(9)
+    );
+
+    let mut app = start(&path);
+    let offered = |app: &App| app.world().resource::<Autosaving>().offer.clone();
+    assert_eq!(offered(&app).map(|f| f.file.furniture.len()), Some(8));
+    assert_eq!(
+        doc(&app).file().furniture.len(),
+        9,
+        "nothing is taken without asking"
+    );
+    command(&mut app, EditorCommand::Recover { accept: true });
+    assert_eq!(offered(&app), None);
+    assert_eq!(doc(&app).file().furniture.len(), 8);
+    assert!(doc(&app).is_dirty());
+    command(&mut app, EditorCommand::Undo);
+    assert_eq!(
+        doc(&app).file().furniture.len(),
+        9,
+        "undo goes back to the saved file"
+    );
+    command(&mut app, EditorCommand::Redo);
+    command(&mut app, EditorCommand::Save);
+    run_until(&mut app, "the recovery file removed", |_| {
+        !recovery.exists()
+    });
+    assert_eq!(
+        scene::Scene::load(&path)
+            .map(|s| s.file.furniture.len())
+            .ok(),
+        Some(8)
+    );
+    close(&mut app);
+    assert_eq!(app.should_exit(), Some(AppExit::Success));
+    drop(app);
+
+    // Opened again after a clean close: nothing is offered.
+    let app = start(&path);
+    assert_eq!(offered(&app), None);
+}

@@ -30,7 +30,10 @@ impl Plugin for EditorUiPlugin {
         app.init_resource::<Browser>()
             .init_resource::<Prompt>()
             .init_resource::<LightPanel>()
-            .add_systems(EguiPrimaryContextPass, panels);
+            .add_systems(
+                EguiPrimaryContextPass,
+                (panels, crate::autosave::windows).chain(),
+            );
     }
 }
 

@@ -167,8 +167,13 @@ fn copy_bundle(from: &Path, to: &Path) -> anyhow::Result<()> {
     for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
         let entry = entry?;
         if entry.file_type()?.is_file() {
-            std::fs::copy(entry.path(), to.join(entry.file_name()))
-                .with_context(|| format!("copying {}", entry.path().display()))?;
+            // Through a temporary file: a copy cut short never stands as a signal.
+            pano::image_io::write_atomically(&to.join(entry.file_name()), |tmp| {
+                std::fs::copy(entry.path(), tmp)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+            })
+            .with_context(|| format!("copying {}", entry.path().display()))?;
         }
     }
     Ok(())

@@ -66,7 +66,9 @@ fn commands_killed_while_writing_leave_every_file_readable() {
     let dir = Scratch::new("kill-cli");
     let out = dir.path("bundle");
     let steps: [Vec<String>; 3] = [
-        ["synth", "--bundle", "--size", "256x512", "-o", &out].map(String::from).to_vec(),
+        ["synth", "--bundle", "--size", "256x512", "-o", &out]
+            .map(String::from)
+            .to_vec(),
         ["fit-lights", &out, "-o", &out].map(String::from).to_vec(),
         ["room", &out].map(String::from).to_vec(),
     ];
@@ -108,7 +110,10 @@ fn commands_killed_while_writing_leave_every_file_readable() {
         if i == steps.len() - 1 {
             for step in &steps[1..] {
                 let args: Vec<&str> = step.iter().map(String::as_str).collect();
-                assert!(start(&args).wait().unwrap().success(), "{args:?} after a kill");
+                assert!(
+                    start(&args).wait().unwrap().success(),
+                    "{args:?} after a kill"
+                );
             }
         }
     }
@@ -117,5 +122,8 @@ fn commands_killed_while_writing_leave_every_file_readable() {
          {:?}, fit-lights {:?}, room {:?} a run",
         took[0], took[1], took[2]
     );
-    assert!(mid_run > kills / 2, "too few kills landed while a command ran");
+    assert!(
+        mid_run > kills / 2,
+        "too few kills landed while a command ran"
+    );
 }

@@ -31,11 +31,35 @@ pub(crate) fn plugin(app: &mut App) {
                 settle_placed,
                 focus_selection,
                 outline_selection,
+                report_unreadable_furniture,
             )
                 .chain()
                 .in_set(EditorSystems::Sync),
         ),
     );
+}
+
+/// A piece whose file cannot be read is said in the status bar (once a file) and stays in the
+/// scene, marked in the outliner; the editor goes on.
+fn report_unreadable_furniture(
+    mut failed: MessageReader<furniture_bevy::FurnitureFailed>,
+    pieces: Query<&ScenePiece>,
+    document: Res<EditorDocument>,
+    mut log: ResMut<EditorLog>,
+    mut said: Local<std::collections::HashSet<String>>,
+) {
+    for f in failed.read() {
+        let reason = f.error.to_string();
+        if !said.insert(reason.clone()) {
+            continue;
+        }
+        let name = pieces
+            .get(f.entity)
+            .ok()
+            .and_then(|p| document.doc.as_ref()?.file().furniture.get(p.index))
+            .map_or_else(|| "a piece".to_owned(), scene_bevy::piece_name);
+        log.say(format!("{name} is not shown (kept in the scene): {reason}"));
+    }
 }
 
 /// Pieces are selected along with a selected piece only: none with a light or nothing, and

@@ -1244,3 +1244,32 @@ fn unsaved_work_is_autosaved_offered_after_a_crash_and_closing_asks_first() {
     let app = start(&path);
     assert_eq!(offered(&app), None);
 }
+
+/// Issue 25, item 5: a furniture file that does not read (one that once made the glTF crate
+/// panic) is said in the status bar; the piece stays in the scene and the editor goes on.
+#[test]
+fn a_malformed_furniture_file_is_reported_and_the_editor_goes_on() {
+    let path = scratch_scene("malformed");
+    let bad = path.with_file_name("broken.glb");
+    let regression = workspace().join("plugins/fuzz/regressions/glb-gltf-reader-unreachable.bin");
+    std::fs::copy(&regression, &bad).unwrap_or_else(|e| panic!("{e}"));
+    let mut app = app();
+    open(&mut app, &path);
+    command(
+        &mut app,
+        EditorCommand::Place {
+            asset: bad.clone(),
+            at_m: None,
+        },
+    );
+    run_until(&mut app, "the failure said", |app| {
+        app.world()
+            .resource::<EditorLog>()
+            .lines
+            .iter()
+            .any(|l| l.contains("is not shown (kept in the scene)") && l.contains("broken.glb"))
+    });
+    assert_eq!(doc(&app).file().furniture.len(), 10);
+    command(&mut app, EditorCommand::Undo);
+    assert_eq!(doc(&app).file().furniture.len(), 9);
+}

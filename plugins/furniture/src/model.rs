@@ -122,7 +122,7 @@ impl Model {
     fn read(path: &Path) -> Result<Model, FurnitureError> {
         let (document, buffers, images) = gltf::import(path).map_err(|e| FurnitureError::Read {
             path: path.to_path_buf(),
-            reason: e.to_string(),
+            reason: missing_files(path).unwrap_or_else(|| e.to_string()),
         })?;
         let content = |reason: String| FurnitureError::Content {
             path: path.to_path_buf(),
@@ -400,6 +400,30 @@ fn khr_texture_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Af
 }
 
 /// An image of glTF's decoded formats as RGBA8 (8-bit formats only; a base colour is 8-bit).
+/// The buffers and textures a `.gltf` names that are not beside it, in words; `None` when it
+/// names none missing (the `gltf` crate's error then says what is wrong; its own for a missing
+/// file names no file).
+fn missing_files(path: &Path) -> Option<String> {
+    let gltf = gltf::Gltf::open(path).ok()?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf.buffers().filter_map(|b| match b.source() {
+        gltf::buffer::Source::Uri(uri) => Some(format!("buffer {uri}")),
+        gltf::buffer::Source::Bin => None,
+    });
+    let images = gltf.images().filter_map(|i| match i.source() {
+        gltf::image::Source::Uri { uri, .. } => Some(format!("texture {uri}")),
+        gltf::image::Source::View { .. } => None,
+    });
+    let missing: Vec<String> = buffers
+        .chain(images)
+        .filter(|named| {
+            let uri = named.split_once(' ').map_or("", |(_, u)| u);
+            !uri.starts_with("data:") && !base.join(uri).exists()
+        })
+        .collect();
+    (!missing.is_empty()).then(|| format!("missing beside it: {}", missing.join(", ")))
+}
+
 fn to_rgba8(image: &gltf::image::Data) -> Result<Vec<u8>, String> {
     use gltf::image::Format;
     let p = &image.pixels;
@@ -434,6 +458,24 @@ fn to_rgba8(image: &gltf::image::Data) -> Result<Vec<u8>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A `.gltf` whose texture is not beside it is refused, naming the texture.
+    #[test]
+    fn a_missing_texture_is_named() {
+        let dir =
+            std::env::temp_dir().join(format!("vispi-furniture-missing-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&dir);
+        let path = dir.join("board.gltf");
+        let text = include_str!("../tests/missing-texture.gltf");
+        assert!(std::fs::write(&path, text).is_ok());
+        let err = Model::load(&path).map(|_| ()).map_err(|e| e.to_string());
+        assert!(
+            err.as_ref()
+                .is_err_and(|e| e.contains("missing beside it: texture wood.png")),
+            "{err:?}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn texture_transform_follows_the_extension() {

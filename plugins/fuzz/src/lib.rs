@@ -46,7 +46,7 @@ impl Rng {
         Rng(seed | 1)
     }
 
-    pub fn next(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
@@ -55,7 +55,7 @@ impl Rng {
 
     /// A number in `0..n` (`n` > 0).
     pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        (self.next_u64() % n.max(1) as u64) as usize
     }
 }
 
@@ -138,7 +138,7 @@ pub fn mutate(input: &[u8], seeds: &[Vec<u8>], rng: &mut Rng, text: bool) -> Vec
             5 if n < MAX_INPUT => {
                 let at = rng.below(n + 1);
                 let len = 1 + rng.below(16);
-                let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+                let bytes: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
                 out.splice(at..at, bytes);
             }
             6 if n > 0 => {

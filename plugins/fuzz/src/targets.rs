@@ -20,7 +20,7 @@ pub struct Target {
     pub run: fn(&[u8], &Path) -> Result<(), String>,
     /// Repairs what a mutation breaks that the format checks first (PNG's chunk checksums,
     /// GLB's length), so that mutations reach deeper.
-    pub fixup: Option<fn(&mut Vec<u8>)>,
+    pub fixup: Option<fn(&mut [u8])>,
 }
 
 /// Every target, in the order the CI run takes them.
@@ -613,7 +613,7 @@ fn run_onnx(input: &[u8], _: &Path) -> Result<(), String> {
 }
 
 /// Recomputes every PNG chunk's CRC, so that a mutation is read past the checksum.
-pub fn fix_png_checksums(bytes: &mut Vec<u8>) {
+pub fn fix_png_checksums(bytes: &mut [u8]) {
     let mut at = 8;
     while at + 12 <= bytes.len() {
         let len =
@@ -643,7 +643,7 @@ fn crc32(bytes: &[u8]) -> u32 {
 }
 
 /// Sets a GLB header's total length to the file's.
-pub fn fix_glb_length(bytes: &mut Vec<u8>) {
+pub fn fix_glb_length(bytes: &mut [u8]) {
     if bytes.len() >= 12 && &bytes[..4] == b"glTF" {
         let len = (bytes.len() as u32).to_le_bytes();
         bytes[8..12].copy_from_slice(&len);

@@ -60,6 +60,16 @@ impl Document {
         self.saved.as_ref() != Some(&self.scene.file)
     }
 
+    /// Whether closing would lose something: the file differs from what is on disk, or, for a
+    /// scene never saved, an edit was made (a new scene as it opened holds nothing of the
+    /// user's: opening the photo again makes it again).
+    pub fn has_unsaved_work(&self) -> bool {
+        match &self.saved {
+            Some(saved) => *saved != self.scene.file,
+            None => !self.undo.is_empty(),
+        }
+    }
+
     /// Whether the scene has been read from or written to its file (not a new scene).
     pub fn is_on_disk(&self) -> bool {
         self.saved.is_some()

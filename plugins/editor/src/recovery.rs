@@ -304,7 +304,7 @@ impl Autosave {
         let path = &doc.scene().path;
         let want = match self.every {
             _ if self.stopped => None,
-            Some(every) if doc.is_dirty() => {
+            Some(every) if doc.has_unsaved_work() => {
                 recovery_path(path, doc.is_on_disk()).map(|recovery| (recovery, doc.file(), every))
             }
             _ => None,
@@ -332,7 +332,7 @@ impl Autosave {
                 });
                 self.sent = Some((recovery, file.clone()));
             }
-            None if !doc.is_dirty() && !self.stopped => {
+            None if !doc.has_unsaved_work() && !self.stopped => {
                 if let Some((old, _)) = self.sent.take() {
                     let mut paths = candidates(path);
                     if !paths.contains(&old) {
@@ -462,6 +462,33 @@ mod tests {
         assert!(doc.save().is_ok());
         autosave.follow(&doc);
         assert!(wait_for(|| !recovery.exists()), "saved");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A new scene as it opened is not work to keep: nothing is autosaved until an edit.
+    #[test]
+    fn a_new_scene_is_autosaved_only_once_edited() {
+        let dir = folder("new");
+        let scene_path = dir.join("photo.ron");
+        let mut doc = Document::new_at(&scene_path, SceneFile::new("photo.jpg"));
+        assert!(doc.is_dirty() && !doc.has_unsaved_work());
+        let mut autosave = Autosave::new(Some(Duration::ZERO));
+        autosave.follow(&doc);
+        std::thread::sleep(Duration::from_millis(50));
+        let none = autosave.follow(&doc);
+        assert!(none.is_empty(), "nothing written: {none:?}");
+        doc.edit("Place", |f| f.furniture.push(piece(1.0)));
+        assert!(doc.has_unsaved_work());
+        assert!(wait_for(|| !autosave.follow(&doc).is_empty()));
+        let cached = recovery_path(&scene_path, false).unwrap_or_default();
+        assert!(cached.exists());
+        assert_eq!(
+            find(&scene_path, None).map(|f| f.path),
+            Some(cached.clone())
+        );
+        doc.undo();
+        autosave.follow(&doc);
+        assert!(wait_for(|| !cached.exists()), "undone back to nothing");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

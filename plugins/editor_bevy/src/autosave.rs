@@ -9,7 +9,7 @@
 //!   window offers it (Recover, or Discard it); `vispi edit --recover` takes it without asking.
 //!   Recovering is one edit ("Recover autosaved work"), so Undo goes back to the saved file.
 //! * **Unsaved changes**: closing the window, File > Quit (Ctrl+Q) and opening another scene ask
-//!   first when the document differs from its file: Save, Discard or Cancel. A save that fails
+//!   first when there is unsaved work: Save, Discard or Cancel. A save that fails
 //!   asks again with the reason.
 
 use std::path::PathBuf;
@@ -213,7 +213,7 @@ fn quit_or_ask(
     if document
         .doc
         .as_ref()
-        .is_some_and(editor::Document::is_dirty)
+        .is_some_and(editor::Document::has_unsaved_work)
     {
         prompt.asking = Some(Then::Quit);
     } else {

@@ -182,8 +182,13 @@ pub(crate) fn apply_commands(
     for command in commands.read() {
         match command {
             EditorCommand::Open(path)
-                if !unsaved
-                    .may_open(path, document.doc.as_ref().is_some_and(Document::is_dirty)) => {}
+                if !unsaved.may_open(
+                    path,
+                    document
+                        .doc
+                        .as_ref()
+                        .is_some_and(Document::has_unsaved_work),
+                ) => {}
             EditorCommand::Open(path) => match open_request(path) {
                 Ok(request) => {
                     log.say(format!("opening {}", path.display()));

@@ -1273,3 +1273,58 @@ fn a_malformed_furniture_file_is_reported_and_the_editor_goes_on() {
     command(&mut app, EditorCommand::Undo);
     assert_eq!(doc(&app).file().furniture.len(), 9);
 }
+
+/// Issue 25: a new scene of a bundle, never saved, is autosaved in the cache once edited and
+/// offered when the bundle is opened again; saving it removes the cache's copy.
+#[test]
+fn a_new_scene_never_saved_is_recovered_from_the_cache() {
+    use crate::autosave::Autosaving;
+    let dir =
+        std::env::temp_dir().join(format!("vispi-editor-bevy-unsaved-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let bundle = dir.join("room");
+    std::fs::create_dir_all(&bundle).unwrap_or_else(|e| panic!("{e}"));
+    for entry in std::fs::read_dir(workspace().join("assets/bundles/demo"))
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        std::fs::copy(entry.path(), bundle.join(entry.file_name()))
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    let scene_path = dir.join("room.ron");
+    let cached = editor::recovery::recovery_path(&scene_path, false)
+        .unwrap_or_else(|| panic!("no cache folder"));
+    let start = || {
+        let mut app = app();
+        app.insert_resource(Autosaving::new(1, None, false));
+        app.world_mut()
+            .write_message(EditorCommand::Open(bundle.clone()));
+        run_until(&mut app, "the new scene", |app| {
+            app.world().resource::<EditorDocument>().doc.is_some()
+        });
+        app
+    };
+    let mut app = start();
+    assert_eq!(doc(&app).scene().path, scene_path);
+    command(
+        &mut app,
+        EditorCommand::Place {
+            asset: workspace().join("assets/furniture/chair.glb"),
+            at_m: None,
+        },
+    );
+    run_until(&mut app, "the autosave in the cache", |_| cached.exists());
+    assert!(!scene_path.exists(), "nothing saved beside the bundle");
+    drop(app);
+
+    let mut app = start();
+    let offered = app.world().resource::<Autosaving>().offer.clone();
+    assert_eq!(offered.map(|f| f.file.furniture.len()), Some(1));
+    command(&mut app, EditorCommand::Recover { accept: true });
+    assert_eq!(doc(&app).file().furniture.len(), 1);
+    command(&mut app, EditorCommand::Save);
+    assert!(scene_path.exists());
+    run_until(&mut app, "the cache's copy removed", |_| !cached.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -393,6 +393,8 @@ pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), SceneError> {
     })();
     if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
+    } else {
+        remove_stale_temporaries(path);
     }
     written.map_err(fail)
 }
@@ -405,8 +407,39 @@ pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let written = write_synced(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
     if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
+    } else {
+        remove_stale_temporaries(path);
     }
     written
+}
+
+/// A write takes milliseconds: a temporary file of `path` older than this was left by a process
+/// killed while writing, and goes at the next write.
+const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(600);
+
+fn remove_stale_temporaries(path: &Path) {
+    let Some(name) = path
+        .file_name()
+        .map(|n| format!(".{}.", n.to_string_lossy()))
+    else {
+        return;
+    };
+    for entry in std::fs::read_dir(folder_of(path))
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let stale = entry
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > STALE_AFTER);
+        if file.starts_with(&name) && file.ends_with(".tmp") && stale {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// A name for a temporary file beside `path`, unique to this process and call.

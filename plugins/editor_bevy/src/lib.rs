@@ -46,8 +46,8 @@
 //! |---|---|
 //! | schedule | `Update`; the drag constraint in `PostUpdate` after the gizmo |
 //! | sets | [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] in `PostUpdate` |
-//! | reads | `SceneReady` / `SceneFailed`, `SignalsReady`, `InferenceDone` / `InferenceFailed`, `BundleFailed`, `RoomBuilt`, `LightsFitted`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `TransformGizmoState`, keyboard and mouse |
-//! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`], `FitLights`, `OpenBundle` and `RunInference` messages |
+//! | reads | `SceneReady` / `SceneFailed`, `SignalsReady`, `InferenceDone` / `InferenceFailed`, `BundleFailed`, `RoomBuilt`, `LightsFitted`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `FurnitureFailed`, `TransformGizmoState`, `WindowCloseRequested`, keyboard and mouse |
+//! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`], `FitLights`, `OpenBundle`, `RunInference` and `AppExit` messages; the recovery file (a thread of its own) |
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

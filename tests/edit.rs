@@ -255,7 +255,17 @@ impl Editor {
 
     /// Waits (two minutes at most) for a log line containing `what`.
     fn wait_for(&mut self, what: &str) {
-        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+        if !self.saw_within(what, 120.0) {
+            panic!(
+                "no {what:?} from the editor; it said:\n{}",
+                self.seen.join("\n")
+            );
+        }
+    }
+
+    /// Whether a log line containing `what` comes within `seconds`.
+    fn saw_within(&mut self, what: &str, seconds: f64) -> bool {
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs_f64(seconds);
         loop {
             let left = deadline.saturating_duration_since(std::time::Instant::now());
             match self.lines.recv_timeout(left) {
@@ -264,13 +274,10 @@ impl Editor {
                     let found = line.contains(what);
                     self.seen.push(line);
                     if found {
-                        return;
+                        return true;
                     }
                 }
-                Err(_) => panic!(
-                    "no {what:?} from the editor; it said:\n{}",
-                    self.seen.join("\n")
-                ),
+                Err(_) => return false,
             }
         }
     }
@@ -614,15 +621,23 @@ fn work_autosaved_before_a_kill_is_recovered_and_quitting_asks_to_save() {
     );
     editor.wait_for("open: 9 pieces");
     pause(3.0);
-    display.focus();
-    display.xdotool(&["key", "Delete"]);
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while !Path::new(&recovery).exists() {
+    // Delete, pressed again while nothing is autosaved (a key can be lost on a loaded machine;
+    // once the piece is gone nothing is selected, so a second press deletes nothing).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(90);
+    'deleted: loop {
+        display.focus();
+        display.xdotool(&["key", "Delete"]);
+        let pressed = std::time::Instant::now();
+        while pressed.elapsed().as_secs() < 20 {
+            if Path::new(&recovery).exists() {
+                break 'deleted;
+            }
+            pause(0.2);
+        }
         assert!(
             std::time::Instant::now() < deadline,
-            "no autosave within a minute"
+            "no autosave after Delete"
         );
-        pause(0.2);
     }
     pause(1.0);
     editor.child.kill().unwrap();
@@ -636,13 +651,25 @@ fn work_autosaved_before_a_kill_is_recovered_and_quitting_asks_to_save() {
     );
     again.wait_for("recovered the work autosaved");
     pause(3.0);
-    display.ctrl("q");
-    pause(2.0);
+    // Ctrl+Q asks (a chord can come apart on a loaded machine, where a frame takes seconds: it
+    // is pressed again until the editor asks).
+    let ask = |editor: &mut Editor| {
+        for _ in 0..4 {
+            display.ctrl("q");
+            if editor.saw_within("has unsaved changes", 15.0) {
+                return;
+            }
+        }
+        panic!(
+            "Ctrl+Q never asked; the editor said:\n{}",
+            editor.seen.join("\n")
+        );
+    };
+    ask(&mut again);
     display.xdotool(&["key", "Escape"]);
-    pause(2.0);
+    again.wait_for("closing cancelled");
     assert!(again.child.try_wait().unwrap().is_none(), "Esc closed it");
-    display.ctrl("q");
-    pause(2.0);
+    ask(&mut again);
     display.xdotool(&["key", "Return"]);
     again.wait_for("saved");
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);

@@ -205,16 +205,17 @@ fn quit_or_ask(
     document: Res<EditorDocument>,
     mut prompt: ResMut<UnsavedPrompt>,
     mut exit: MessageWriter<AppExit>,
+    mut log: ResMut<EditorLog>,
 ) {
     let quit = commands.read().any(|c| *c == EditorCommand::Quit);
     if !(closes.read().count() > 0 || quit) {
         return;
     }
-    if document
-        .doc
-        .as_ref()
-        .is_some_and(editor::Document::has_unsaved_work)
-    {
+    if let Some(doc) = document.doc.as_ref().filter(|d| d.has_unsaved_work()) {
+        log.say(format!(
+            "{} has unsaved changes: save, discard or cancel",
+            doc.scene().path.display()
+        ));
         prompt.asking = Some(Then::Quit);
     } else {
         exit.write(AppExit::Success);
@@ -302,6 +303,7 @@ pub(crate) fn windows(
     mut commands: MessageWriter<EditorCommand>,
     mut exit: MessageWriter<AppExit>,
     mut redraw: MessageWriter<RequestRedraw>,
+    mut log: ResMut<EditorLog>,
     mut shown: Local<bool>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?.clone();
@@ -406,7 +408,7 @@ pub(crate) fn windows(
             autosaving.saver.stop();
             go_on(&mut prompt, then, &mut commands, &mut exit);
         }
-        _ => {}
+        _ => log.say("closing cancelled"),
     }
     Ok(())
 }

@@ -149,7 +149,10 @@ fn exr_error(path: &Path, e: exr::error::Error) -> PanoError {
 /// allocated for them (a file cut short, or forged). The bounds are the formats' own: deflate
 /// (PNG, EXR's ZIP) expands at most 1032:1, so a PNG holds at most 1100 bytes of raw rows a byte
 /// of file; a JPEG's DC scan takes at least one bit an 8×8 block of luma, so at most 512 pixels a
-/// byte; EXR's codecs reach about 1000:1 on 16-bit samples, so 4096 pixels a byte is generous.
+/// byte; of EXR's codecs (those the `exr` crate reads) ZIP packs at most 516 half-float samples
+/// into a byte and PIZ's run codes about 200, so 1024 pixels a byte is generous. (4096, the
+/// first bound, let a 163 KB file claim 30000×15000 and the reader allocate 1.8 GB: found by
+/// fuzzing.)
 fn check_plausible(path: &Path, format: Format, width: u32, height: u32) -> Result<(), PanoError> {
     let len = fs::metadata(path)
         .map_err(|e| PanoError::io(path, e))?
@@ -178,7 +181,7 @@ fn check_plausible(path: &Path, format: Format, width: u32, height: u32) -> Resu
             len.saturating_mul(1100) >= raw
         }
         Format::Jpeg => len.saturating_mul(512) >= pixels,
-        Format::Exr => len.saturating_mul(4096) >= pixels,
+        Format::Exr => len.saturating_mul(1024) >= pixels,
     };
     if possible {
         return Ok(());
@@ -186,7 +189,8 @@ fn check_plausible(path: &Path, format: Format, width: u32, height: u32) -> Resu
     Err(PanoError::Invalid {
         path: path.to_owned(),
         reason: format!(
-            "the header claims {width}×{height} pixels, more than a {len}-byte {} file can              hold: it is cut short or damaged",
+            "the header claims {width}×{height} pixels, more than a {len}-byte {} file can \
+             hold: it is cut short or damaged",
             format.name()
         ),
     })

@@ -39,8 +39,11 @@ pub(crate) fn plugin(app: &mut App) {
                 follow,
             )
                 .chain()
-                .in_set(EditorSystems::Apply)
-                .after(crate::commands::apply_commands),
+                // After the commands became edits (the scene adopted, Save and Open done), before
+                // the world follows the document: ordered by the sets, so this module needs
+                // nothing of `commands`, which asks it whether an Open may go ahead.
+                .after(EditorSystems::Apply)
+                .before(EditorSystems::Sync),
         );
 }
 

@@ -372,3 +372,168 @@ fn the_fast_quality_renders_without_the_shadows() {
     let run = vispi(&["render", &staged, "--quality", "best"]);
     assert_eq!(run.code, 2, "{}", run.stderr);
 }
+
+/// `vispi render SCENE --view ods --size WxW --ipd-mm IPD` into `dir/name`, read back.
+fn render_ods(dir: &Scratch, scene: &str, width: u32, ipd_mm: &str, name: &str) -> image::RgbImage {
+    let out = dir.path(name);
+    let size = format!("{width}x{width}");
+    let run = vispi(&[
+        "render", scene, "--view", "ods", "--size", &size, "--ipd-mm", ipd_mm, "-o", &out,
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    eprintln!("{}", run.stdout.trim());
+    let img = read_rgb(&out);
+    assert_eq!(img.dimensions(), (width, width));
+    img
+}
+
+/// The mean absolute difference of two images' codes over `rows` (all columns), with image
+/// `b` read `rows_b_from` rows lower than `a`.
+fn mean_diff(
+    a: &image::RgbImage,
+    b: &image::RgbImage,
+    rows: std::ops::Range<u32>,
+    b_from: u32,
+) -> f64 {
+    let (mut sum, mut n) = (0u64, 0u64);
+    for y in rows {
+        for x in 0..a.width() {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y + b_from));
+            for k in 0..3 {
+                sum += u64::from((i32::from(p[k]) - i32::from(q[k])).unsigned_abs());
+                n += 1;
+            }
+        }
+    }
+    sum as f64 / n.max(1) as f64
+}
+
+/// The shift `d` (sub-pixel, by a parabola through the best three) for which row band `rows`
+/// of `a` read at `x + d` best matches `b` at `x`, over columns `xs`.
+fn best_shift(
+    a: &image::RgbImage,
+    b: &image::RgbImage,
+    rows: std::ops::Range<u32>,
+    xs: std::ops::Range<i32>,
+) -> f64 {
+    let err = |d: i32| {
+        let mut sum = 0u64;
+        for y in rows.clone() {
+            for x in xs.clone() {
+                let (p, q) = (a.get_pixel((x + d) as u32, y), b.get_pixel(x as u32, y));
+                for k in 0..3 {
+                    sum += u64::from((i32::from(p[k]) - i32::from(q[k])).unsigned_abs());
+                }
+            }
+        }
+        sum as f64
+    };
+    let errors: Vec<f64> = (-24..=24).map(err).collect();
+    let (i, _) = errors
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap();
+    let i = i.clamp(1, errors.len() - 2);
+    let (l, c, r) = (errors[i - 1], errors[i], errors[i + 1]);
+    let offset = if l + r - 2.0 * c > 0.0 {
+        0.5 * (l - r) / (l + r - 2.0 * c)
+    } else {
+        0.0
+    };
+    i as f64 - 24.0 + offset
+}
+
+/// A sideboard with its front 1.3 m ahead: the left eye sees it further right than the right
+/// eye by the ODS disparity `2·asin(r/ρ)` (read the other way round, the shift flips); without
+/// separation both halves are one picture, the mono panorama's; and the pole caps, seen from
+/// the centre by both eyes, are the mono panorama's too.
+#[test]
+fn ods_halves_show_the_disparity_of_a_piece_and_merge_at_the_poles() {
+    let dir = Scratch::new("render-ods");
+    let asset = repo("assets/furniture/sideboard.glb");
+    let (lo, hi) = furniture::Model::load(&asset).unwrap().bounds();
+    let front_m = 1.3f64;
+    let centre_z = -front_m as f32 - hi.z;
+    let sideboard = format!("(asset: {asset:?}, translation_m: (0.0, -1.68, {centre_z}))");
+    let scene = demo_scene(&dir, &sideboard);
+    let width = 512;
+    let h = width / 2;
+    let ipd_mm = 200.0;
+    let both = render_ods(&dir, &scene, width, "200", "ods.png");
+    let (left, right) = (
+        image::imageops::crop_imm(&both, 0, 0, width, h).to_image(),
+        image::imageops::crop_imm(&both, 0, h, width, h).to_image(),
+    );
+    // The front face's rows: between its top and bottom edges, 1.3 m away, below the fade.
+    let lat = |height_m: f32| f64::from(height_m).atan2(front_m);
+    let row = |lat: f64| ((0.5 - lat / std::f64::consts::PI) * f64::from(h)) as u32;
+    let (top, bottom) = (lat(-1.68 + hi.y - lo.y), lat(-1.68));
+    let rows = row(top) + 3..row(bottom) - 3;
+    assert!(rows.len() > 8, "{rows:?}");
+    // Columns around the centre (−Z), within the front face's width.
+    let half_width = f64::from(hi.x.min(-lo.x)) * 0.6;
+    let span = ((half_width / front_m).atan() / std::f64::consts::TAU * f64::from(width)) as i32;
+    let xs = (width / 2) as i32 - span..(width / 2) as i32 + span;
+    let shift = best_shift(&left, &right, rows.clone(), xs.clone());
+    let back = best_shift(&right, &left, rows.clone(), xs);
+    let expected =
+        pano::ods::disparity(ipd_mm / 2000.0, front_m) / std::f64::consts::TAU * f64::from(width);
+    eprintln!("disparity {shift:.2} px (swapped {back:.2}), ODS formula {expected:.2} px");
+    assert!(
+        (shift - expected).abs() < 1.0,
+        "{shift:.2} against {expected:.2}"
+    );
+    assert!(
+        (back + expected).abs() < 1.0,
+        "{back:.2} against {:.2}",
+        -expected
+    );
+
+    // Within 10° of the poles both eyes see from the centre: one picture.
+    let cap = (f64::from(h) * 10.0 / 180.0) as u32;
+    assert_eq!(mean_diff(&left, &right, 0..cap, 0), 0.0);
+    assert_eq!(mean_diff(&left, &right, h - cap..h, 0), 0.0);
+    let same = render_ods(&dir, &scene, width, "0", "ods-0.png");
+    assert_eq!(
+        mean_diff(&same, &same, 0..h, h),
+        0.0,
+        "without separation the halves are the same picture"
+    );
+    for rows in [0..cap, h - cap..h] {
+        let d = mean_diff(&left, &same, rows.clone(), 0);
+        assert!(
+            d < 0.5,
+            "the poles of {rows:?} with and without separation: {d:.2}"
+        );
+    }
+    // Without separation, the mono panorama's picture, within resampling: the cube's faces
+    // and the strips sample the floor's sharp grid differently.
+    let mono = render_view(&dir, &scene, "pano", &format!("{width}x{h}"), "mono.png");
+    let against_mono = mean_diff(&same, &mono, 0..h, 0);
+    let stereo_against_mono = mean_diff(&left, &mono, h / 2 - 40..h / 2 + 40, 0);
+    eprintln!(
+        "ipd 0 against the mono panorama: {against_mono:.2} codes; the left eye at the \
+         equator: {stereo_against_mono:.2}"
+    );
+    assert!(against_mono < 3.0, "{against_mono:.2}");
+    assert!(stereo_against_mono > 1.5 * against_mono);
+}
+
+#[test]
+fn ods_sizes_and_distances_out_of_range_are_refused() {
+    let dir = Scratch::new("render-ods-bad");
+    let scene = demo_scene(&dir, "");
+    let out = dir.path("bad.png");
+    for (size, ipd, says) in [
+        ("512x256", "64", "height equals its width"),
+        ("15x15", "64", "found 15×15"),
+        ("512x512", "-3", "found -3 mm"),
+    ] {
+        let ipd = format!("--ipd-mm={ipd}");
+        let run = vispi(&[
+            "render", &scene, "--view", "ods", "--size", size, &ipd, "-o", &out,
+        ]);
+        assert_bad_input(&run, &[says]);
+    }
+}

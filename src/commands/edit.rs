@@ -74,6 +74,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         place_group: args.place_group.clone().map(|path| (path, args.wall)),
         recover: args.recover,
         autosave_s: args.autosave,
+        render_program: std::env::current_exe().ok(),
     };
     editor_bevy::run(&options)?;
     if let Some(shot) = &options.screenshot {

@@ -6,8 +6,8 @@ use pano::Plane;
 use pano::image_io::{Compression, write_exr, write_rgb8_png};
 use render::{RenderError, View};
 
-/// `vispi render SCENE [-o OUT] [--view camera|stereo|pano|top|front|side] [--size WxH]
-/// [--quality full|fast]`.
+/// `vispi render SCENE [-o OUT] [--view camera|stereo|pano|ods|top|front|side] [--size WxH]
+/// [--quality full|fast] [--ipd-mm MM]`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The scene file (RON) to render
@@ -17,12 +17,13 @@ pub struct Args {
     #[arg(short, long)]
     pub out: Option<PathBuf>,
     /// What to draw: the scene's first camera (else the panorama's centre), the same for two
-    /// eyes side by side (stereo), a new 360° equirectangular panorama, or an orthographic plan
+    /// eyes side by side (stereo), a new 360° equirectangular panorama, a 360° panorama for each
+    /// eye for headsets (ods: omnidirectional stereo, left eye on top), or an orthographic plan
     /// (top) or elevation (front, side)
     #[arg(long, value_enum, default_value_t = ViewArg::Camera)]
     pub view: ViewArg,
     /// Image size, WIDTHxHEIGHT [default: 1280x720; 2048x1024 for pano, whose height is always
-    /// half its width]
+    /// half its width; 4096x4096 for ods, two 2:1 panoramas stacked]
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
     /// Give up when the scene has not opened after this many seconds (inference, the light fit
@@ -33,6 +34,17 @@ pub struct Args {
     /// specular and reflections (fast: on a software rasteriser several times quicker)
     #[arg(long, value_enum, default_value_t = QualityArg::Full)]
     pub quality: QualityArg,
+    /// For ods: the distance between the eyes, millimetres (0 gives two copies of the mono
+    /// panorama)
+    #[arg(long, default_value_t = 64.0)]
+    pub ipd_mm: f64,
+    /// For ods: the width of the strips each seen from one point of the viewing circle, pixels
+    /// (narrower is slower and closer to the exact projection)
+    #[arg(long, default_value_t = render::ODS_STRIP_PX)]
+    pub strip_px: f64,
+    /// Report progress as lines `progress 0.37` on stderr (for the editor's export)
+    #[arg(long, hide = true)]
+    pub progress_lines: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -46,21 +58,24 @@ pub enum ViewArg {
     Camera,
     Stereo,
     Pano,
+    Ods,
     Top,
     Front,
     Side,
 }
 
 impl ViewArg {
-    fn view(self) -> View {
-        match self {
+    /// The view of a single camera set-up; `None` for ods.
+    fn view(self) -> Option<View> {
+        Some(match self {
             ViewArg::Camera => View::Camera,
             ViewArg::Stereo => View::Stereo,
             ViewArg::Pano => View::Pano,
+            ViewArg::Ods => return None,
             ViewArg::Top => View::Top,
             ViewArg::Front => View::Front,
             ViewArg::Side => View::Side,
-        }
+        })
     }
 
     fn name(self) -> &'static str {
@@ -68,6 +83,7 @@ impl ViewArg {
             ViewArg::Camera => "camera",
             ViewArg::Stereo => "stereo",
             ViewArg::Pano => "pano",
+            ViewArg::Ods => "ods",
             ViewArg::Top => "top",
             ViewArg::Front => "front",
             ViewArg::Side => "side",
@@ -88,6 +104,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         (Some((w, _)), ViewArg::Pano) => (w, w / 2),
         (Some(size), _) => size,
         (None, ViewArg::Pano) => (2048, 1024),
+        (None, ViewArg::Ods) => (4096, 4096),
         (None, _) => (1280, 720),
     };
     let out = args
@@ -103,6 +120,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Some(e) if e == "exr" => true,
         _ => bail!(BadOutput(out.clone())),
     };
+    if args.view == ViewArg::Ods {
+        // Refused before the scene opens, which may take minutes.
+        pano::ods::Ods::new(width, height, args.ipd_mm)
+            .and_then(|ods| ods.tiles(args.strip_px))
+            .map_err(|e| tagged(e.into(), &args.scene))?;
+    }
     let start = Instant::now();
     let mut app = render::headless_app();
     if args.quality == QualityArg::Fast {
@@ -111,8 +134,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     render::open(&mut app, &args.scene, Duration::from_secs(args.timeout))
         .map_err(|e| tagged(e, &args.scene))?;
     let opened = start.elapsed();
-    let image = render::render(&mut app, args.view.view(), width, height)
-        .map_err(|e| tagged(e, &args.scene))?;
+    let image = match args.view.view() {
+        Some(view) => render::render(&mut app, view, width, height),
+        None => {
+            let mut bar = ProgressBar::new("rendering the two eyes", args.progress_lines);
+            let image = render::render_ods(
+                &mut app,
+                (width, height),
+                args.ipd_mm,
+                args.strip_px,
+                &mut |f| bar.show(f),
+            );
+            bar.finish();
+            image
+        }
+    }
+    .map_err(|e| tagged(e, &args.scene))?;
     let rendered = start.elapsed() - opened;
     if exr {
         let channel = |k: usize| Plane::from_fn(width, height, |x, y| image.get(x, y)[k]);
@@ -138,7 +175,59 @@ fn default_out(scene: &Path, view: ViewArg) -> PathBuf {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
-    scene.with_file_name(format!("{stem}-{}.png", view.name()))
+    // Headset players take a 360° top-bottom pair by this ending of its name (render README).
+    let name = match view {
+        ViewArg::Ods => format!("{stem}-ods_360_TB.png"),
+        _ => format!("{stem}-{}.png", view.name()),
+    };
+    scene.with_file_name(name)
+}
+
+/// A bar on the terminal, redrawn in place as work goes on; silent when stderr is not a
+/// terminal (a log, a pipe), unless asked for lines.
+struct ProgressBar {
+    what: &'static str,
+    shown: Option<u32>,
+    terminal: bool,
+    lines: bool,
+}
+
+impl ProgressBar {
+    fn new(what: &'static str, lines: bool) -> Self {
+        use std::io::IsTerminal;
+        ProgressBar {
+            what,
+            shown: None,
+            terminal: std::io::stderr().is_terminal() && !lines,
+            lines,
+        }
+    }
+
+    /// Shows `done` (0 to 1), when it moved by a percent.
+    fn show(&mut self, done: f32) {
+        let done = done.clamp(0.0, 1.0);
+        let percent = (done * 100.0) as u32;
+        if self.lines {
+            eprintln!("progress {done:.4}");
+        }
+        if !self.terminal || self.shown == Some(percent) {
+            return;
+        }
+        self.shown = Some(percent);
+        let filled = (percent / 4) as usize;
+        eprint!(
+            "\r{} [{}{}] {percent:3} %",
+            self.what,
+            "#".repeat(filled),
+            ".".repeat(25 - filled)
+        );
+    }
+
+    fn finish(&self) {
+        if self.terminal && self.shown.is_some() {
+            eprintln!();
+        }
+    }
 }
 
 /// The output's extension is neither .png nor .exr.

@@ -43,6 +43,9 @@ pub struct EditOptions {
     /// Seconds of changes between autosaves for this session (0: off); `None`: the user's
     /// preference.
     pub autosave_s: Option<u32>,
+    /// The `vispi` program, which File > Export 360° stereo runs to render in the background;
+    /// `None`: no export.
+    pub render_program: Option<PathBuf>,
 }
 
 /// Why the editor could not start, or a scripted run failed.
@@ -160,6 +163,9 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
         every_s,
         prefs.filter(|_| options.autosave_s.is_none()),
         options.recover,
+    ));
+    app.insert_resource(crate::export::StereoExport::new(
+        options.render_program.clone(),
     ));
     app.insert_resource(options.view)
         .insert_resource(crate::views::SplitView(options.split))

@@ -33,6 +33,8 @@
 //! * **Removal** (`paint`): the scene's mask file, or a mask drawn over the photograph (brush,
 //!   box, a click's object), saved beside the scene and applied as one edit; the room is
 //!   emptied again with it off the frame.
+//! * **Export 360° stereo** ([`export`]): the scene as it stands as an omnidirectional stereo
+//!   panorama for headsets, rendered by a `vispi render` process of its own with a progress bar.
 //! * **Autosave and recovery** ([`autosave`]): unsaved work written every minute of changes on a
 //!   thread of its own, offered back after a crash; closing with unsaved changes asks.
 //! * **Redraw on demand and quality** ([`redraw`], [`quality`]): the window sleeps until input
@@ -62,6 +64,7 @@ pub mod app;
 pub mod autosave;
 mod commands;
 pub mod drag;
+pub mod export;
 mod groups;
 pub mod layout;
 mod lights;
@@ -425,6 +428,7 @@ impl Plugin for EditorPlugin {
                 layout::plugin,
                 views::plugin,
                 paint::plugin,
+                export::plugin,
                 pipeline::plugin,
                 quality::plugin,
                 redraw::plugin,

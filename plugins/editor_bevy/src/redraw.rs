@@ -108,6 +108,7 @@ fn keep_awake(
     pipeline: Res<Pipeline>,
     painter: Res<MaskPainter>,
     compiling: Res<Compiling>,
+    export: Res<crate::export::StereoExport>,
     work: Work,
     mut busy: ResMut<Busy>,
     mut redraw: MessageWriter<RequestRedraw>,
@@ -133,7 +134,9 @@ fn keep_awake(
     if what.is_some() {
         redraw.write(RequestRedraw);
     }
-    busy.set_if_neq(Busy(what));
+    // An export runs in a process of its own and wakes the window at each step: drawing
+    // continuously would only take the cores it renders with.
+    busy.set_if_neq(Busy(what.or_else(|| export.busy())));
 }
 
 /// Drops the modifier-keys events that repeat what egui already has: bevy_egui 0.42
@@ -171,6 +174,7 @@ mod tests {
             .init_resource::<Pipeline>()
             .init_resource::<MaskPainter>()
             .init_resource::<Compiling>()
+            .init_resource::<crate::export::StereoExport>()
             .init_resource::<Busy>()
             .add_systems(Update, keep_awake);
         app.update();

@@ -32,7 +32,7 @@ impl Plugin for EditorUiPlugin {
             .init_resource::<LightPanel>()
             .add_systems(
                 EguiPrimaryContextPass,
-                (panels, crate::autosave::windows).chain(),
+                (panels, crate::autosave::windows, crate::export::export_ui).chain(),
             );
     }
 }
@@ -142,6 +142,7 @@ struct PanelState<'w> {
     thumbnails: ResMut<'w, Thumbnails>,
     painter: ResMut<'w, crate::paint::MaskPainter>,
     quality: ResMut<'w, crate::quality::ViewQuality>,
+    export: ResMut<'w, crate::export::StereoExport>,
     area: Option<ResMut<'w, ViewArea>>,
 }
 
@@ -210,6 +211,7 @@ fn panels(
         mut thumbnails,
         mut painter,
         mut quality,
+        mut export,
         area: mut area_res,
     } = state;
     let PanelWorld {
@@ -271,6 +273,15 @@ fn panels(
                         .map(|d| d.scene().path.display().to_string())
                         .unwrap_or_default();
                     prompt.open = Some((PromptKind::SaveAs, current));
+                }
+                let can_export = doc.is_some() && export.program.is_some() && !export.is_running();
+                if ui
+                    .add_enabled(can_export, egui::Button::new("Export 360° stereo…"))
+                    .on_disabled_hover_text("an export is under way, or no scene is open")
+                    .clicked()
+                    && let Some(d) = doc
+                {
+                    export.open_form(&d.scene().path);
                 }
                 ui.menu_button("Autosave", |ui| {
                     let every = autosave.every_s();

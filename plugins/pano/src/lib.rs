@@ -37,6 +37,7 @@ mod error;
 pub mod fixtures;
 pub mod image_io;
 pub mod nyu40;
+pub mod ods;
 pub mod plane;
 pub mod preview;
 pub mod report;

@@ -10,6 +10,9 @@
 //! * [`View::Stereo`]: the same camera for two eyes, side by side;
 //! * [`View::Pano`]: a new 360° equirectangular panorama of the restaged room, from six 90°
 //!   square views at the centre (`pano::cube::to_equirect`), for VR viewers;
+//! * [`render_ods`]: a 360° panorama for each eye (omnidirectional stereo, top-bottom), from
+//!   narrow strips each seen from its own point of the viewing circle (`pano::ods`), for
+//!   headsets;
 //! * [`View::Top`], [`View::Front`], [`View::Side`]: orthographic plan and elevations framing the
 //!   room's layout. Seen from outside, the room's inward-facing walls nearest the viewer are
 //!   culled, so the views look into the room like a doll's house.
@@ -66,6 +69,8 @@ pub enum RenderError {
     NothingToFrame(View),
     #[error("the render target was not read back ({0})")]
     Readback(String),
+    #[error(transparent)]
+    Ods(#[from] pano::ods::OdsError),
     #[error("a {width}×{height} image is not possible{why}")]
     Size {
         width: u32,
@@ -85,6 +90,7 @@ impl RenderError {
                     | scene_bevy::OpenError::Lights { .. }
             ),
             RenderError::Size { .. } => true,
+            RenderError::Ods(e) => !matches!(e, pano::ods::OdsError::Images { .. }),
             _ => false,
         }
     }
@@ -182,7 +188,7 @@ pub fn render(
     height: u32,
 ) -> Result<Plane<Vec3>, RenderError> {
     let plan = plan(app, view, width, height)?;
-    let mut images = capture(app, &plan)?;
+    let mut images = capture(app, &plan, &mut |_| {})?;
     if view == View::Stereo {
         let (left, right) = (&images[0], &images[1]);
         let eye = left.width();
@@ -224,8 +230,51 @@ pub fn render_pano_from(
         shot.skybox = false;
     }
     plan.clear = void;
-    equirect_of(capture(app, &plan)?, width)
+    equirect_of(capture(app, &plan, &mut |_| {})?, width)
 }
+
+/// An omnidirectional stereo panorama of the open scene (`pano::ods`), `width`×`height`
+/// (equal: two 360° panoramas `width`×`width/2`, left eye on top), every column seen from its own point on a circle
+/// `ipd_mm` across around the capture point, as linear RGB. The tiles are strips about
+/// `strip_px` wide ([`ODS_STRIP_PX`] by default); `progress` hears the share rendered after each
+/// batch of them.
+pub fn render_ods(
+    app: &mut App,
+    (width, height): (u32, u32),
+    ipd_mm: f64,
+    strip_px: f64,
+    progress: &mut dyn FnMut(f32),
+) -> Result<Plane<Vec3>, RenderError> {
+    let ods = pano::ods::Ods::new(width, height, ipd_mm)?;
+    let tiling = ods.tiles(strip_px)?;
+    let shots = tiling
+        .tiles
+        .iter()
+        .map(|t| Shot {
+            transform: Transform::from_translation(t.origin.as_vec3())
+                .looking_to(t.forward.as_vec3(), t.up.as_vec3()),
+            projection: Projection::Perspective(PerspectiveProjection {
+                fov: 2.0 * (t.tan_y as f32).atan(),
+                aspect_ratio: (t.tan_x / t.tan_y) as f32,
+                ..default()
+            }),
+            mirror: false,
+            skybox: true,
+            size: (t.width, t.height),
+        })
+        .collect();
+    let plan = Plan {
+        shots,
+        clear: CLEAR,
+    };
+    let images = capture(app, &plan, progress)?;
+    Ok(tiling.assemble(&images)?)
+}
+
+/// The width of an ODS strip where the eyes are fully apart, pixels: at 64 mm apart and 4096
+/// pixels across, a column at the edge of a strip is seen from 0.4 mm beside its own point, a
+/// quarter of a pixel for a piece a metre away (README's seam measurement).
+pub const ODS_STRIP_PX: f64 = 16.0;
 
 /// The wall time of each of `frames` frames drawing `view` at `width`×`height` (after four
 /// frames that bring meshes and textures to the GPU): what a window showing it would take.
@@ -237,7 +286,7 @@ pub fn frame_times(
     frames: usize,
 ) -> Result<Vec<Duration>, RenderError> {
     let plan = plan(app, view, width, height)?;
-    let (cameras, _) = spawn_cameras(app, &plan, (width, height), true);
+    let (cameras, _) = spawn_cameras(app, &plan.shots, plan.clear, None, true);
     for _ in 0..4 {
         app.update();
     }
@@ -254,11 +303,9 @@ pub fn frame_times(
     Ok(times)
 }
 
-/// The cameras a view takes and the size of each one's image.
+/// The cameras a view takes.
 struct Plan {
     shots: Vec<Shot>,
-    width: u32,
-    height: u32,
     /// What a camera without the photograph behind shows where nothing is drawn.
     clear: Color,
 }
@@ -294,13 +341,12 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                         // way when they differ (a cube map is seen from inside).
                         mirror: forward.cross(up).dot(f.s_axis.as_vec3()) < 0.0,
                         skybox: true,
+                        size: (face, face),
                     }
                 })
                 .collect();
             Ok(Plan {
                 shots,
-                width: face,
-                height: face,
                 clear: CLEAR,
             })
         }
@@ -344,12 +390,11 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                     }),
                     mirror: false,
                     skybox: true,
+                    size: (eye_width, height),
                 })
                 .collect();
             Ok(Plan {
                 shots,
-                width: eye_width,
-                height,
                 clear: CLEAR,
             })
         }
@@ -390,11 +435,10 @@ fn plan(app: &mut App, view: View, width: u32, height: u32) -> Result<Plan, Rend
                 }),
                 mirror: false,
                 skybox: false,
+                size: (width, height),
             };
             Ok(Plan {
                 shots: vec![shot],
-                width,
-                height,
                 clear: CLEAR,
             })
         }
@@ -434,24 +478,27 @@ struct Shot {
     mirror: bool,
     /// The photograph behind everything, else a neutral grey.
     skybox: bool,
+    /// The image's width and height, pixels.
+    size: (u32, u32),
 }
 
 type Captures = Arc<Mutex<Vec<Option<Vec<u8>>>>>;
 
-/// A camera for every shot of `plan`, each drawing into its own image `width`×`height`
-/// (the plan's size, or a small one to prepare with), active or not.
+/// A camera for every shot of `shots`, each drawing into its own image of the shot's size (or
+/// of `size`, to prepare with), active or not.
 fn spawn_cameras(
     app: &mut App,
-    plan: &Plan,
-    (width, height): (u32, u32),
+    shots: &[Shot],
+    clear: Color,
+    size: Option<(u32, u32)>,
     active: bool,
 ) -> (Vec<Entity>, Vec<Handle<Image>>) {
-    let shots = &plan.shots;
     let skybox = app.world().resource::<SgLightBuffer>().environment.clone();
     let world = app.world_mut();
     let mut cameras = Vec::new();
     let mut targets = Vec::new();
     for shot in shots {
+        let (width, height) = size.unwrap_or(shot.size);
         let target = world
             .resource_mut::<Assets<Image>>()
             .add(Image::new_target_texture(
@@ -463,7 +510,7 @@ fn spawn_cameras(
         let mut camera = world.spawn((
             Camera3d::default(),
             Camera {
-                clear_color: ClearColorConfig::Custom(plan.clear),
+                clear_color: ClearColorConfig::Custom(clear),
                 is_active: active,
                 ..default()
             },
@@ -485,24 +532,50 @@ fn spawn_cameras(
     (cameras, targets)
 }
 
-/// Renders every shot of `plan` at once and reads the images back.
+/// Renders every shot of `plan` and reads the images back, telling `progress` the share done
+/// after each batch.
 ///
 /// A frame costs what its cameras draw (on a software rasteriser, about a second for six
-/// 512-pixel faces), so the shots draw once: the frames before it, in which meshes, textures
-/// and the skybox reach the GPU and the pipelines compile, are drawn by cameras of the same kind
-/// into images of [`PREPARE_SIDE`] pixels, and the frames after it, which only wait for the
-/// read-back, draw nothing.
-fn capture(app: &mut App, plan: &Plan) -> Result<Vec<Plane<Vec3>>, RenderError> {
-    let (shots, width, height) = (&plan.shots, plan.width, plan.height);
-    let (preparing, _) = spawn_cameras(app, plan, (PREPARE_SIDE, PREPARE_SIDE), true);
-    let (cameras, targets) = spawn_cameras(app, plan, (width, height), false);
+/// 512-pixel faces), so each shot draws once: the frames before the first, in which meshes,
+/// textures and the skybox reach the GPU and the pipelines compile, are drawn by cameras of the
+/// same kind into images of [`PREPARE_SIDE`] pixels, and the frames after each batch, which only
+/// wait for the read-back, draw nothing. Shots draw [`BATCH`] to a frame, so the images in flight
+/// stay few.
+fn capture(
+    app: &mut App,
+    plan: &Plan,
+    progress: &mut dyn FnMut(f32),
+) -> Result<Vec<Plane<Vec3>>, RenderError> {
+    let shots = &plan.shots;
+    let kinds = &shots[..shots.len().min(8)];
+    let (preparing, _) = spawn_cameras(
+        app,
+        kinds,
+        plan.clear,
+        Some((PREPARE_SIDE, PREPARE_SIDE)),
+        true,
+    );
     for _ in 0..4 {
         app.update();
     }
     for camera in preparing {
         app.world_mut().despawn(camera);
     }
-    set_active(app, &cameras, true);
+    let mut images = Vec::with_capacity(shots.len());
+    for batch in shots.chunks(BATCH) {
+        images.extend(capture_batch(app, batch, plan.clear)?);
+        progress(images.len() as f32 / shots.len() as f32);
+    }
+    Ok(images)
+}
+
+/// The shots of one frame.
+fn capture_batch(
+    app: &mut App,
+    shots: &[Shot],
+    clear: Color,
+) -> Result<Vec<Plane<Vec3>>, RenderError> {
+    let (cameras, targets) = spawn_cameras(app, shots, clear, None, true);
     let captures: Captures = Arc::new(Mutex::new(vec![None; shots.len()]));
     for (i, target) in targets.iter().enumerate() {
         let captures = captures.clone();
@@ -533,6 +606,11 @@ fn capture(app: &mut App, plan: &Plan) -> Result<Vec<Plane<Vec3>>, RenderError> 
     for camera in cameras {
         app.world_mut().despawn(camera);
     }
+    for target in targets {
+        app.world_mut()
+            .resource_mut::<Assets<Image>>()
+            .remove(&target);
+    }
     let captures = captures
         .lock()
         .map_err(|_| RenderError::Readback("a capture panicked".into()))?
@@ -542,10 +620,13 @@ fn capture(app: &mut App, plan: &Plan) -> Result<Vec<Plane<Vec3>>, RenderError> 
         .zip(shots)
         .map(|(bytes, shot)| {
             let bytes = bytes.unwrap_or_default();
-            decode_rgba16f(&bytes, width, height, shot.mirror)
+            decode_rgba16f(&bytes, shot.size.0, shot.size.1, shot.mirror)
         })
         .collect()
 }
+
+/// Shots drawn in one frame: the tiles of a 4096-pixel ODS image take a dozen frames.
+const BATCH: usize = 256;
 
 /// The side of the images the cameras draw into while the scene reaches the GPU, pixels.
 const PREPARE_SIDE: u32 = 16;

@@ -332,11 +332,13 @@ mod tests {
     fn an_export_reports_its_progress_and_its_end_and_cleans_up() {
         let dir = std::env::temp_dir().join(format!("vispi-export-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
-        let mut document = EditorDocument::default();
-        document.doc = Some(editor::Document::new_at(
-            &dir.join("flat.ron"),
-            scene::SceneFile::new("bundle"),
-        ));
+        let document = EditorDocument {
+            doc: Some(editor::Document::new_at(
+                &dir.join("flat.ron"),
+                scene::SceneFile::new("bundle"),
+            )),
+            ..default()
+        };
         for (code, said) in [(0, "exported 360° stereo to"), (2, "failed: no room here")] {
             let script = dir.join(format!("render-{code}.sh"));
             let body = format!(

@@ -85,8 +85,8 @@ fn note_compiling(cache: Res<PipelineCache>, compiling: Res<Compiling>) {
 #[derive(Resource, Debug, Default, Clone, PartialEq, Eq)]
 pub struct Busy(pub Option<String>);
 
-/// The background work the editor waits on: an entity with a task of each kind, and pieces
-/// whose models are still being read.
+/// The background work the editor waits on: an entity with a task of each kind, pieces whose
+/// models are still being read, and an export.
 #[derive(SystemParam)]
 struct Work<'w, 's> {
     reading: Query<'w, 's, (), With<pano_bevy::LoadTask>>,
@@ -94,6 +94,8 @@ struct Work<'w, 's> {
     fitting: Query<'w, 's, (), With<lighting_bevy::FitTask>>,
     building: Query<'w, 's, (), With<room_bevy::BuildTask>>,
     loading: Query<'w, 's, (), Loading>,
+    /// An export runs in a process of its own (`export`).
+    export: Res<'w, crate::export::StereoExport>,
 }
 
 /// A piece neither loaded nor known to be missing.
@@ -108,7 +110,6 @@ fn keep_awake(
     pipeline: Res<Pipeline>,
     painter: Res<MaskPainter>,
     compiling: Res<Compiling>,
-    export: Res<crate::export::StereoExport>,
     work: Work,
     mut busy: ResMut<Busy>,
     mut redraw: MessageWriter<RequestRedraw>,
@@ -136,7 +137,7 @@ fn keep_awake(
     }
     // An export runs in a process of its own and wakes the window at each step: drawing
     // continuously would only take the cores it renders with.
-    busy.set_if_neq(Busy(what.or_else(|| export.busy())));
+    busy.set_if_neq(Busy(what.or_else(|| work.export.busy())));
 }
 
 /// Drops the modifier-keys events that repeat what egui already has: bevy_egui 0.42

@@ -281,3 +281,36 @@ pub fn write_s3d(
     }
     std::fs::write(panorama.join("camera_xyz.txt"), "1200.0 -800.0 1600.0\n")
 }
+
+/// A round room for the ODS tests and their seam measurement (`examples/ods_seams.rs`): a
+/// cylinder wall 2.5 m from the vertical axis through the origin, the floor 1.5 m below it and
+/// the ceiling 1.2 m above, and a pole 5 cm thick standing `pole_m` along −Z. The distance along
+/// `dir` (unit) from `origin` (inside the room) to what it hits, and whether that is the pole.
+pub fn round_room_hit(origin: DVec3, dir: DVec3, pole_m: f64) -> (f64, bool) {
+    let (ox, oz, dx, dz) = (origin.x, origin.z, dir.x, dir.z);
+    let a = dx * dx + dz * dz;
+    // The pole: the near root of |(o + t·d) − (0, ·, −pole_m)|² = 5 cm², horizontally.
+    let (px, pz) = (ox, oz + pole_m);
+    let b = 2.0 * (px * dx + pz * dz);
+    let c = px * px + pz * pz - 0.05 * 0.05;
+    let disc = b * b - 4.0 * a * c;
+    let pole = (a > 0.0 && disc >= 0.0)
+        .then(|| (-b - disc.sqrt()) / (2.0 * a))
+        .filter(|&t| t > 0.0);
+    // The wall: the far root of |o + t·d|² = R², horizontally, with the origin inside.
+    let c = ox * ox + oz * oz - 2.5 * 2.5;
+    let b = 2.0 * (ox * dx + oz * dz);
+    let wall = (a > 0.0).then(|| (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a));
+    let flat = if dir.y > 0.0 {
+        1.2 / dir.y
+    } else if dir.y < 0.0 {
+        -1.5 / dir.y
+    } else {
+        f64::INFINITY
+    };
+    let t = wall.unwrap_or(f64::INFINITY).min(flat);
+    match pole {
+        Some(p) if p < t => (p, true),
+        _ => (t, false),
+    }
+}

@@ -42,9 +42,14 @@ pub const MERGE_TO: f64 = 5.0 * PI / 12.0;
 /// Rows of constant separation through each fade band: the separation steps by an eighth of
 /// the full one between rows (4 mm at 64 mm apart).
 pub const FADE_ROWS: usize = 8;
-/// The tallest row between the fade bands, degrees: a 40° perspective tile wastes 4 % of its rows
-/// on the flattening of latitude.
-pub const MAX_ROW_DEG: f64 = 40.0;
+/// The tallest row between the fade bands, degrees: a 60° perspective tile draws 10 % more rows
+/// than the panorama holds (the tangent's stretch), and the 120° between the bands take two.
+pub const MAX_ROW_DEG: f64 = 60.0;
+/// Strips through the fade bands, against their share of the separation: half, so they are twice
+/// as wide as it alone would ask. The steps between their rows already misplace a point by up to
+/// half a pixel (2048 across), and these rows are most of the cameras: half of them leave the
+/// worst error at 0.71 pixel with 40 % fewer views (`examples/ods_seams.rs`, README).
+pub const FADE_STRIP_SHARE: f64 = 0.5;
 /// Pixels of margin around each tile, so bilinear sampling at its edge reads rendered pixels.
 const MARGIN_PX: f64 = 1.0;
 
@@ -109,7 +114,7 @@ pub fn disparity(radius_m: f64, rho_m: f64) -> f64 {
 impl Ods {
     /// The projection of a `width`×`height` image with the eyes `ipd_mm` apart.
     pub fn new(width: u32, height: u32, ipd_mm: f64) -> Result<Self, OdsError> {
-        if width != height || width < 16 || width % 2 != 0 || width > 16384 {
+        if width != height || width < 16 || !width.is_multiple_of(2) || width > 16384 {
             return Err(OdsError::Size { width, height });
         }
         if !(0.0..=1000.0).contains(&ipd_mm) {
@@ -196,7 +201,7 @@ impl Ods {
     /// the centre serve both eyes; with no separation every tile does, and the two halves are
     /// the same picture.
     pub fn tiles(&self, strip_px: f64) -> Result<Tiling, OdsError> {
-        if !(strip_px >= 1.0) {
+        if strip_px.is_nan() || strip_px < 1.0 {
             return Err(OdsError::Strip(strip_px));
         }
         let eq = self.eye();
@@ -210,7 +215,8 @@ impl Ods {
                 1
             } else {
                 // At least four, so no tile is wider than 90°.
-                (full_strips * g).ceil().max(4.0) as usize
+                let share = if g < 1.0 { FADE_STRIP_SHARE } else { 1.0 };
+                (full_strips * g * share).ceil().max(4.0) as usize
             };
             let eyes: &[Option<Eye>] = if g == 0.0 || self.radius_m == 0.0 {
                 &[None]
@@ -286,9 +292,9 @@ impl Tile {
             let pole = if lat.0 > 0.0 { DVec3::Y } else { DVec3::NEG_Y };
             (pole, DVec3::NEG_Z)
         } else {
+            // Below the caps the view is never vertical: its right is the horizontal one.
             let mid_lat = 0.5 * (lat.0 + lat.1);
             let forward = ahead * mid_lat.cos() + DVec3::Y * mid_lat.sin();
-            let right = forward.cross(DVec3::Y).normalize();
             (forward, right.cross(forward))
         };
         let right = forward.cross(up);
@@ -356,7 +362,7 @@ impl Tile {
     pub fn dir_of(&self, x: u32, y: u32) -> DVec3 {
         let s = ((f64::from(x) + 0.5) / f64::from(self.width) * 2.0 - 1.0) * self.tan_x;
         let t = (1.0 - (f64::from(y) + 0.5) / f64::from(self.height) * 2.0) * self.tan_y;
-        (self.forward + self.forward.cross(self.up) * s + self.up * t).normalize()
+        (self.forward + self.forward.cross(self.up) * s + self.up * t).normalize_or_zero()
     }
 }
 
@@ -398,6 +404,11 @@ impl Tiling {
             row.strips
         };
         row.first + eye_offset + strip
+    }
+
+    /// The tile that holds `eye`'s pixel `(x, y)` of its panorama.
+    pub fn tile_for(&self, eye: Eye, x: u32, y: u32) -> &Tile {
+        &self.tiles[self.tile_of(eye, x, y)]
     }
 
     /// The pixels rendered in all, against the two panoramas' own.

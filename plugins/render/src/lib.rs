@@ -555,6 +555,14 @@ fn capture(
         Some((PREPARE_SIDE, PREPARE_SIDE)),
         true,
     );
+    // The first batch's cameras wait, inactive, while their images reach the GPU too.
+    let mut first = Some(spawn_cameras(
+        app,
+        &shots[..shots.len().min(BATCH)],
+        plan.clear,
+        None,
+        false,
+    ));
     for _ in 0..4 {
         app.update();
     }
@@ -563,19 +571,23 @@ fn capture(
     }
     let mut images = Vec::with_capacity(shots.len());
     for batch in shots.chunks(BATCH) {
-        images.extend(capture_batch(app, batch, plan.clear)?);
+        let (cameras, targets) = first
+            .take()
+            .unwrap_or_else(|| spawn_cameras(app, batch, plan.clear, None, false));
+        images.extend(capture_batch(app, batch, cameras, targets)?);
         progress(images.len() as f32 / shots.len() as f32);
     }
     Ok(images)
 }
 
-/// The shots of one frame.
+/// The shots of one frame, by their `cameras` (inactive until now) into their `targets`.
 fn capture_batch(
     app: &mut App,
     shots: &[Shot],
-    clear: Color,
+    cameras: Vec<Entity>,
+    targets: Vec<Handle<Image>>,
 ) -> Result<Vec<Plane<Vec3>>, RenderError> {
-    let (cameras, targets) = spawn_cameras(app, shots, clear, None, true);
+    set_active(app, &cameras, true);
     let captures: Captures = Arc::new(Mutex::new(vec![None; shots.len()]));
     for (i, target) in targets.iter().enumerate() {
         let captures = captures.clone();

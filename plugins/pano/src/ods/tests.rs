@@ -1,34 +1,10 @@
 use super::*;
 
-/// A round room traced exactly: a cylinder wall 2.5 m from the centre, floor 1.5 m below the
-/// eyes, ceiling 1.2 m above, with a stripe texture on every surface, and a pole 5 cm thick
-/// standing `pole_m` ahead (along −Z), brighter than everything.
+/// The round room (`fixtures::round_room_hit`) with a stripe texture on every surface and the
+/// pole brighter than everything.
 fn trace(origin: DVec3, dir: DVec3, pole_m: f64) -> f32 {
-    let (ox, oz, dx, dz) = (origin.x, origin.z, dir.x, dir.z);
-    // The pole: a vertical cylinder of radius 5 cm around (0, −pole_m).
-    let (px, pz) = (ox, oz + pole_m);
-    let a = dx * dx + dz * dz;
-    let b = 2.0 * (px * dx + pz * dz);
-    let c = px * px + pz * pz - 0.05 * 0.05;
-    let disc = b * b - 4.0 * a * c;
-    let pole = (a > 0.0 && disc >= 0.0)
-        .then(|| (-b - disc.sqrt()) / (2.0 * a))
-        .filter(|&t| t > 0.0);
-    // The wall: the far root of |o + t·d|² = R² with the origin inside.
-    let c = ox * ox + oz * oz - 2.5 * 2.5;
-    let b = 2.0 * (ox * dx + oz * dz);
-    let wall = (a > 0.0).then(|| (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a));
-    let flat = if dir.y > 0.0 {
-        1.2 / dir.y
-    } else if dir.y < 0.0 {
-        -1.5 / dir.y
-    } else {
-        f64::INFINITY
-    };
-    let t = wall.unwrap_or(f64::INFINITY).min(flat);
-    if let Some(tp) = pole
-        && tp < t
-    {
+    let (t, pole) = crate::fixtures::round_room_hit(origin, dir, pole_m);
+    if pole {
         return 1.0;
     }
     let p = origin + dir * t;
@@ -64,20 +40,18 @@ fn exact(ods: &Ods, pole_m: f64) -> Plane<f32> {
     })
 }
 
-/// The pole's centre column in row `y` of `image` (the brightest run), continuous.
+/// The pole's centre column in row `y` of `image`, continuous: the centroid of how far each pixel
+/// stands out above the brightest the room gets (0.45), so a pixel the pole half covers counts
+/// half.
 fn pole_column(image: &Plane<f32>, y: u32) -> f64 {
-    let xs: Vec<u32> = (0..image.width())
-        .filter(|&x| image.get(x, y) > 0.9)
-        .collect();
-    assert!(
-        !xs.is_empty(),
-        "no pole in row {y}: {:?}",
-        (0..image.width())
-            .step_by(16)
-            .map(|x| image.get(x, y))
-            .collect::<Vec<_>>()
-    );
-    xs.iter().map(|&x| f64::from(x)).sum::<f64>() / xs.len() as f64
+    let (mut sum, mut weight) = (0.0, 0.0);
+    for x in 0..image.width() {
+        let w = f64::from((image.get(x, y) - 0.45).max(0.0));
+        sum += w * f64::from(x);
+        weight += w;
+    }
+    assert!(weight > 0.0, "no pole in row {y}");
+    sum / weight
 }
 
 #[test]

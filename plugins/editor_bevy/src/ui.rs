@@ -277,7 +277,10 @@ fn panels(
                 let can_export = doc.is_some() && export.program.is_some() && !export.is_running();
                 if ui
                     .add_enabled(can_export, egui::Button::new("Export 360° stereo…"))
-                    .on_disabled_hover_text("an export is under way, or no scene is open")
+                    .on_disabled_hover_text(
+                        "no scene is open, an export is under way, or this editor was not \
+                         started as `vispi edit`",
+                    )
                     .clicked()
                     && let Some(d) = doc
                 {

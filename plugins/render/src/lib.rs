@@ -233,9 +233,9 @@ pub fn render_pano_from(
     equirect_of(capture(app, &plan, &mut |_| {})?, width)
 }
 
-/// An omnidirectional stereo panorama of the open scene (`pano::ods`), `width`×`height`
-/// (equal: two 360° panoramas `width`×`width/2`, left eye on top), every column seen from its own point on a circle
-/// `ipd_mm` across around the capture point, as linear RGB. The tiles are strips about
+/// An omnidirectional stereo panorama of the open scene (`pano::ods`), `width`×`height` (equal:
+/// two 360° panoramas `width`×`width/2`, left eye on top), every column seen from its own point
+/// on a circle `ipd_mm` across around the capture point, as linear RGB. The tiles are strips about
 /// `strip_px` wide ([`ODS_STRIP_PX`] by default); `progress` hears the share rendered after each
 /// batch of them.
 pub fn render_ods(
@@ -272,8 +272,9 @@ pub fn render_ods(
 }
 
 /// The width of an ODS strip where the eyes are fully apart, pixels: at 64 mm apart and 4096
-/// pixels across, a column at the edge of a strip is seen from 0.4 mm beside its own point, a
-/// quarter of a pixel for a piece a metre away (README's seam measurement).
+/// pixels across, a column at the edge of a strip is seen from 0.4 mm beside its own point, and
+/// that almost along its own ray, so between the fade bands nothing within 1.5 m moves by more
+/// than a tenth of a pixel (README's seam table).
 pub const ODS_STRIP_PX: f64 = 16.0;
 
 /// The wall time of each of `frames` frames drawing `view` at `width`×`height` (after four

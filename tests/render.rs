@@ -537,3 +537,32 @@ fn ods_sizes_and_distances_out_of_range_are_refused() {
         assert_bad_input(&run, &[says]);
     }
 }
+
+/// What the editor's export reads: `--progress-lines` reports the share done after each batch,
+/// rising to 1.
+#[test]
+fn ods_reports_its_progress_in_lines_for_the_editor() {
+    let dir = Scratch::new("render-ods-progress");
+    let scene = demo_scene(&dir, "");
+    let out = dir.path("small.png");
+    let run = vispi(&[
+        "render",
+        &scene,
+        "--view",
+        "ods",
+        "--size",
+        "512x512",
+        "--progress-lines",
+        "-o",
+        &out,
+    ]);
+    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    let shares: Vec<f32> = run
+        .stderr
+        .lines()
+        .filter_map(|l| l.strip_prefix("progress ")?.parse().ok())
+        .collect();
+    assert!(shares.len() >= 2, "{}", run.stderr);
+    assert!(shares.windows(2).all(|w| w[0] < w[1]), "{shares:?}");
+    assert_eq!(shares.last(), Some(&1.0));
+}

@@ -3,7 +3,7 @@
 //!
 //! A mono panorama sees every ray from one centre, so its two eyes would be the same picture.
 //! ODS (Peleg, Ben-Ezra and Pritch, "Omnistereo: panoramic stereo imaging", PAMI 2001; the format
-//! of Google's Jump and of every headset photo viewer) sees the ray of longitude `lon` from a
+//! of Google's Jump and of the 360° stereo photos and videos headset players show) sees the ray of longitude `lon` from a
 //! point on a circle of radius `r` (half the interpupillary distance) around the centre, to the
 //! left of the view direction for the left eye and to the right for the right eye:
 //!
@@ -24,7 +24,7 @@
 //! constant separation (one row in each pole cap, seen from the centre by both eyes at once;
 //! [`FADE_ROWS`] rows through each fade band; rows at most [`MAX_ROW_DEG`] tall in between), each
 //! row cut into strips of longitude. Within a strip a column is seen from the strip's middle
-//! instead of its own point, off by at most `r·g·Δlon/2`; [`Ods::assemble`] resamples the tiles'
+//! instead of its own point, off by at most `r·g·Δlon/2`; [`Tiling::assemble`] resamples the tiles'
 //! images into the two panoramas, left eye on top.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};

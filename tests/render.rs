@@ -32,9 +32,18 @@ fn read_rgb(path: &str) -> image::RgbImage {
 
 /// `vispi render SCENE --view VIEW --size SIZE` into `dir/name`, read back.
 fn render_view(dir: &Scratch, scene: &str, view: &str, size: &str, name: &str) -> image::RgbImage {
+    render_with(dir, scene, &["--view", view, "--size", size], name)
+}
+
+/// `vispi render SCENE ARGS…` into `dir/name`, which must succeed, read back.
+fn render_with(dir: &Scratch, scene: &str, args: &[&str], name: &str) -> image::RgbImage {
     let out = dir.path(name);
-    let run = vispi(&["render", scene, "--view", view, "--size", size, "-o", &out]);
+    let mut all = vec!["render", scene];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["-o", &out]);
+    let run = vispi(&all);
     assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
+    eprintln!("{}", run.stdout.trim());
     read_rgb(&out)
 }
 
@@ -375,14 +384,9 @@ fn the_fast_quality_renders_without_the_shadows() {
 
 /// `vispi render SCENE --view ods --size WxW --ipd-mm IPD` into `dir/name`, read back.
 fn render_ods(dir: &Scratch, scene: &str, width: u32, ipd_mm: &str, name: &str) -> image::RgbImage {
-    let out = dir.path(name);
     let size = format!("{width}x{width}");
-    let run = vispi(&[
-        "render", scene, "--view", "ods", "--size", &size, "--ipd-mm", ipd_mm, "-o", &out,
-    ]);
-    assert_eq!(run.code, 0, "{}{}", run.stdout, run.stderr);
-    eprintln!("{}", run.stdout.trim());
-    let img = read_rgb(&out);
+    let args = ["--view", "ods", "--size", &size, "--ipd-mm", ipd_mm];
+    let img = render_with(dir, scene, &args, name);
     assert_eq!(img.dimensions(), (width, width));
     img
 }

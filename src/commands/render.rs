@@ -171,16 +171,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 }
 
 fn default_out(scene: &Path, view: ViewArg) -> PathBuf {
+    if view == ViewArg::Ods {
+        return render::ods_file_for(scene);
+    }
     let stem = scene
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
-    // Headset players take a 360° top-bottom pair by this ending of its name (render README).
-    let name = match view {
-        ViewArg::Ods => format!("{stem}-ods_360_TB.png"),
-        _ => format!("{stem}-{}.png", view.name()),
-    };
-    scene.with_file_name(name)
+    scene.with_file_name(format!("{stem}-{}.png", view.name()))
 }
 
 /// A bar on the terminal, redrawn in place as work goes on; silent when stderr is not a

@@ -72,12 +72,8 @@ impl StereoExport {
 
     /// The dialog for `scene`, its image named as headset players expect beside it.
     pub fn open_form(&mut self, scene: &Path) {
-        let stem = scene
-            .file_stem()
-            .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
-        let out = scene.with_file_name(format!("{stem}-ods_360_TB.png"));
         self.form = Some(ExportForm {
-            out: out.display().to_string(),
+            out: render::ods_file_for(scene).display().to_string(),
             width: 4096,
             ipd_mm: 64.0,
         });
@@ -99,7 +95,9 @@ impl StereoExport {
         self.running.is_some()
     }
 
-    /// Starts `form` on the document's scene as it stands; `wake` is called for each step.
+    /// Starts `form` on the document's scene as it stands; `wake` is called for each step. What
+    /// the renderer refuses (the size, the distance, the file's kind) comes back as its failure:
+    /// the command line holds those checks, once.
     fn start(
         &mut self,
         form: &ExportForm,
@@ -112,18 +110,7 @@ impl StereoExport {
             .ok_or("this editor has no renderer to export with (run it as `vispi edit`)")?;
         let doc = document.doc.as_ref().ok_or("no scene is open")?;
         let scene = &doc.scene().path;
-        pano::ods::Ods::new(form.width, form.width, form.ipd_mm).map_err(|e| e.to_string())?;
         let out = PathBuf::from(form.out.trim());
-        let png_or_exr = out
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"));
-        if !png_or_exr {
-            return Err(format!(
-                "{}: expected a .png or .exr file name",
-                out.display()
-            ));
-        }
         let stem = scene
             .file_stem()
             .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());

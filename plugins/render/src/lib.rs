@@ -22,7 +22,7 @@
 //! photo's own pixel codes where no furniture stands.
 
 pub use sg_material::SgQuality;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -269,6 +269,15 @@ pub fn render_ods(
     };
     let images = capture(app, &plan, progress)?;
     Ok(tiling.assemble(&images)?)
+}
+
+/// Where an ODS image of `scene` goes by default: beside it, named `NAME-ods_360_TB.png`, the
+/// ending by which headset players take a file for a 360° top-bottom pair (README).
+pub fn ods_file_for(scene: &Path) -> PathBuf {
+    let stem = scene
+        .file_stem()
+        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+    scene.with_file_name(format!("{stem}-ods_360_TB.png"))
 }
 
 /// The width of an ODS strip where the eyes are fully apart, pixels: at 64 mm apart and 4096

@@ -20,6 +20,7 @@ const ENGINE_FREE: &[&str] = &[
     "room",
     "scene",
     "synth",
+    "xr",
 ];
 const ENGINE_CRATES: &[&str] = &[
     "editor_bevy",
@@ -31,6 +32,7 @@ const ENGINE_CRATES: &[&str] = &[
     "room_bevy",
     "scene_bevy",
     "sg_material",
+    "xr_bevy",
 ];
 
 fn workspace() -> &'static Path {

@@ -23,6 +23,8 @@
 //! * [`recent`]: the list of recently opened scenes, kept in the user's config folder.
 //! * [`recovery`]: autosave on a thread of its own, and the work it holds offered back when the
 //!   scene opens again after a crash.
+//! * [`walk`]: a walker's eye moved through the room, its body swept past walls and furniture
+//!   (the walk view, and the headset's walkthrough in `xr`).
 //!
 //! Conventions are VISPI's: metres, right-handed, +Y up; the file's angles are degrees, applied
 //! yaw first (Y, then X, then Z).
@@ -35,6 +37,7 @@ pub mod pose;
 pub mod prefs;
 pub mod recent;
 pub mod recovery;
+pub mod walk;
 
 pub use document::{Document, Edit};
 

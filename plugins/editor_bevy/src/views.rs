@@ -31,12 +31,7 @@ use crate::commands::piece_collider;
 use crate::shortcuts::{keyboard_free, pointer_free};
 use crate::{EditorSystems, Selected, Selection};
 
-/// Eye height above the floor in the walk, m (the usual camera height of layout datasets).
-pub const EYE_HEIGHT_M: f32 = 1.6;
-/// Walking speed, m/s (Shift: three times that).
-pub const WALK_SPEED_M_S: f32 = 1.4;
-/// Half the walker's width, m.
-pub const BODY_HALF_WIDTH_M: f32 = 0.2;
+pub use editor::walk::{BODY_HALF_WIDTH_M, EYE_HEIGHT_M, WALK_SPEED_M_S};
 
 pub(crate) fn plugin(app: &mut App) {
     app.init_resource::<ViewMode>()
@@ -433,23 +428,8 @@ pub fn walk_step<'a>(
     wanted: Vec3,
     pieces: impl Iterator<Item = (&'a Transform, &'a FurnitureBounds)>,
 ) -> Vec3 {
-    let Some(layout_room) = room.0.as_ref() else {
-        return eye + wanted;
-    };
-    let floor = layout_room.floor_y();
-    // The body from ankle height (it steps over a rug) to just above the eye.
-    let (bottom, top) = (floor + 0.2, eye.y + 0.1);
-    let half = Vec3::new(BODY_HALF_WIDTH_M, (top - bottom) / 2.0, BODY_HALF_WIDTH_M);
-    let centre = Vec3::new(eye.x, (top + bottom) / 2.0, eye.z);
-    let Ok(body) = room::collide::Obb::new(centre, Quat::IDENTITY, half) else {
-        return eye;
-    };
     let others: Vec<_> = pieces.filter_map(|(t, b)| piece_collider(t, b)).collect();
-    let horizontal = wanted * Vec3::new(1.0, 0.0, 1.0);
-    match editor::placement::sweep(Some(layout_room), &body.into(), horizontal, &others) {
-        Ok(s) => eye + s.translation * Vec3::new(1.0, 0.0, 1.0),
-        Err(_) => eye,
-    }
+    editor::walk::step(room.0.as_ref(), eye, wanted, &others)
 }
 
 /// F frames the selected piece in the orbit view.

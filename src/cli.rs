@@ -108,6 +108,7 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
                 .downcast_ref::<render::RenderError>()
                 .is_some_and(render::RenderError::is_bad_input)
             || cause.is::<commands::render::BadOutput>()
+            || cause.is::<commands::edit::XrUnavailable>()
             || cause
                 .downcast_ref::<editor_bevy::app::EditError>()
                 .is_some_and(editor_bevy::app::EditError::is_bad_input)

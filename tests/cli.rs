@@ -323,3 +323,25 @@ fn a_folder_without_signals_is_refused() {
         &["no-signals", "holds no signal file", "rgb.png", "depth.exr"],
     );
 }
+
+#[cfg(not(feature = "xr"))]
+#[test]
+fn the_headset_walkthrough_says_how_to_get_it_when_it_is_not_built_in() {
+    let run = vispi(&["edit", "--xr", "scenes/demo.ron"]);
+    assert_bad_input(&run, &["without the headset walkthrough", "--features xr"]);
+}
+
+#[cfg(feature = "xr")]
+#[test]
+fn the_headset_walkthrough_without_a_runtime_names_where_it_looked() {
+    let dir = Scratch::new("xr-no-runtime");
+    let absent = dir.path("active_runtime.json");
+    let run = vispi_env(
+        &["edit", "--xr", "scenes/demo.ron"],
+        &[("XR_RUNTIME_JSON", &absent)],
+    );
+    assert_bad_input(&run, &["no OpenXR runtime", &absent]);
+    // A scene that does not read is said first.
+    let run = vispi(&["edit", "--xr", &dir.path("absent.ron")]);
+    assert_bad_input(&run, &["absent.ron"]);
+}

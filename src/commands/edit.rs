@@ -49,17 +49,26 @@ pub struct Args {
     /// [default: the File menu's choice, 60 s unless changed]
     #[arg(long, value_name = "SECONDS")]
     pub autosave: Option<u32>,
+    /// Walk through the scene in a headset (OpenXR) instead of opening the editor: the right
+    /// trigger aims and lets go to teleport, the right stick snap-turns, the left one walks. Needs
+    /// a vispi built with `--features xr` and an active OpenXR runtime
+    #[arg(long, conflicts_with_all = ["screenshot", "stereo", "split", "place", "place_group"])]
+    pub xr: bool,
     /// Window size, WIDTHxHEIGHT
     #[arg(long, value_parser = super::render::parse_size, default_value = "1280x720")]
     pub size: (u32, u32),
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    let path = args
+        .path
+        .clone()
+        .unwrap_or_else(|| editor_bevy::shipped("scenes/demo.ron"));
+    if args.xr {
+        return Ok(walk_in_headset(&path)?);
+    }
     let options = EditOptions {
-        path: args
-            .path
-            .clone()
-            .unwrap_or_else(|| editor_bevy::shipped("scenes/demo.ron")),
+        path,
         screenshot: args.screenshot.clone(),
         frames: args.frames,
         size: (args.size.0, args.size.1).into(),
@@ -81,6 +90,25 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         println!("wrote {}", shot.display());
     }
     Ok(())
+}
+
+/// Why `vispi edit --xr` did not start: something the user installs or fixes (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct XrUnavailable(String);
+
+#[cfg(feature = "xr")]
+fn walk_in_headset(scene: &std::path::Path) -> Result<(), XrUnavailable> {
+    xr_bevy::openxr::run(scene).map_err(|e| XrUnavailable(e.to_string()))
+}
+
+#[cfg(not(feature = "xr"))]
+fn walk_in_headset(_: &std::path::Path) -> Result<(), XrUnavailable> {
+    Err(XrUnavailable(
+        "this vispi was built without the headset walkthrough: build it with \
+         `cargo build --features xr` (README: Headset walkthrough)"
+            .into(),
+    ))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -8,7 +8,7 @@ use editor::Document;
 use editor::placement;
 use editor::pose::Pose;
 use furniture_bevy::FurnitureBounds;
-use room::collide::{Collider, Obb};
+use room::collide::Collider;
 use room_bevy::RoomCollision;
 use scene::Piece;
 use scene_bevy::{
@@ -80,15 +80,7 @@ pub(crate) struct Unsettled;
 
 /// The world-frame collider of a piece: its model's box under its transform.
 pub fn piece_collider(transform: &Transform, bounds: &FurnitureBounds) -> Option<Collider> {
-    Obb::from_local_aabb(
-        transform.translation,
-        transform.rotation,
-        transform.scale,
-        bounds.min,
-        bounds.max,
-    )
-    .ok()
-    .map(Collider::Box)
+    bounds.collider(transform)
 }
 
 /// The colliders of every dressed piece except `except`.

@@ -64,6 +64,22 @@ pub struct FurnitureBounds {
     pub max: Vec3,
 }
 
+impl FurnitureBounds {
+    /// The piece's collider in the world: this box under its `transform`; `None` for a
+    /// degenerate or non-finite one.
+    pub fn collider(&self, transform: &Transform) -> Option<room::collide::Collider> {
+        room::collide::Obb::from_local_aabb(
+            transform.translation,
+            transform.rotation,
+            transform.scale,
+            self.min,
+            self.max,
+        )
+        .ok()
+        .map(room::collide::Collider::Box)
+    }
+}
+
 /// A piece whose file could not be read (it has no parts).
 #[derive(Component, Debug, Clone)]
 pub struct FurnitureMissing {

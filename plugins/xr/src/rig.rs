@@ -125,19 +125,12 @@ mod tests {
     use room::collide::Obb;
 
     fn room() -> RoomCollider {
-        let layout = room::Layout {
-            floor_y: -1.5,
-            ceiling_y: 1.1,
-            walls: vec![
-                glam::Vec2::new(-2.0, -1.5),
-                glam::Vec2::new(2.0, -1.5),
-                glam::Vec2::new(2.0, 1.5),
-                glam::Vec2::new(-2.0, 1.5),
-            ],
-            openings: Vec::new(),
-            manhattan: true,
-            guessed_walls: Vec::new(),
-        };
+        let layout = room::Layout::rect(
+            glam::Vec2::new(-2.0, -1.5),
+            glam::Vec2::new(2.0, 1.5),
+            -1.5,
+            1.1,
+        );
         RoomCollider::new(&layout).expect("room")
     }
 

@@ -22,7 +22,7 @@
 
 use bevy::prelude::*;
 use furniture_bevy::FurnitureBounds;
-use room::collide::{Collider, Obb};
+use room::collide::Collider;
 use room_bevy::RoomCollision;
 use xr::rig::Rig;
 use xr::teleport::{self, Aim, Landing};
@@ -161,10 +161,7 @@ fn walk(
         return;
     };
     let room = room.0.as_ref();
-    let others: Vec<Collider> = pieces
-        .iter()
-        .filter_map(|(t, b)| piece_collider(t, b))
-        .collect();
+    let others: Vec<Collider> = pieces.iter().filter_map(|(t, b)| b.collider(t)).collect();
     let floor_y = stage.floor_y;
     let rig = &mut stage.rig;
     rig.follow(head, room, &others);
@@ -207,19 +204,6 @@ fn walk(
     if arc.0 != aimed {
         arc.0 = aimed;
     }
-}
-
-/// A piece's box in the room.
-fn piece_collider(transform: &Transform, bounds: &FurnitureBounds) -> Option<Collider> {
-    Obb::from_local_aabb(
-        transform.translation,
-        transform.rotation,
-        transform.scale,
-        bounds.min,
-        bounds.max,
-    )
-    .ok()
-    .map(Collider::Box)
 }
 
 /// The root's `Transform` from the stage.

@@ -85,6 +85,18 @@ impl Walkthrough {
             .translation = translation;
     }
 
+    fn arc(&self) -> Option<Aim> {
+        self.app.world().resource::<TeleportArc>().0.clone()
+    }
+
+    fn point_hand(&mut self, rotation: Quat) {
+        self.app
+            .world_mut()
+            .get_mut::<Transform>(self.hand)
+            .expect("hand")
+            .rotation = rotation;
+    }
+
     fn add_piece(&mut self, centre: Vec3, half: Vec3) {
         self.app.world_mut().spawn((
             Transform::from_translation(centre),
@@ -115,20 +127,14 @@ fn the_eyes_stand_on_the_room_s_floor_at_true_scale() {
 fn aiming_shows_the_arc_and_letting_go_teleports_onto_its_landing() {
     let mut w = walkthrough();
     w.send(&[WalkInput::Aim]);
-    let arc = w
-        .app
-        .world()
-        .resource::<TeleportArc>()
-        .0
-        .clone()
-        .expect("arc");
+    let arc = w.arc().expect("arc");
     let Landing::Floor(target) = arc.landing else {
         panic!("{:?}", arc.landing)
     };
     assert!(arc.points[0].distance(w.world_of(w.hand)) < 1e-5);
     assert!(target.z < -1.0, "{target}");
     w.send(&[WalkInput::Release]);
-    assert_eq!(w.app.world().resource::<TeleportArc>().0, None);
+    assert_eq!(w.arc(), None);
     let head = w.head();
     assert!(
         (head.xz() - target.xz()).length() < 1e-4,
@@ -144,20 +150,10 @@ fn aiming_shows_the_arc_and_letting_go_teleports_onto_its_landing() {
 fn an_arc_into_a_wall_or_a_piece_does_not_move_the_user() {
     let mut w = walkthrough();
     // Pointing level: the arc meets the wall at z = −1.5 before the floor.
-    w.app
-        .world_mut()
-        .get_mut::<Transform>(w.hand)
-        .expect("hand")
-        .rotation = Quat::IDENTITY;
+    w.point_hand(Quat::IDENTITY);
     let before = w.head();
     w.send(&[WalkInput::Aim]);
-    let arc = w
-        .app
-        .world()
-        .resource::<TeleportArc>()
-        .0
-        .clone()
-        .expect("arc");
+    let arc = w.arc().expect("arc");
     assert!(
         matches!(
             arc.landing,
@@ -172,11 +168,7 @@ fn an_arc_into_a_wall_or_a_piece_does_not_move_the_user() {
     w.send(&[WalkInput::Release]);
     assert_eq!(w.head(), before);
     // Pointing down again, onto a table.
-    w.app
-        .world_mut()
-        .get_mut::<Transform>(w.hand)
-        .expect("hand")
-        .rotation = Quat::from_rotation_x(-40f32.to_radians());
+    w.point_hand(Quat::from_rotation_x(-40f32.to_radians()));
     w.add_piece(Vec3::new(0.2, -1.1, -1.0), Vec3::new(0.5, 0.4, 0.5));
     w.send(&[WalkInput::Release]);
     assert_eq!(w.head(), before);

@@ -35,11 +35,8 @@ use crate::{AimHand, Eye, StageRoot, TeleportArc, WalkInput, XrWalkSystems};
 /// Why the walkthrough did not start.
 #[derive(Debug, thiserror::Error)]
 pub enum XrRunError {
-    #[error("{}: {error}", path.display())]
-    Scene {
-        path: PathBuf,
-        error: scene::SceneError,
-    },
+    #[error(transparent)]
+    Scene(scene::SceneError),
     #[error(transparent)]
     Runtime(#[from] RuntimeError),
     #[error(
@@ -77,10 +74,7 @@ fn load_loader() -> Result<(), XrRunError> {
 
 /// Walks through the scene at `scene` in the headset until the session ends.
 pub fn run(scene: &Path) -> Result<(), XrRunError> {
-    scene::Scene::load(scene).map_err(|error| XrRunError::Scene {
-        path: scene.to_path_buf(),
-        error,
-    })?;
+    scene::Scene::load(scene).map_err(XrRunError::Scene)?;
     let runtime = check()?;
     let mut app = App::new();
     // Without pipelined rendering the eyes' poses are read just before their frame is drawn.

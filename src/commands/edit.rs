@@ -106,7 +106,7 @@ fn walk_in_headset(scene: &std::path::Path) -> Result<(), XrUnavailable> {
 fn walk_in_headset(_: &std::path::Path) -> Result<(), XrUnavailable> {
     Err(XrUnavailable(
         "this vispi was built without the headset walkthrough: build it with \
-         `cargo build --features xr` (README: Headset walkthrough)"
+         `cargo build --features xr` (plugins/xr_bevy/README.md)"
             .into(),
     ))
 }

@@ -158,6 +158,46 @@ fn create_controls(instance: Res<OxrInstance>, mut commands: Commands) {
     }
 }
 
+/// One interaction profile's bindings: the teleport button, and the walk and turn sticks where
+/// it has them.
+struct Profile {
+    path: &'static str,
+    trigger: &'static str,
+    sticks: Option<(&'static str, &'static str)>,
+}
+
+const PROFILES: [Profile; 4] = [
+    Profile {
+        path: "/interaction_profiles/khr/simple_controller",
+        trigger: "/user/hand/right/input/select/click",
+        sticks: None,
+    },
+    Profile {
+        path: "/interaction_profiles/oculus/touch_controller",
+        trigger: "/user/hand/right/input/trigger/value",
+        sticks: Some((
+            "/user/hand/left/input/thumbstick",
+            "/user/hand/right/input/thumbstick",
+        )),
+    },
+    Profile {
+        path: "/interaction_profiles/valve/index_controller",
+        trigger: "/user/hand/right/input/trigger/click",
+        sticks: Some((
+            "/user/hand/left/input/thumbstick",
+            "/user/hand/right/input/thumbstick",
+        )),
+    },
+    Profile {
+        path: "/interaction_profiles/htc/vive_controller",
+        trigger: "/user/hand/right/input/trigger/click",
+        sticks: Some((
+            "/user/hand/left/input/trackpad",
+            "/user/hand/right/input/trackpad",
+        )),
+    },
+];
+
 fn suggest_bindings(
     controls: Option<Res<Controls>>,
     mut out: MessageWriter<OxrSuggestActionBinding>,
@@ -166,42 +206,12 @@ fn suggest_bindings(
         return;
     };
     const RIGHT_AIM: &str = "/user/hand/right/input/aim/pose";
-    let profiles: [(
-        &'static str,
-        &'static str,
-        Option<(&'static str, &'static str)>,
-    ); 4] = [
-        (
-            "/interaction_profiles/khr/simple_controller",
-            "/user/hand/right/input/select/click",
-            None,
-        ),
-        (
-            "/interaction_profiles/oculus/touch_controller",
-            "/user/hand/right/input/trigger/value",
-            Some((
-                "/user/hand/left/input/thumbstick",
-                "/user/hand/right/input/thumbstick",
-            )),
-        ),
-        (
-            "/interaction_profiles/valve/index_controller",
-            "/user/hand/right/input/trigger/click",
-            Some((
-                "/user/hand/left/input/thumbstick",
-                "/user/hand/right/input/thumbstick",
-            )),
-        ),
-        (
-            "/interaction_profiles/htc/vive_controller",
-            "/user/hand/right/input/trigger/click",
-            Some((
-                "/user/hand/left/input/trackpad",
-                "/user/hand/right/input/trackpad",
-            )),
-        ),
-    ];
-    for (profile, trigger, sticks) in profiles {
+    for Profile {
+        path: profile,
+        trigger,
+        sticks,
+    } in PROFILES
+    {
         let mut bind = |action: openxr::sys::Action, path: &'static str| {
             out.write(OxrSuggestActionBinding {
                 action,

@@ -78,11 +78,6 @@ fn keep_also_selected(selection: Res<Selection>, mut also: ResMut<crate::AlsoSel
 #[derive(Component, Debug, Clone, Copy)]
 pub(crate) struct Unsettled;
 
-/// The world-frame collider of a piece: its model's box under its transform.
-pub fn piece_collider(transform: &Transform, bounds: &FurnitureBounds) -> Option<Collider> {
-    bounds.collider(transform)
-}
-
 /// The colliders of every dressed piece except `except`.
 pub(crate) fn other_colliders<'a>(
     pieces: impl Iterator<Item = (Entity, &'a Transform, &'a FurnitureBounds)>,
@@ -90,7 +85,7 @@ pub(crate) fn other_colliders<'a>(
 ) -> Vec<Collider> {
     pieces
         .filter(|(e, _, _)| *e != except)
-        .filter_map(|(_, t, b)| piece_collider(t, b))
+        .filter_map(|(_, t, b)| b.collider(t))
         .collect()
 }
 
@@ -382,7 +377,7 @@ pub(crate) fn apply_commands(
                 else {
                     continue;
                 };
-                let Some(collider) = piece_collider(transform, bounds) else {
+                let Some(collider) = bounds.collider(transform) else {
                     continue;
                 };
                 let snap = match room.snap_to_wall(&collider, settings.wall_snap_m) {
@@ -412,7 +407,7 @@ pub(crate) fn apply_commands(
                     rotation,
                     scale: transform.scale,
                 };
-                if let Some(c) = piece_collider(&moved, bounds) {
+                if let Some(c) = bounds.collider(&moved) {
                     let others = other_colliders(pieces.iter().map(|p| (p.0, p.1, p.2)), entity);
                     if let Some(Ok(fix)) = room.resolve(&c, &others) {
                         pose.translation += fix.translation;
@@ -668,11 +663,11 @@ fn settle_placed(
     let mut others: Vec<Collider> = all
         .iter()
         .filter(|(e, ..)| !waiting.contains(e))
-        .filter_map(|(_, t, b)| piece_collider(t, b))
+        .filter_map(|(_, t, b)| b.collider(t))
         .collect();
     let group: Vec<Collider> = placed
         .iter()
-        .filter_map(|(_, _, t, b)| piece_collider(t, b))
+        .filter_map(|(_, _, t, b)| b.collider(t))
         .collect();
     let slide = slide.map(|(along, out)| placement::Slide {
         along,
@@ -708,7 +703,7 @@ fn settle_placed(
         } else {
             &others[..]
         };
-        let Some(collider) = piece_collider(&t, bounds) else {
+        let Some(collider) = bounds.collider(&t) else {
             continue;
         };
         // A group with no clear place as a whole: each piece to the nearest clear spot on the
@@ -731,12 +726,12 @@ fn settle_placed(
         if let Some(Ok(r)) = room.resolve(&collider, against) {
             t.translation += r.translation;
         }
-        if let Some(c) = piece_collider(&t, bounds)
+        if let Some(c) = bounds.collider(&t)
             && let Ok(drop) = placement::drop_to_support(room.0.as_ref(), floor_y, &c, &others)
         {
             t.translation += drop;
         }
-        others.extend(piece_collider(&t, bounds));
+        others.extend(bounds.collider(&t));
         if t != *transform
             && let Some(doc) = document.doc.as_mut()
         {

@@ -24,7 +24,7 @@ use furniture_bevy::FurnitureBounds;
 use room_bevy::RoomCollision;
 use scene_bevy::ScenePiece;
 
-use crate::commands::{other_colliders, piece_collider};
+use crate::commands::other_colliders;
 use crate::{AlsoSelected, EditorCommand, EditorDocument, EditorSettings, EditorSystems};
 
 pub(crate) fn plugin(app: &mut App) {
@@ -146,7 +146,7 @@ pub(crate) fn constrain_drag(
         let all = pieces.iter().map(|(e, t, _, b, _, _)| (e, t, b));
         let others = other_colliders(all, entity);
         let floor_y = room.0.as_ref().map_or(end.translation.y, |r| r.floor_y());
-        if let Some(c) = piece_collider(&end, bounds)
+        if let Some(c) = bounds.collider(&end)
             && let Ok(drop) = placement::drop_to_support(room.0.as_ref(), floor_y, &c, &others)
         {
             end.translation += drop;
@@ -183,7 +183,7 @@ pub(crate) fn constrain_drag(
         let mut t = follow(&drag.start, &end, drag.mode, at);
         if settings.collide
             && let Ok((.., bounds, _, _)) = pieces.get(*follower)
-            && let Some(c) = piece_collider(&t, bounds)
+            && let Some(c) = bounds.collider(&t)
             && let Ok((fix, _)) = placement::resolve(room.0.as_ref(), &c, &stayed)
         {
             t.translation += fix;
@@ -220,7 +220,7 @@ fn still_colliders(
     pieces
         .iter()
         .filter(|(e, ..)| !moving(*e))
-        .filter_map(|(_, t, _, b, _, _)| piece_collider(t, b))
+        .filter_map(|(_, t, _, b, _, _)| b.collider(t))
         .collect()
 }
 
@@ -254,7 +254,7 @@ fn constrain(
     bounds: &FurnitureBounds,
     others: &[room::collide::Collider],
 ) -> Transform {
-    let Some(from) = piece_collider(&drag.valid, bounds) else {
+    let Some(from) = bounds.collider(&drag.valid) else {
         return *proposed;
     };
     if proposed.rotation == drag.valid.rotation && proposed.scale == drag.valid.scale {
@@ -273,7 +273,7 @@ fn constrain(
         translation: drag.start.translation,
         ..*proposed
     };
-    let Some(collider) = piece_collider(&posed, bounds) else {
+    let Some(collider) = bounds.collider(&posed) else {
         return drag.valid;
     };
     // With a room, only a pose that ends free of it is taken.

@@ -193,7 +193,7 @@ fn drag_collides_undo_restores_and_a_saved_scene_reopens_the_same() {
     let after = pieces(&mut app);
     let moved = after[4].1;
     let bounds = after[4].2.unwrap_or_else(|| panic!());
-    let collider = commands::piece_collider(&moved, &bounds).unwrap_or_else(|| panic!());
+    let collider = bounds.collider(&moved).unwrap_or_else(|| panic!());
     let inside = room
         .resolve_room(&collider)
         .unwrap_or_else(|e| panic!("{e}"));
@@ -316,7 +316,10 @@ fn duplicate_lands_beside_and_snap_to_wall_turns_the_back_to_it() {
     }
     let all = pieces(&mut app);
     let collider = |i: usize| {
-        commands::piece_collider(&all[i].1, &all[i].2.unwrap_or_else(|| panic!()))
+        all[i]
+            .2
+            .unwrap_or_else(|| panic!())
+            .collider(&all[i].1)
             .unwrap_or_else(|| panic!())
     };
     assert!(
@@ -349,7 +352,7 @@ fn duplicate_lands_beside_and_snap_to_wall_turns_the_back_to_it() {
         .world()
         .get::<FurnitureBounds>(armchair)
         .unwrap_or_else(|| panic!());
-    let c = commands::piece_collider(&t, &b).unwrap_or_else(|| panic!());
+    let c = b.collider(&t).unwrap_or_else(|| panic!());
     let snap = room
         .snap_to_wall(&c, 0.05)
         .unwrap_or_else(|e| panic!("{e}"));
@@ -628,7 +631,7 @@ fn a_group_saved_against_one_wall_lands_against_another_on_the_floor_clear_of_al
         .iter()
         .map(|(_, t, b)| {
             let b = b.unwrap_or_else(|| panic!("undressed"));
-            crate::commands::piece_collider(t, &b).unwrap_or_else(|| panic!("no collider"))
+            b.collider(t).unwrap_or_else(|| panic!("no collider"))
         })
         .collect();
     let room = app.world().resource::<RoomCollision>();
@@ -922,7 +925,10 @@ fn several_pieces_are_duplicated_and_deleted_as_one_edit() {
     // Copies of 1, 5 and 7, in that order, each clear of its original.
     let all = pieces(&mut app);
     let collider = |i: usize| {
-        commands::piece_collider(&all[i].1, &all[i].2.unwrap_or_else(|| panic!()))
+        all[i]
+            .2
+            .unwrap_or_else(|| panic!())
+            .collider(&all[i].1)
             .unwrap_or_else(|| panic!())
     };
     for (copy, original) in [(9, 1), (10, 5), (11, 7)] {

@@ -27,7 +27,6 @@ use room_bevy::{RoomCollision, RoomLayout};
 use scene_bevy::{SceneLight, ScenePiece};
 use sg_material::{SgLightBuffer, photo_skybox};
 
-use crate::commands::piece_collider;
 use crate::shortcuts::{keyboard_free, pointer_free};
 use crate::{EditorSystems, Selected, Selection};
 
@@ -428,7 +427,7 @@ pub fn walk_step<'a>(
     wanted: Vec3,
     pieces: impl Iterator<Item = (&'a Transform, &'a FurnitureBounds)>,
 ) -> Vec3 {
-    let others: Vec<_> = pieces.filter_map(|(t, b)| piece_collider(t, b)).collect();
+    let others: Vec<_> = pieces.filter_map(|(t, b)| b.collider(t)).collect();
     editor::walk::step(room.0.as_ref(), eye, wanted, &others)
 }
 

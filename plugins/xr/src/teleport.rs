@@ -119,13 +119,11 @@ fn first_stop(
             room.contains_point(Vec2::new(p.x, p.z))
         };
         if !inside(1.0) {
-            hits.push((bisect(0.0, 1.0, |f| !inside(f)), Some(Blocked::Wall)));
+            hits.push((bisect(|f| !inside(f)), Some(Blocked::Wall)));
         }
     }
     if tall.iter().any(|p| touches(p, a, b)) {
-        let f = bisect(0.0, 1.0, |f| {
-            tall.iter().any(|p| touches(p, a, a.lerp(b, f)))
-        });
+        let f = bisect(|f| tall.iter().any(|p| touches(p, a, a.lerp(b, f))));
         hits.push((f, Some(Blocked::Furniture)));
     }
     hits.into_iter().min_by(|x, y| x.0.total_cmp(&y.0))
@@ -140,9 +138,10 @@ fn crossing(a: f32, b: f32, level: f32) -> f32 {
     }
 }
 
-/// The smallest fraction in `lo..hi` where `hit` turns true, given that it is true at `hi`, to a
+/// The smallest fraction of the segment where `hit` turns true, given that it is true at 1, to a
 /// 1/1024 of the segment.
-fn bisect(mut lo: f32, mut hi: f32, hit: impl Fn(f32) -> bool) -> f32 {
+fn bisect(hit: impl Fn(f32) -> bool) -> f32 {
+    let (mut lo, mut hi) = (0.0, 1.0);
     for _ in 0..10 {
         let mid = (lo + hi) / 2.0;
         if hit(mid) {

@@ -56,6 +56,9 @@ struct Running {
     child: Child,
     /// The share done, and the last line that was not progress (the error, if it fails).
     heard: Arc<Mutex<(f32, String)>>,
+    /// The thread reading the process's stderr. Its last line may still be unread when the
+    /// process is seen to have exited; the pipe is closed by then, so joining it is quick.
+    reader: Option<std::thread::JoinHandle<()>>,
     started: Instant,
     out: PathBuf,
     copy: PathBuf,
@@ -144,7 +147,7 @@ impl StereoExport {
             }
         };
         let heard = Arc::new(Mutex::new((0.0, String::new())));
-        if let Some(stderr) = child.stderr.take() {
+        let reader = child.stderr.take().map(|stderr| {
             let heard = heard.clone();
             std::thread::spawn(move || {
                 for line in std::io::BufReader::new(stderr)
@@ -162,11 +165,12 @@ impl StereoExport {
                 }
                 // The pipe closed: the process ended.
                 wake();
-            });
-        }
+            })
+        });
         self.running = Some(Running {
             child,
             heard,
+            reader,
             started: Instant::now(),
             out,
             copy,
@@ -187,7 +191,10 @@ impl StereoExport {
             Ok(Some(status)) => Ok(status),
             Err(e) => Err(e),
         };
-        let running = self.running.take()?;
+        let mut running = self.running.take()?;
+        if let Some(reader) = running.reader.take() {
+            let _ = reader.join();
+        }
         let last = running
             .heard
             .lock()

@@ -94,6 +94,50 @@ fn one_bundle_is_room_zero_of_the_data_set() {
 }
 
 #[test]
+fn one_split_is_the_same_rooms_as_in_the_whole_set() {
+    let scratch = Scratch::new("split");
+    let (all, test) = (scratch.path("all"), scratch.path("test"));
+    let args = [
+        "--count", "30", "--seed", "3", "--size", "8x16", "--spp", "1",
+    ];
+    assert_eq!(vispi(&[&["synth", "-o", &all][..], &args].concat()).code, 0);
+    let run = vispi(&[&["synth", "-o", &test, "--split", "test"][..], &args].concat());
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let split = std::fs::read_to_string(Path::new(&all).join("split.txt")).unwrap();
+    let tests: Vec<&str> = split
+        .lines()
+        .filter_map(|l| l.strip_suffix(" test"))
+        .collect();
+    assert!(!tests.is_empty(), "{split}");
+    assert!(
+        run.stdout.contains(&format!("wrote {} rooms", tests.len())),
+        "{}",
+        run.stdout
+    );
+    let listed = std::fs::read_to_string(Path::new(&test).join("split.txt")).unwrap();
+    assert_eq!(
+        listed.lines().filter(|l| !l.starts_with('#')).count(),
+        tests.len(),
+        "{listed}"
+    );
+    for room in &tests {
+        for name in FILES {
+            let a = std::fs::read(Path::new(&all).join(room).join(name)).unwrap();
+            let b = std::fs::read(Path::new(&test).join(room).join(name)).unwrap();
+            assert!(a == b, "{room}/{name}");
+        }
+    }
+    let folders = std::fs::read_dir(&test)
+        .unwrap()
+        .filter(|e| e.as_ref().is_ok_and(|e| e.path().is_dir()));
+    assert_eq!(
+        folders.count(),
+        tests.len(),
+        "only the test rooms are written"
+    );
+}
+
+#[test]
 fn hdr_adds_linear_colour() {
     let scratch = Scratch::new("hdr");
     let out = scratch.path("set");

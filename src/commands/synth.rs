@@ -30,6 +30,9 @@ pub struct Args {
     /// Write room 0 as one bundle straight into the output folder (no room folders, no split)
     #[arg(long, conflicts_with = "count")]
     bundle: bool,
+    /// Write only the rooms of this split among the --count (the same rooms as in the whole set)
+    #[arg(long, value_parser = ["train", "val", "test"], conflicts_with = "bundle")]
+    split: Option<String>,
 }
 
 /// `vispi synth -o DIR --count N --seed S [--size HxW]`.
@@ -49,7 +52,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         println!("wrote {} ({size})", args.output.display());
         return Ok(());
     }
-    let bar = ProgressBar::new(args.count);
+    let only = match args.split.as_deref() {
+        Some("train") => Some(synth::Split::Train),
+        Some("val") => Some(synth::Split::Val),
+        Some("test") => Some(synth::Split::Test),
+        _ => None,
+    };
+    let rooms = synth::dataset::rooms_of(args.count, args.seed, only).len() as u64;
+    let bar = ProgressBar::new(rooms);
     bar.set_style(
         ProgressStyle::with_template(
             "{bar:32} {pos}/{len} rooms  {per_sec}  elapsed {elapsed}  eta {eta}",
@@ -57,7 +67,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .context("progress bar template")?,
     );
     let start = Instant::now();
-    synth::write_dataset(&args.output, args.count, args.seed, &options, |_| {
+    synth::write_dataset(&args.output, args.count, args.seed, only, &options, |_| {
         bar.inc(1)
     })
     .with_context(|| format!("writing the data set into {}", args.output.display()))?;
@@ -65,11 +75,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let secs = start.elapsed().as_secs_f64();
     println!(
         "wrote {} rooms ({size}, {} samples per pixel, {} bounces) into {} in {secs:.1} s ({:.2} s per room)",
-        args.count,
+        rooms,
         options.samples_per_pixel,
         options.bounces,
         args.output.display(),
-        secs / args.count as f64,
+        secs / rooms.max(1) as f64,
     );
     Ok(())
 }

@@ -92,6 +92,12 @@ pub struct FillStats {
 /// Fills the holes of `canvas` in place (see the module docs); known and void texels keep
 /// their values.
 pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
+    fill_traced(canvas, options).0
+}
+
+/// [`fill`], also returning where each hole texel's colour came from when patches were copied:
+/// per texel the index of the known texel whose patch it copies (meaningful at holes only).
+pub fn fill_traced(canvas: &mut Canvas, options: &FillOptions) -> (FillStats, Option<Vec<u32>>) {
     let started = Instant::now();
     let holes = canvas.holes();
     let r = options.patch_radius.max(1);
@@ -103,7 +109,7 @@ pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
         seconds: 0.0,
     };
     if holes == 0 {
-        return stats;
+        return (stats, None);
     }
     let mut finest = Level::new(canvas.clone(), r, canvas.max_row_shift);
     if finest.sources.len() < MIN_SOURCES && canvas.sharp.is_some() {
@@ -120,7 +126,7 @@ pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
         stats.method = FillMethod::Smooth;
         stats.levels = 1;
         stats.seconds = started.elapsed().as_secs_f64();
-        return stats;
+        return (stats, None);
     }
     // The pyramid, finest first, down to where the widest hole is about a patch across.
     let mut depth_left = hole_depth(canvas) as f64;
@@ -189,7 +195,7 @@ pub fn fill(canvas: &mut Canvas, options: &FillOptions) -> FillStats {
     }
     stats.method = FillMethod::Exemplar;
     stats.seconds = started.elapsed().as_secs_f64();
-    stats
+    (stats, Some(level.field))
 }
 
 /// The light over `level`'s canvas (see [`Canvas::light_scale`]): at known texels the

@@ -329,10 +329,16 @@ struct Rectified {
 impl Rectified {
     /// The world point of texel `(i, j)` and the surface it must be seen on.
     fn point(&self, layout: &Layout, i: usize, j: usize) -> Option<(DVec3, Surface)> {
+        self.point_at(layout, i as f64, j as f64)
+    }
+
+    /// [`Rectified::point`] at continuous texel coordinates (centres at integers).
+    fn point_at(&self, layout: &Layout, x: f64, y: f64) -> Option<(DVec3, Surface)> {
         let s = self.texel_m;
+        let (i, j) = (x + 0.5, y + 0.5);
         match &self.frame {
             Frame::Flat { y, x0, z0 } => {
-                let p = DVec3::new(x0 + (i as f64 + 0.5) * s, *y, z0 + (j as f64 + 0.5) * s);
+                let p = DVec3::new(x0 + i * s, *y, z0 + j * s);
                 let surface = if *y < 0.0 {
                     Surface::Floor
                 } else {
@@ -341,10 +347,10 @@ impl Rectified {
                 Some((p, surface))
             }
             Frame::Strip { top_y, pieces } => {
-                let &(wall, start, length, column) = pieces
-                    .iter()
-                    .find(|&&(_, _, len, col)| i >= col && ((i - col) as f64) * s < len)?;
-                let along = start + ((i - column) as f64 + 0.5) * s;
+                let &(wall, start, length, column) = pieces.iter().find(|&&(_, _, len, col)| {
+                    i >= col as f64 && (i.floor() - col as f64) * s < len
+                })?;
+                let along = start + (i - column as f64) * s;
                 if along > start + length {
                     return None;
                 }
@@ -352,7 +358,7 @@ impl Rectified {
                 let (a, b) = (a.as_dvec2(), b.as_dvec2());
                 let q = a + (b - a) * (along / (b - a).length().max(1e-9));
                 // The last row may reach past the floor: it samples the wall just above it.
-                let y = (top_y - (j as f64 + 0.5) * s).max(f64::from(layout.floor_y) + 1e-4);
+                let y = (top_y - j * s).max(f64::from(layout.floor_y) + 1e-4);
                 Some((DVec3::new(q.x, y, q.y), Surface::Wall(wall)))
             }
         }
@@ -434,6 +440,9 @@ fn fill_plane(
         texel_m *= rect.width.max(rect.height) as f64 / MAX_CANVAS_SIDE as f64 * 1.01;
     };
     let mut canvas = rectify(photo, mask, layout, &rect);
+    // The canvas as the photo gave it, before shadows are lifted: what the grain is measured
+    // against.
+    let plain = canvas.clone();
     if kind == Kind::Walls {
         canvas.max_row_shift = Some(((WALL_ROW_SHIFT_M / rect.texel_m).round() as usize).max(1));
     }
@@ -458,14 +467,26 @@ fn fill_plane(
     });
     let rectified = started.elapsed().as_secs_f64();
     let before = keep.then(|| picture(&canvas, true));
-    let stats = fill::fill(&mut canvas, options);
+    let (stats, field) = fill::fill_traced(&mut canvas, options);
     let back = Instant::now();
+    let source = field.map(|field| Source {
+        photo,
+        eq: &eq,
+        layout,
+        rect: &rect,
+        plain: &plain,
+        field,
+    });
     let values: Vec<Option<[f32; 3]>> = pixels
         .par_iter()
         .map(|&(i, hit)| {
             let dir = eq.dir_from_pixel_f64(i % w, i / w);
             let (cx, cy) = rect.coords(&hit, dir)?;
-            sample(&canvas, cx, cy)
+            let mut v = sample(&canvas, cx, cy)?;
+            if let Some(grain) = source.as_ref().and_then(|s| s.grain(cx, cy, v)) {
+                add_scaled(&mut v, grain, 1.0);
+            }
+            Some(v)
         })
         .collect();
     for (&(i, _), v) in pixels.iter().zip(values) {
@@ -493,6 +514,75 @@ fn fill_plane(
         after: picture(&canvas, false),
     });
     Some((report, pictures))
+}
+
+/// Where a plane's filled texels came from, to give the masked pixels the photo's own grain.
+///
+/// A texel is about a masked pixel across, so the fill's two resamplings (photo to plane,
+/// bilinear; plane back to photo, Catmull–Rom) smooth away the finest grain of the photo: the
+/// grain of a floorboard, a render's noise. Each masked pixel takes it back from the photo
+/// itself, at the place the hole texel nearest to it copied its colour from: the photo there
+/// less the plain canvas there, scaled to the light where it lands.
+struct Source<'a> {
+    photo: &'a Plane<[u8; 3]>,
+    eq: &'a Equirect,
+    layout: &'a Layout,
+    rect: &'a Rectified,
+    /// The canvas as rectified, before the fill and the shadow lift.
+    plain: &'a Canvas,
+    /// The fill's source texel per texel ([`fill::fill_traced`]).
+    field: Vec<u32>,
+}
+
+impl Source<'_> {
+    /// The grain to add to `base`, the filled canvas sampled at `(x, y)`; `None` where no
+    /// copied texel is nearest.
+    fn grain(&self, x: f64, y: f64, base: [f32; 3]) -> Option<[f32; 3]> {
+        let c = self.plain;
+        let (tx, ty) = (x.round(), y.round());
+        if tx < 0.0 || ty < 0.0 || tx >= c.width as f64 || ty >= c.height as f64 {
+            return None;
+        }
+        let t = ty as usize * c.width + tx as usize;
+        if c.texel[t] != Texel::Hole {
+            return None;
+        }
+        let s = self.field[t] as usize;
+        let (sx, sy) = (x + (s % c.width) as f64 - tx, y + (s / c.width) as f64 - ty);
+        let (p, _) = self.rect.point_at(self.layout, sx, sy)?;
+        let dir = p.try_normalize()?;
+        let fine = bilinear(self.photo, &taps(self.eq, dir));
+        let smooth = sample(c, sx, sy)?;
+        let scale = (luminance(base) / luminance(smooth).max(1.0)).clamp(0.25, 4.0);
+        Some(std::array::from_fn(|k| (fine[k] - smooth[k]) * scale))
+    }
+}
+
+/// The four photo pixels around direction `dir` and their bilinear weights (wrapping in
+/// longitude, clamped at the poles).
+fn taps(eq: &Equirect, dir: DVec3) -> [(u32, u32, f32); 4] {
+    let (px, py) = eq.continuous_from_dir(dir);
+    let py = py.clamp(0.0, f64::from(eq.height - 1));
+    let (x0, y0) = (px.floor() as i64, py.floor() as u32);
+    let y1 = (y0 + 1).min(eq.height - 1);
+    let wrap = |x: i64| x.rem_euclid(i64::from(eq.width)) as u32;
+    let (xa, xb) = (wrap(x0), wrap(x0 + 1));
+    let (tx, ty) = ((px - x0 as f64) as f32, (py - f64::from(y0)) as f32);
+    [
+        (xa, y0, (1.0 - tx) * (1.0 - ty)),
+        (xb, y0, tx * (1.0 - ty)),
+        (xa, y1, (1.0 - tx) * ty),
+        (xb, y1, tx * ty),
+    ]
+}
+
+/// The photo's colour at its bilinear `taps`.
+fn bilinear(photo: &Plane<[u8; 3]>, taps: &[(u32, u32, f32); 4]) -> [f32; 3] {
+    let mut v = [0.0f32; 3];
+    for &(x, y, wt) in taps {
+        add_scaled(&mut v, photo.get(x, y).map(f32::from), wt);
+    }
+    v
 }
 
 /// Rec. 709 luminance of linear RGB.
@@ -722,34 +812,16 @@ fn rectify(
                         Some(h) if h.surface == surface && h.label == label_of(surface) => h,
                         _ => return void,
                     };
-                    let (px, py) = eq.continuous_from_dir(dir);
-                    let py = py.clamp(0.0, f64::from(ph - 1));
-                    let (x0, y0) = (px.floor() as i64, py.floor() as u32);
-                    let y1 = (y0 + 1).min(ph - 1);
-                    let wrap = |x: i64| x.rem_euclid(i64::from(pw)) as u32;
-                    let (xa, xb) = (wrap(x0), wrap(x0 + 1));
-                    if mask.get(xa, y0) || mask.get(xb, y0) || mask.get(xa, y1) || mask.get(xb, y1)
-                    {
+                    let taps = taps(&eq, dir);
+                    if taps.iter().any(|&(x, y, _)| mask.get(x, y)) {
                         return ([0.0; 3], Texel::Hole, false);
                     }
                     // The side of the photo's pixel on the plane, against the texel's.
+                    let row = taps[0].1;
                     let cos = h.normal.dot(dir).abs().max(MIN_COSINE);
-                    let side_m = h.t * (eq.pixel_solid_angle(y0) / cos).sqrt();
+                    let side_m = h.t * (eq.pixel_solid_angle(row) / cos).sqrt();
                     let sharp = side_m <= SHARP_SOURCE * rect.texel_m;
-                    let (tx, ty) = ((px - x0 as f64) as f32, (py - f64::from(y0)) as f32);
-                    let mut v = [0.0f32; 3];
-                    for (x, y, wt) in [
-                        (xa, y0, (1.0 - tx) * (1.0 - ty)),
-                        (xb, y0, tx * (1.0 - ty)),
-                        (xa, y1, (1.0 - tx) * ty),
-                        (xb, y1, tx * ty),
-                    ] {
-                        let c = photo.get(x, y);
-                        for k in 0..3 {
-                            v[k] += wt * f32::from(c[k]);
-                        }
-                    }
-                    (v, Texel::Known, sharp)
+                    (bilinear(photo, &taps), Texel::Known, sharp)
                 })
                 .collect()
         })

@@ -52,6 +52,15 @@ fn texture(layout: &Layout, surface: Surface, p: DVec3, along_m: f64) -> [f32; 3
 
 /// The room's panorama, `height × 2·height`, and each pixel's surface and world point.
 fn render(layout: &Layout, height: u32) -> (Plane<[u8; 3]>, Vec<(Surface, DVec3)>) {
+    render_with(layout, height, texture)
+}
+
+/// [`render`] with another texture.
+fn render_with(
+    layout: &Layout,
+    height: u32,
+    texture: impl Fn(&Layout, Surface, DVec3, f64) -> [f32; 3],
+) -> (Plane<[u8; 3]>, Vec<(Surface, DVec3)>) {
     let eq = Equirect {
         width: 2 * height,
         height,
@@ -217,6 +226,56 @@ fn striped_walls_keep_their_stripes_and_the_skirting_its_height() {
     assert!(
         skirting < 60.0 && above > 120.0,
         "skirting {skirting:.0}, above {above:.0}"
+    );
+}
+
+/// Mean squared difference of luminance between horizontal and vertical neighbours that are
+/// both marked.
+fn gradient_energy(image: &Plane<[u8; 3]>, mask: &Plane<bool>) -> f64 {
+    let (w, h) = image.size();
+    let y = |x: u32, yy: u32| {
+        let p = image.get(x, yy).map(f64::from);
+        0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]
+    };
+    let (mut sum, mut n) = (0.0, 0.0);
+    for yy in 0..h - 1 {
+        for x in 0..w - 1 {
+            for (bx, by) in [(x + 1, yy), (x, yy + 1)] {
+                if mask.get(x, yy) && mask.get(bx, by) {
+                    sum += (y(x, yy) - y(bx, by)).powi(2);
+                    n += 1.0;
+                }
+            }
+        }
+    }
+    sum / n
+}
+
+#[test]
+fn a_noisy_photo_keeps_its_grain() {
+    // A camera's (or a path tracer's) noise, pixel by pixel: the fill's resamplings would
+    // smooth it away where the photo's own grain is not given back.
+    let layout = layout();
+    let (mut photo, where_) = render(&layout, 256);
+    for (i, p) in photo.data_mut().iter_mut().enumerate() {
+        let noise = ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 59) as i16 - 16;
+        *p = p.map(|c| (i16::from(c) + noise).clamp(0, 255) as u8);
+    }
+    let mask = mask_where(&where_, 256, |&(s, p)| {
+        s == Surface::Floor && (0.4..1.4).contains(&p.x) && (0.2..1.2).contains(&p.z)
+    });
+    let removal = remove_plainly(&photo, &mask, Some(&layout));
+    debug_png("noisy-floor", &removal.empty);
+    let (ours, truth) = (
+        gradient_energy(&removal.empty, &mask),
+        gradient_energy(&photo, &mask),
+    );
+    // Without the grain given back 0.57 of it is left; with it 0.75 (bilinear at the source
+    // averages some of a pixel's noise with its neighbours'; nearest pixels would keep it all,
+    // but overshoot on the benchmark's rooms and cost their SSIM, see the crate's README).
+    assert!(
+        (0.7..1.25).contains(&(ours / truth)),
+        "gradient energy {ours:.1} against the photo's {truth:.1}"
     );
 }
 

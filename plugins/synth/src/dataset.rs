@@ -230,12 +230,22 @@ fn refuse_file(out: &Path) -> Result<(), SynthError> {
     Ok(())
 }
 
+/// The rooms of `0..count` in data set `seed` that belong to `only` (all of them when `None`).
+pub fn rooms_of(count: u64, seed: u64, only: Option<Split>) -> Vec<u64> {
+    (0..count)
+        .filter(|&i| only.is_none_or(|split| Split::of(room_seed(seed, i)) == split))
+        .collect()
+}
+
 /// Writes rooms `0..count` of data set `seed` under `out` (one folder per room) and
-/// [`SPLIT_FILE`]; `on_room` is called after each room is written (for progress).
+/// [`SPLIT_FILE`]; with `only`, just the rooms of that split (the same folders and bytes as in
+/// the whole set: a test split at more samples per pixel without rendering the training rooms).
+/// `on_room` is called after each room is written (for progress).
 pub fn write_dataset(
     out: &Path,
     count: u64,
     seed: u64,
+    only: Option<Split>,
     options: &Options,
     mut on_room: impl FnMut(u64),
 ) -> Result<(), SynthError> {
@@ -250,7 +260,7 @@ pub fn write_dataset(
     refuse_file(out)?;
     BundleDir::create(out)?;
     let mut split = String::from("# room split (train 80 %, val 10 %, test 10 %)\n");
-    for index in 0..count {
+    for index in rooms_of(count, seed, only) {
         let s = room_seed(seed, index);
         let name = room_name(index);
         synthesize(s, options).save(&out.join(&name), options.hdr)?;

@@ -47,14 +47,23 @@ struct SgLights {
 
 // `sg_material::pack_occluders` writes this layout: each furniture box's contact-shadow
 // ellipsoid, as its world centre with the squared radius it acts within, and the map from the
-// world into its unit-sphere frame.
+// world into its unit-sphere frame; listed per cell of a grid on the floor plane, each cell
+// holding the occluders that reach over it.
 struct SgOccluder {
     bound: vec4<f32>,
     unit_from_world: array<vec4<f32>, 3>,
 }
 
+// `sg_material::OCCLUDER_GRID` squared.
+const OCCLUDER_CELLS: u32 = 256u;
+
 struct SgOccluders {
-    count: u32,
+    // x and z of the grid's corner, then its cells per metre along x and along z.
+    grid: vec4<f32>,
+    // Cells along each axis (and the padding to the cells' offset, 32).
+    @size(16) side: u32,
+    // The first entry of `boxes` and the entries of cell (i, j), at j * side + i.
+    cells: array<vec2<u32>, OCCLUDER_CELLS>,
     boxes: array<SgOccluder>,
 }
 
@@ -105,8 +114,15 @@ const BOX_IN_UNIT: f32 = 0.8333333;
 fn contact(x: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     var open = 1.0;
     var near = 0.0;
-    for (var k = 0u; k < sg_occluders.count; k++) {
-        // The bounding sphere first (16 bytes): most pieces are far from most pixels.
+    // The pieces of this point's cell; outside the grid there are none.
+    let cell = (x.xz - sg_occluders.grid.xy) * sg_occluders.grid.zw;
+    let side = f32(sg_occluders.side);
+    if !(all(cell >= vec2<f32>(0.0)) && all(cell < vec2<f32>(side))) {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let at = sg_occluders.cells[u32(cell.y) * sg_occluders.side + u32(cell.x)];
+    for (var k = at.x; k < at.x + at.y; k++) {
+        // The bounding sphere first (16 bytes): most of a cell's pieces are far from a pixel.
         let bound = sg_occluders.boxes[k].bound;
         let offset = x - bound.xyz;
         if dot(offset, offset) >= bound.w {
@@ -175,6 +191,20 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     if !is_front {
         n = -n;
     }
+#ifdef SG_UNLIT
+    // The photo as it is wherever no piece changes it: on the ceiling (fitted lights sit where
+    // the fit put them, often below the tops of furniture, and would throw shadows up onto it
+    // that no photographed room shows), and past three radii of every piece, where there is no
+    // contact shadow and the lights' shadows are faded out, so the ratio below is exactly 1.
+    // Most of a room's pixels stop here, before the ambient and the lights are evaluated.
+    if n.y < -0.5 {
+        return base;
+    }
+    let around = contact(x, n);
+    if around.y <= 0.0 {
+        return base;
+    }
+#endif
     var sh: array<vec3<f32>, 9>;
     for (var i = 0; i < 9; i++) {
         sh[i] = sg_lights.ambient[i].xyz;
@@ -184,7 +214,6 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     let floor = vec3<f32>(sg_lights.ambient[0].w, sg_lights.ambient[1].w, sg_lights.ambient[2].w);
     let ambient = max(sg_sh2(sh, n), floor);
 #ifdef SG_UNLIT
-    let around = contact(x, n);
     var irradiance = ambient * around.x;
 #else
     var irradiance = ambient;
@@ -198,11 +227,7 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
         let light = sg_lights.lights[i];
         let g = light.colour * sg_light_value(light, x, n);
 #ifdef SG_UNLIT
-        // Far from every piece the shadow is faded out: no shadow-map lookups there.
-        var seen = 1.0;
-        if around.y > 0.0 {
-            seen = mix(1.0, visibility(light, x, n, in.position.xy), around.y);
-        }
+        let seen = mix(1.0, visibility(light, x, n, in.position.xy), around.y);
 #else
         let seen = visibility(light, x, n, in.position.xy);
 #endif
@@ -218,11 +243,6 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     specular += environment_reflection(n, v);
 #endif
 #ifdef SG_UNLIT
-    // The ceiling keeps the photo: fitted lights sit where the fit put them, often below the
-    // tops of furniture, and would throw shadows up onto it that no photographed room shows.
-    if n.y < -0.5 {
-        return base;
-    }
     // Differential rendering: the photo darkened where inserted objects take light away.
     let ratio = select(vec3<f32>(1.0), irradiance / unshadowed, unshadowed > vec3<f32>(1e-6));
     return vec4<f32>(base.rgb * clamp(ratio, vec3<f32>(0.0), vec3<f32>(1.0)), base.a);

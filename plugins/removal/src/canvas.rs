@@ -21,7 +21,13 @@ pub struct Canvas {
     pub rgb: Vec<[f32; 3]>,
     pub texel: Vec<Texel>,
     /// Sources may lie at most this many rows above or below their target (`None`: anywhere).
+    /// A canvas with it is one whose rows are heights (the walls' strip).
     pub max_row_shift: Option<usize>,
+    /// What a source's rows away from its target cost: a source `dy` rows off compares as if
+    /// each of its patch's values differed by `row_cost · dy` more (`None`: nothing), so a
+    /// patch stays at its height where one there matches, and comes from higher up where
+    /// nothing at its height does.
+    pub row_cost: Option<f32>,
     /// The scale, texels, above which a change across the canvas is light rather than texture
     /// (`None`: copy patches as they are). With it, a copied patch keeps its texture but takes
     /// the light of where it lands: the known image's light (its known-weighted blur at this
@@ -41,6 +47,7 @@ impl Canvas {
             rgb: vec![[0.0; 3]; width * height],
             texel: vec![Texel::Void; width * height],
             max_row_shift: None,
+            row_cost: None,
             light_scale: None,
             sharp: None,
         }

@@ -111,14 +111,14 @@ pub fn fill_traced(canvas: &mut Canvas, options: &FillOptions) -> (FillStats, Op
     if holes == 0 {
         return (stats, None);
     }
-    let mut finest = Level::new(canvas.clone(), r, canvas.max_row_shift);
+    let mut finest = Level::new(canvas.clone(), r, canvas.max_row_shift, canvas.row_cost);
     if finest.sources.len() < MIN_SOURCES && canvas.sharp.is_some() {
         // Too few sharp sources: any known patch will do.
         let any = Canvas {
             sharp: None,
             ..canvas.clone()
         };
-        finest = Level::new(any, r, canvas.max_row_shift);
+        finest = Level::new(any, r, canvas.max_row_shift, canvas.row_cost);
     }
     stats.source_patches = finest.sources.len();
     if finest.sources.len() < MIN_SOURCES {
@@ -136,8 +136,10 @@ pub fn fill_traced(canvas: &mut Canvas, options: &FillOptions) -> (FillStats, Op
         if last.c.width.min(last.c.height) < 8 * r {
             break;
         }
-        let shift = last.c.max_row_shift.map(|s| s.div_ceil(2).max(1));
-        let coarser = Level::new(downsample(&last.c), r, shift);
+        // A row of this level is two of the last's: the same height in fewer rows.
+        let shift = last.shift.map(|s| s.div_ceil(2).max(1));
+        let cost = (last.cost > 0.0).then_some(2.0 * last.cost);
+        let coarser = Level::new(downsample(&last.c), r, shift, cost);
         if coarser.sources.len() < MIN_SOURCES {
             break;
         }
@@ -428,10 +430,12 @@ struct Level {
     dist: Vec<f32>,
     /// Texels of each hole texel's patch that are not void.
     count: Vec<f32>,
+    /// [`Canvas::row_cost`] at this level's rows (0: none).
+    cost: f32,
 }
 
 impl Level {
-    fn new(c: Canvas, r: usize, shift: Option<usize>) -> Level {
+    fn new(c: Canvas, r: usize, shift: Option<usize>, cost: Option<f32>) -> Level {
         let (w, h) = (c.width, c.height);
         // Summed-area tables of known and of hole texels.
         let mut known_sat = vec![0u32; (w + 1) * (h + 1)];
@@ -500,6 +504,7 @@ impl Level {
             field: vec![0; w * h],
             dist: vec![f32::INFINITY; w * h],
             count,
+            cost: cost.unwrap_or(0.0),
             c,
             r,
             shift,
@@ -528,6 +533,42 @@ impl Level {
         }
     }
 
+    /// What source `s` costs for a target in row `target_y` besides its patch distance
+    /// ([`Canvas::row_cost`]).
+    fn row_cost(&self, target_y: usize, s: usize) -> f32 {
+        if self.cost == 0.0 {
+            return 0.0;
+        }
+        let side = (2 * self.r + 1) as f32;
+        let e = self.cost * (s / self.c.width).abs_diff(target_y) as f32;
+        e * e * 3.0 * side * side
+    }
+
+    /// The patch distance of target `p` (in row `y`, `count` non-void texels, compared on
+    /// `view`) to source `s` plus its row cost, stopping early once past `bound`.
+    fn cost(
+        &self,
+        view: &[Texel],
+        (p, y, count): (usize, usize, f32),
+        s: usize,
+        bound: f32,
+    ) -> f32 {
+        let extra = self.row_cost(y, s);
+        if extra >= bound {
+            return extra;
+        }
+        let (w, h, r) = (self.c.width, self.c.height, self.r);
+        extra
+            + distance(
+                &self.c.rgb,
+                (view, &self.c.texel),
+                (w, h, r),
+                (p, count),
+                s,
+                bound - extra,
+            )
+    }
+
     fn allowed(&self, target_y: usize, source: usize) -> bool {
         self.valid[source]
             && self
@@ -540,7 +581,7 @@ impl Level {
     /// takes its sources' centres, so the middle of a hole continues its border's texture
     /// instead of matching a blurred guess.
     fn onion(&mut self, salt: u64) {
-        let (w, h, r) = (self.c.width, self.c.height, self.r);
+        let (w, h) = (self.c.width, self.c.height);
         let mut rng = Rng::new(salt);
         // Rings: 4-neighbour steps from the nearest texel that is not a hole.
         let mut ring = vec![u32::MAX; w * h];
@@ -579,24 +620,10 @@ impl Level {
                     .random_source(y, &mut rng)
                     .unwrap_or_else(|| self.sources[rng.below(self.sources.len())])
                     as usize;
-                let mut best_d = distance(
-                    &self.c.rgb,
-                    (&view, &self.c.texel),
-                    (w, h, r),
-                    (p, 0.0),
-                    best,
-                    f32::INFINITY,
-                );
+                let mut best_d = self.cost(&view, (p, y, 0.0), best, f32::INFINITY);
                 let consider = |s: usize, best: &mut usize, best_d: &mut f32| {
                     if self.allowed(y, s) {
-                        let d = distance(
-                            &self.c.rgb,
-                            (&view, &self.c.texel),
-                            (w, h, r),
-                            (p, 0.0),
-                            s,
-                            *best_d,
-                        );
+                        let d = self.cost(&view, (p, y, 0.0), s, *best_d);
                         if d < *best_d {
                             *best = s;
                             *best_d = d;
@@ -667,30 +694,25 @@ impl Level {
 
     /// The patch distance of every hole texel to its current source.
     fn measure(&mut self) {
-        let (w, h, r) = (self.c.width, self.c.height, self.r);
-        let (rgb, texel) = (&self.c.rgb, &self.c.texel);
-        let field = &self.field;
-        self.dist
-            .par_chunks_mut(w)
-            .enumerate()
-            .for_each(|(y, row)| {
-                for &p in &self.holes[y] {
-                    let p = p as usize;
-                    row[p % w] = distance(
-                        rgb,
-                        (texel, texel),
-                        (w, h, r),
-                        (p, self.count[p]),
-                        field[p] as usize,
-                        f32::INFINITY,
-                    );
-                }
-            });
+        let w = self.c.width;
+        let mut dist = std::mem::take(&mut self.dist);
+        dist.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            for &p in &self.holes[y] {
+                let p = p as usize;
+                row[p % w] = self.cost(
+                    &self.c.texel,
+                    (p, y, self.count[p]),
+                    self.field[p] as usize,
+                    f32::INFINITY,
+                );
+            }
+        });
+        self.dist = dist;
     }
 
     /// One round of propagation and random search over every hole texel.
     fn search(&mut self, salt: u64, radius: usize) {
-        let (w, h, r) = (self.c.width, self.c.height, self.r);
+        let (w, h) = (self.c.width, self.c.height);
         let forward = salt.count_ones().is_multiple_of(2);
         let band_len = BAND_ROWS * w;
         let this = &*self;
@@ -725,14 +747,7 @@ impl Level {
                         let mut best_d = dist[local];
                         let try_source = |s: usize, best: &mut usize, best_d: &mut f32| {
                             if s != *best && this.allowed(y, s) {
-                                let d = distance(
-                                    &this.c.rgb,
-                                    (&this.c.texel, &this.c.texel),
-                                    (w, h, r),
-                                    (p, this.count[p]),
-                                    s,
-                                    *best_d,
-                                );
+                                let d = this.cost(&this.c.texel, (p, y, this.count[p]), s, *best_d);
                                 if d < *best_d {
                                     *best = s;
                                     *best_d = d;

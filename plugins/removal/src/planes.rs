@@ -120,9 +120,16 @@ pub const MAX_CANVAS_SIDE: usize = 4096;
 /// metres: near enough to share the holes' light, far enough to hold every texture the room has.
 pub const SOURCE_MARGIN_M: f64 = 1.0;
 
-/// On the walls' strip a source lies at most this far above or below its target, metres (a
-/// skirting board or a dado rail stays at its height; layouts are good to a centimetre or two).
-pub const WALL_ROW_SHIFT_M: f64 = 0.03;
+/// On the walls' strip a source lies at most this far above or below its target, metres.
+pub const WALL_ROW_SHIFT_M: f64 = 1.0;
+
+/// What a source's height off its target's costs on the walls' strip, as a difference of each
+/// compared value (0–255) per metre ([`crate::canvas::Canvas::row_cost`]): 10 cm off is a
+/// level, under a photo's noise, so a skirting board or a dado rail continues at its height
+/// wherever it shows at that height; a metre off is ten, so plain paint comes from higher up
+/// where nothing at its height is wall (a wall hidden along its whole foot, or whose foot the
+/// layout puts a little off and so shows floor or a curtain's hem).
+pub const WALL_ROW_COST_PER_M: f64 = 10.0;
 
 /// Across a plane, what changes over more than this is light (a lamp's pool, a window's
 /// fall-off, the shade of a corner), metres; below it, texture (planks, tiles, wallpaper,
@@ -445,6 +452,7 @@ fn fill_plane(
     let plain = canvas.clone();
     if kind == Kind::Walls {
         canvas.max_row_shift = Some(((WALL_ROW_SHIFT_M / rect.texel_m).round() as usize).max(1));
+        canvas.row_cost = Some((WALL_ROW_COST_PER_M * rect.texel_m) as f32);
     }
     canvas.light_scale = Some((LIGHT_SCALE_M / rect.texel_m) as f32);
     // Shadows of what goes: lifted on the canvas before the fill, so the fill meets a lifted

@@ -65,7 +65,7 @@ mod pack;
 pub use environment::{panorama_cubemap, photo_skybox};
 pub use pack::{
     GPU_HEADER_BYTES, GPU_LIGHT_BYTES, GPU_OCCLUDER_BYTES, GPU_OCCLUDER_HEADER_BYTES, GpuLight,
-    OCCLUDER_INFLATION, pack_lights, pack_occluders,
+    OCCLUDER_GRID, OCCLUDER_INFLATION, pack_lights, pack_occluders,
 };
 
 /// The model's functions (`#import vispi::sg_lighting`).

@@ -14,7 +14,7 @@
 //! each vec3 is followed by one scalar. A runtime-sized array needs at least one element bound,
 //! so an empty scene carries one disabled light.
 
-use bevy::math::{Affine3A, Vec3};
+use bevy::math::{Affine3A, Vec3, Vec4};
 use bevy::transform::components::Transform;
 use lighting::Ambient;
 use lighting_bevy::SgLight;
@@ -89,11 +89,15 @@ pub fn pack_lights(lights: &[GpuLight], ambient: &Ambient) -> Vec<u8> {
     out
 }
 
-/// Bytes before the first occluder (the count and its padding).
-pub const GPU_OCCLUDER_HEADER_BYTES: usize = 16;
+/// The most cells of the occluder grid along x and along z.
+pub const OCCLUDER_GRID: usize = 16;
+/// Bytes before the first occluder: the grid's frame, its side and its cells.
+pub const GPU_OCCLUDER_HEADER_BYTES: usize = 32 + 8 * OCCLUDER_GRID * OCCLUDER_GRID;
 /// Bytes per occluder: the ellipsoid's world centre and the squared radius of the sphere it acts
 /// within, then three rows of the map into its unit-sphere frame.
 pub const GPU_OCCLUDER_BYTES: usize = 64;
+/// The grid is as fine as it can be while it holds at most this many entries per occluder.
+const ENTRIES_PER_OCCLUDER: usize = 8;
 
 /// How much larger than the box's inscribed ellipsoid the contact-shadow ellipsoid is, so that
 /// it reaches the box's footprint corners about as far as its sides.
@@ -103,59 +107,114 @@ pub const OCCLUDER_INFLATION: f32 = 1.2;
 /// piece's world transform and its box (centre and half extents) in the piece's frame:
 ///
 /// ```text
-/// struct SgOccluders { count: u32, (12 bytes pad), boxes: array<SgOccluder> }
+/// struct SgOccluders {                 // offset
+///     grid: vec4<f32>,                 //    0: x and z of the grid's corner, cells per metre along x and z
+///     side: u32, (12 bytes pad)        //   16: cells along each axis, 1 to 16
+///     cells: array<vec2<u32>, 256>,    //   32: the first entry and the entries of cell (i, j) at j·side + i
+///     boxes: array<SgOccluder>,        // 2080: each cell's occluders, one cell after another
+/// }
 /// struct SgOccluder { bound: vec4<f32>, unit_from_world: array<vec4<f32>, 3> }
 /// ```
 ///
 /// `bound` is the centre and the squared radius of a sphere holding the ellipsoid scaled by
-/// three, past which it has no effect: the shader tests that first and reads the rest only for
-/// the few pieces near a pixel.
+/// three, past which it has no effect. The grid lies on the floor plane over every sphere, and
+/// each of its cells lists the occluders whose sphere reaches over it, so a pixel reads only
+/// the pieces near it (a copy of an occluder per cell it reaches; the grid is coarser where
+/// that would take more than eight copies per occluder); a pixel outside the grid has none.
 ///
 /// A box whose transform cannot be inverted (a zero scale, a zero extent) is left out.
 pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
-    let mut out =
-        Vec::with_capacity(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES * boxes.len().max(1));
-    out.extend_from_slice(&[0; GPU_OCCLUDER_HEADER_BYTES]);
-    let mut count = 0u32;
-    for (world, centre, half) in boxes {
-        // World from the unit sphere: the piece's transform after the box's centre and scale.
-        let ellipsoid = *world
-            * Affine3A::from_scale_rotation_translation(
-                *half * OCCLUDER_INFLATION,
-                Default::default(),
-                *centre,
-            );
-        if ellipsoid.matrix3.determinant().abs() < 1e-12 || !ellipsoid.is_finite() {
-            continue;
-        }
-        let unit = ellipsoid.inverse();
-        let m = unit.matrix3.transpose();
-        let reach = 3.0
-            * [
-                ellipsoid.matrix3.x_axis,
-                ellipsoid.matrix3.y_axis,
-                ellipsoid.matrix3.z_axis,
-            ]
-            .iter()
-            .map(|a| a.length())
-            .fold(0.0f32, f32::max);
-        push_vec3(&mut out, ellipsoid.translation.into(), reach * reach);
-        for (row, t) in [
-            (m.x_axis, unit.translation.x),
-            (m.y_axis, unit.translation.y),
-            (m.z_axis, unit.translation.z),
-        ] {
-            push_vec3(&mut out, row.into(), t);
-        }
-        count += 1;
-    }
-    out[..4].copy_from_slice(&count.to_le_bytes());
-    if count == 0 {
+    let occluders: Vec<[Vec4; 4]> = boxes.iter().filter_map(gpu_occluder).collect();
+    let mut out = vec![0; GPU_OCCLUDER_HEADER_BYTES];
+    if occluders.is_empty() {
+        // Cells per metre of zero: every pixel is in cell 0, which is empty.
         out.resize(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES, 0);
+        return out;
+    }
+    let reach = |o: &[Vec4; 4]| (o[0].x, o[0].z, o[0].w.sqrt());
+    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+    for o in &occluders {
+        let (x, z, r) = reach(o);
+        lo = [lo[0].min(x - r), lo[1].min(z - r)];
+        hi = [hi[0].max(x + r), hi[1].max(z + r)];
+    }
+    let size = [(hi[0] - lo[0]).max(1e-6), (hi[1] - lo[1]).max(1e-6)];
+    // Each cell's occluders, on the finest grid that keeps to the copies allowed.
+    let cells_of = |side: usize| -> Vec<Vec<usize>> {
+        let cell = [size[0] / side as f32, size[1] / side as f32];
+        let mut cells = vec![Vec::new(); side * side];
+        for (k, o) in occluders.iter().enumerate() {
+            let (x, z, r) = reach(o);
+            for (j, i) in (0..side).flat_map(|j| (0..side).map(move |i| (j, i))) {
+                let x0 = lo[0] + i as f32 * cell[0];
+                let z0 = lo[1] + j as f32 * cell[1];
+                let dx = x - x.clamp(x0, x0 + cell[0]);
+                let dz = z - z.clamp(z0, z0 + cell[1]);
+                if dx * dx + dz * dz <= r * r {
+                    cells[j * side + i].push(k);
+                }
+            }
+        }
+        cells
+    };
+    let mut side = OCCLUDER_GRID;
+    let mut cells = cells_of(side);
+    while side > 1
+        && cells.iter().map(Vec::len).sum::<usize>() > ENTRIES_PER_OCCLUDER * occluders.len()
+    {
+        side /= 2;
+        cells = cells_of(side);
+    }
+    let per_m = [side as f32 / size[0], side as f32 / size[1]];
+    for (i, v) in [lo[0], lo[1], per_m[0], per_m[1]].into_iter().enumerate() {
+        out[4 * i..4 * i + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    out[16..20].copy_from_slice(&(side as u32).to_le_bytes());
+    let mut first = 0u32;
+    for (c, list) in cells.iter().enumerate() {
+        let at = 32 + 8 * c;
+        out[at..at + 4].copy_from_slice(&first.to_le_bytes());
+        out[at + 4..at + 8].copy_from_slice(&(list.len() as u32).to_le_bytes());
+        first += list.len() as u32;
+        for v in list.iter().flat_map(|&k| occluders[k]) {
+            push_vec3(&mut out, v.truncate(), v.w);
+        }
     }
     out
 }
 
+/// One box as the shader reads it (`bound`, then `unit_from_world`'s rows), or `None` for a box
+/// whose transform cannot be inverted.
+fn gpu_occluder((world, centre, half): &(Affine3A, Vec3, Vec3)) -> Option<[Vec4; 4]> {
+    // World from the unit sphere: the piece's transform after the box's centre and scale.
+    let ellipsoid = *world
+        * Affine3A::from_scale_rotation_translation(
+            *half * OCCLUDER_INFLATION,
+            Default::default(),
+            *centre,
+        );
+    if ellipsoid.matrix3.determinant().abs() < 1e-12 || !ellipsoid.is_finite() {
+        return None;
+    }
+    let unit = ellipsoid.inverse();
+    let m = unit.matrix3.transpose();
+    let reach = 3.0
+        * [
+            ellipsoid.matrix3.x_axis,
+            ellipsoid.matrix3.y_axis,
+            ellipsoid.matrix3.z_axis,
+        ]
+        .iter()
+        .map(|a| a.length())
+        .fold(0.0f32, f32::max);
+    let centre = Vec3::from(ellipsoid.translation);
+    Some([
+        centre.extend(reach * reach),
+        Vec3::from(m.x_axis).extend(unit.translation.x),
+        Vec3::from(m.y_axis).extend(unit.translation.y),
+        Vec3::from(m.z_axis).extend(unit.translation.z),
+    ])
+}
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
 mod tests {
@@ -193,12 +252,11 @@ mod tests {
         );
         let (centre, half) = (Vec3::new(0.0, 0.4, 0.0), Vec3::new(1.0, 0.4, 0.45));
         let bytes = pack_occluders(&[(world, centre, half), (world, centre, Vec3::ZERO)]);
-        assert_eq!(
-            u32::from_le_bytes(bytes[..4].try_into().unwrap()),
-            1,
+        let grid = Grid::read(&bytes);
+        assert!(
+            grid.entries.iter().all(|e| *e == grid.entries[0]),
             "the flat box is left out"
         );
-        assert_eq!(bytes.len(), GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES);
         let at = |i: usize| f32_at(&bytes, GPU_OCCLUDER_HEADER_BYTES + 16 + 4 * i);
         let bound = |i: usize| f32_at(&bytes, GPU_OCCLUDER_HEADER_BYTES + 4 * i);
         let unit = |p: Vec3| {
@@ -218,6 +276,125 @@ mod tests {
         assert!((unit(top).length() - 1.0).abs() < 1e-5, "{}", unit(top));
         let empty = pack_occluders(&[]);
         assert_eq!(empty.len(), GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES);
+        assert!(Grid::read(&empty).occluders_at(Vec3::ZERO).is_empty());
+    }
+
+    /// The occluder buffer read back as the shader reads it.
+    struct Grid {
+        frame: [f32; 4],
+        side: usize,
+        cells: Vec<(usize, usize)>,
+        /// Each entry's `bound`.
+        entries: Vec<[f32; 4]>,
+    }
+
+    impl Grid {
+        fn read(bytes: &[u8]) -> Grid {
+            let u32_at =
+                |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap()) as usize;
+            let cells = (0..OCCLUDER_GRID * OCCLUDER_GRID)
+                .map(|c| (u32_at(32 + 8 * c), u32_at(36 + 8 * c)))
+                .collect();
+            let entries = bytes[GPU_OCCLUDER_HEADER_BYTES..]
+                .chunks(GPU_OCCLUDER_BYTES)
+                .map(|e| std::array::from_fn(|i| f32_at(e, 4 * i)))
+                .collect();
+            Grid {
+                frame: std::array::from_fn(|i| f32_at(bytes, 4 * i)),
+                side: u32_at(16),
+                cells,
+                entries,
+            }
+        }
+
+        /// The bounds the shader loops over at `x` (`contact`'s cell lookup).
+        fn occluders_at(&self, x: Vec3) -> &[[f32; 4]] {
+            let c = [
+                (x.x - self.frame[0]) * self.frame[2],
+                (x.z - self.frame[1]) * self.frame[3],
+            ];
+            let side = self.side as f32;
+            if !c.iter().all(|c| (0.0..side).contains(c)) {
+                return &[];
+            }
+            let (first, count) = self.cells[c[1] as usize * self.side + c[0] as usize];
+            &self.entries[first..first + count]
+        }
+    }
+
+    fn boxes_around(centres: &[Vec3]) -> Vec<(Affine3A, Vec3, Vec3)> {
+        centres
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let turn = bevy::math::Quat::from_rotation_y(0.4 * i as f32);
+                let half = Vec3::new(0.2 + 0.1 * (i % 3) as f32, 0.4, 0.3);
+                (
+                    Affine3A::from_rotation_translation(turn, c),
+                    Vec3::Y * 0.4,
+                    half,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_point_reads_every_occluder_that_reaches_it() {
+        let mut centres: Vec<Vec3> = (0..50)
+            .map(|i| {
+                Vec3::new(
+                    -1.7 + (i % 10) as f32 * 0.7,
+                    -1.6,
+                    -0.9 + (i / 10) as f32 * 0.55,
+                )
+            })
+            .collect();
+        centres.push(Vec3::new(6.0, 0.0, -4.0));
+        let boxes = boxes_around(&centres);
+        let grid = Grid::read(&pack_occluders(&boxes));
+        assert!(grid.side > 1, "50 pieces over a room get a grid");
+        let every: Vec<[f32; 4]> = boxes
+            .iter()
+            .filter_map(gpu_occluder)
+            .map(|o| o[0].into())
+            .collect();
+        assert!(grid.entries.len() <= ENTRIES_PER_OCCLUDER * every.len());
+        let mut read = 0;
+        for (i, j, k) in
+            (0..60).flat_map(|i| (0..60).flat_map(move |j| (0..3).map(move |k| (i, j, k))))
+        {
+            let x = Vec3::new(
+                -6.0 + 0.23 * i as f32,
+                -1.6 + 1.3 * k as f32,
+                -8.0 + 0.21 * j as f32,
+            );
+            let here = grid.occluders_at(x);
+            read += here.len();
+            for b in &every {
+                let reaches = (x - Vec3::new(b[0], b[1], b[2])).length_squared() < b[3];
+                assert!(
+                    !reaches || here.contains(b),
+                    "{x} misses the occluder at {b:?}"
+                );
+            }
+        }
+        assert!(
+            read < 60 * 60 * 3 * every.len() / 4,
+            "a point reads few of the pieces: {read}"
+        );
+    }
+
+    #[test]
+    fn pieces_stacked_in_one_place_keep_the_buffer_small() {
+        let boxes = boxes_around(&[Vec3::ZERO; 50]);
+        let bytes = pack_occluders(&boxes);
+        let grid = Grid::read(&bytes);
+        assert!(
+            grid.entries.len() <= ENTRIES_PER_OCCLUDER * 50,
+            "{}",
+            grid.entries.len()
+        );
+        assert_eq!(grid.occluders_at(Vec3::ZERO).len(), 50);
     }
 
     #[test]

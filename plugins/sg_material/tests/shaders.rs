@@ -366,3 +366,51 @@ fn the_gpu_computes_the_cpu_model() {
     assert!(worst[1] < 3e-5, "g: {:.3e}", worst[1]);
     assert!(worst[2] < 1e-4, "specular: {:.3e}", worst[2]);
 }
+
+/// The occluder buffer as `shaders/sg_material.wgsl` declares it, laid out by naga's WGSL front
+/// end (the material shader itself needs Bevy's imports, so its declarations are cut out and
+/// parsed alone), has the offsets `pack_occluders` writes.
+#[test]
+fn the_occluder_buffer_is_laid_out_as_pack_writes_it() {
+    let shader = include_str!("../../../shaders/sg_material.wgsl");
+    let cut = |from: &str, to: &str| {
+        let start = shader
+            .find(from)
+            .unwrap_or_else(|| panic!("{from} not in the shader"));
+        let end = start + shader[start..].find(to).unwrap() + to.len();
+        &shader[start..end]
+    };
+    let source = [
+        cut("const OCCLUDER_CELLS", ";"),
+        cut("struct SgOccluder {", "\n}"),
+        cut("struct SgOccluders {", "\n}"),
+    ]
+    .join("\n");
+    let module = naga::front::wgsl::parse_str(&source).expect("the declarations parse");
+    let layout = |name: &str| {
+        let ty = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name));
+        match ty.map(|(_, t)| &t.inner) {
+            Some(naga::TypeInner::Struct { members, span }) => (
+                members
+                    .iter()
+                    .map(|m| m.offset as usize)
+                    .collect::<Vec<_>>(),
+                *span as usize,
+            ),
+            other => panic!("{name}: {other:?}"),
+        }
+    };
+    assert_eq!(layout("SgOccluder").1, sg_material::GPU_OCCLUDER_BYTES);
+    let (offsets, _) = layout("SgOccluders");
+    assert_eq!(offsets, [0, 16, 32, sg_material::GPU_OCCLUDER_HEADER_BYTES]);
+    assert!(
+        cut("const OCCLUDER_CELLS", ";").contains(&format!(
+            "{}u",
+            sg_material::OCCLUDER_GRID * sg_material::OCCLUDER_GRID
+        )),
+        "OCCLUDER_CELLS is OCCLUDER_GRID squared"
+    );
+}

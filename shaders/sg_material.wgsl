@@ -196,7 +196,7 @@ fn fragment(in: VertexOutput, @builtin(front_facing) is_front: bool) -> @locatio
     // the fit put them, often below the tops of furniture, and would throw shadows up onto it
     // that no photographed room shows), and past three radii of every piece, where there is no
     // contact shadow and the lights' shadows are faded out, so the ratio below is exactly 1.
-    // Most of a room's pixels stop here, before the ambient and the lights are evaluated.
+    // The pixels that stop here skip the ambient, the lights and their shadow maps.
     if n.y < -0.5 {
         return base;
     }

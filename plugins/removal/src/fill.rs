@@ -253,32 +253,50 @@ fn light(level: &Level, scale: f32) -> Vec<[f32; 3]> {
     light
 }
 
-/// The mean of `light` over each row's known texels; a row with none takes the nearest row's.
+/// A row of the walls' strip speaks for the light at its height only where at least this share
+/// of its texels on the walls is known: a row seen only through a gap (a curtain between a bed
+/// and a wardrobe, a door) would otherwise give its colour to the whole height as light.
+const PROFILE_MIN_KNOWN: f32 = 0.2;
+
+/// The mean of `light` over each row's known texels where the row has enough of them
+/// ([`PROFILE_MIN_KNOWN`]); the other rows are interpolated between the nearest such rows above
+/// and below (the nearest one's past the last).
 fn row_profile(c: &Canvas, light: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let w = c.width;
-    let mut profile: Vec<Option<[f32; 3]>> = (0..c.height)
+    let measured: Vec<Option<[f32; 3]>> = (0..c.height)
         .map(|y| {
-            let (mut sum, mut n) = ([0.0f32; 3], 0.0f32);
+            let (mut sum, mut known, mut wall) = ([0.0f32; 3], 0.0f32, 0.0f32);
             for x in 0..w {
-                if c.texel[y * w + x] == Texel::Known {
-                    add_scaled(&mut sum, light[y * w + x], 1.0);
-                    n += 1.0;
+                match c.texel[y * w + x] {
+                    Texel::Known => {
+                        add_scaled(&mut sum, light[y * w + x], 1.0);
+                        known += 1.0;
+                        wall += 1.0;
+                    }
+                    Texel::Hole => wall += 1.0,
+                    Texel::Void => {}
                 }
             }
-            (n > 0.0).then(|| sum.map(|s| s / n))
+            (known > 0.0 && known >= PROFILE_MIN_KNOWN * wall).then(|| sum.map(|s| s / known))
         })
         .collect();
-    for y in 1..profile.len() {
-        if profile[y].is_none() {
-            profile[y] = profile[y - 1];
-        }
-    }
-    for y in (0..profile.len().saturating_sub(1)).rev() {
-        if profile[y].is_none() {
-            profile[y] = profile[y + 1];
-        }
-    }
-    profile.into_iter().map(|p| p.unwrap_or([0.0; 3])).collect()
+    let rows: Vec<(usize, [f32; 3])> = (0..c.height)
+        .filter_map(|y| measured[y].map(|p| (y, p)))
+        .collect();
+    (0..c.height)
+        .map(|y| {
+            let next = rows.partition_point(|&(r, _)| r < y);
+            match (next.checked_sub(1).map(|i| rows[i]), rows.get(next)) {
+                (_, Some(&(b, pb))) if b == y => pb,
+                (Some((a, pa)), Some(&(b, pb))) => {
+                    let t = (y - a) as f32 / (b - a) as f32;
+                    std::array::from_fn(|k| pa[k] + t * (pb[k] - pa[k]))
+                }
+                (Some((_, p)), None) | (None, Some(&(_, p))) => p,
+                (None, None) => [0.0; 3],
+            }
+        })
+        .collect()
 }
 
 /// Each known texel's colour with a weight of 1, every other texel zero: the sums a

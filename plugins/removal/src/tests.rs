@@ -229,6 +229,44 @@ fn striped_walls_keep_their_stripes_and_the_skirting_its_height() {
     );
 }
 
+#[test]
+fn a_wall_band_hidden_all_round_takes_the_wall_above_not_what_shows_at_its_height() {
+    // A bed, a desk and a wardrobe in a row hide every wall from 0.2 m to 1 m up, except a red
+    // curtain that runs from floor to ceiling: the only wall at those heights that shows.
+    let layout = layout();
+    let curtain = |s: Surface, p: DVec3| {
+        matches!(s, Surface::Wall(_)) && p.x > 2.39 && (0.8..1.2).contains(&p.z)
+    };
+    let (photo, where_) = render_with(&layout, 256, |l, s, p, along| {
+        if curtain(s, p) {
+            [200.0, 30.0, 30.0]
+        } else {
+            texture(l, s, p, along)
+        }
+    });
+    let band = |p: DVec3| (0.2..1.0).contains(&(p.y - f64::from(layout.floor_y)));
+    let mask = mask_where(&where_, 256, |&(s, p)| {
+        matches!(s, Surface::Wall(_)) && band(p) && !curtain(s, p)
+    });
+    let removal = remove_plainly(&photo, &mask, Some(&layout));
+    debug_png("wall-band", &removal.empty);
+    let masked: Vec<usize> = (0..where_.len()).filter(|&i| mask.data()[i]).collect();
+    let red = masked
+        .iter()
+        .filter(|&&i| {
+            let [r, g, _] = removal.empty.data()[i];
+            r > 150 && g < 90
+        })
+        .count();
+    assert!(
+        red * 50 < masked.len(),
+        "{red} of {} masked pixels are the curtain's red",
+        masked.len()
+    );
+    let ours = error(&removal.empty, &photo, &mask);
+    assert!(ours < 25.0, "mean error {ours:.1}");
+}
+
 /// Mean squared difference of luminance between horizontal and vertical neighbours that are
 /// both marked.
 fn gradient_energy(image: &Plane<[u8; 3]>, mask: &Plane<bool>) -> f64 {

@@ -1,6 +1,6 @@
 use std::path::PathBuf;
 
-use editor_bevy::views::ViewMode;
+use editor_bevy::basics::ViewMode;
 use editor_bevy::{EditOptions, Selected};
 
 /// `vispi edit [SCENE.ron | PANORAMA | BUNDLE] [--screenshot OUT.png --frames N]`.

@@ -28,7 +28,7 @@ pub struct EditOptions {
     /// Window size, logical pixels.
     pub size: UVec2,
     /// The view the window opens in, and whether it is split with the top plan.
-    pub view: crate::views::ViewMode,
+    pub view: crate::basics::ViewMode,
     pub split: bool,
     /// Whether the perspective views open for two eyes side by side.
     pub stereo: bool,
@@ -168,8 +168,8 @@ pub fn editor_app(options: &EditOptions) -> Result<App, EditError> {
         options.render_program.clone(),
     ));
     app.insert_resource(options.view)
-        .insert_resource(crate::views::SplitView(options.split))
-        .insert_resource(crate::views::StereoView(options.stereo));
+        .insert_resource(crate::basics::SplitView(options.split))
+        .insert_resource(crate::basics::StereoView(options.stereo));
     let mut script: Vec<_> = options
         .select
         .map(|s| EditorCommand::Select(Some(s)))

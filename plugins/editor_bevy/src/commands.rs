@@ -15,6 +15,7 @@ use scene_bevy::{
     CurrentScene, OpenScene, SceneFailed, SceneLight, ScenePiece, SceneReady, spawn_piece,
 };
 
+use crate::basics::other_colliders;
 use crate::{
     EditorCommand, EditorDocument, EditorLog, EditorSettings, EditorSystems, Selected, Selection,
 };
@@ -77,17 +78,6 @@ fn keep_also_selected(selection: Res<Selection>, mut also: ResMut<crate::AlsoSel
 /// A piece placed or duplicated that has not been set down yet (its size comes with its file).
 #[derive(Component, Debug, Clone, Copy)]
 pub(crate) struct Unsettled;
-
-/// The colliders of every dressed piece except `except`.
-pub(crate) fn other_colliders<'a>(
-    pieces: impl Iterator<Item = (Entity, &'a Transform, &'a FurnitureBounds)>,
-    except: Entity,
-) -> Vec<Collider> {
-    pieces
-        .filter(|(e, _, _)| *e != except)
-        .filter_map(|(_, t, b)| b.collider(t))
-        .collect()
-}
 
 /// A finished opening becomes the document; a failed one is reported.
 #[allow(clippy::too_many_arguments)]
@@ -162,7 +152,7 @@ pub(crate) fn apply_commands(
     settings: Res<EditorSettings>,
     room: Res<RoomCollision>,
     pieces: Query<(Entity, &Transform, &FurnitureBounds, &ScenePiece)>,
-    cameras: Query<&GlobalTransform, With<crate::views::EditorCamera>>,
+    cameras: Query<&GlobalTransform, With<crate::basics::EditorCamera>>,
     mut recent: Local<Option<Vec<std::path::PathBuf>>>,
     mut unsaved: ResMut<crate::autosave::UnsavedPrompt>,
 ) {

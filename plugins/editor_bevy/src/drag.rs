@@ -24,7 +24,7 @@ use furniture_bevy::FurnitureBounds;
 use room_bevy::RoomCollision;
 use scene_bevy::ScenePiece;
 
-use crate::commands::other_colliders;
+use crate::basics::other_colliders;
 use crate::{AlsoSelected, EditorCommand, EditorDocument, EditorSettings, EditorSystems};
 
 pub(crate) fn plugin(app: &mut App) {

@@ -9,7 +9,7 @@ use editor::group::{Anchor, gather, lay};
 use room_bevy::RoomLayout;
 use scene::group::GroupFile;
 
-use crate::views::EditorCamera;
+use crate::basics::EditorCamera;
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems, Selected, Selection};
 
 pub(crate) fn plugin(app: &mut App) {

@@ -14,17 +14,17 @@ use bevy::window::PrimaryWindow;
 use room::Layout;
 use room_bevy::{RebuildRoom, RoomConfig, RoomLayout, RoomSource};
 
-use crate::views::{EditorCamera, PlanCamera, SplitView, ViewMode, cursor_ray};
+use crate::basics::{
+    EditorCamera, LayoutDrag, LayoutHandle, PlanCamera, SplitView, ViewMode, cursor_ray,
+    pointer_free,
+};
 use crate::{EditorCommand, EditorDocument, EditorSystems};
 
 pub(crate) fn plugin(app: &mut App) {
     app.init_resource::<LayoutDrag>()
         .add_systems(
             Update,
-            (
-                start_layout_drag.run_if(crate::shortcuts::pointer_free),
-                drive_layout_drag,
-            )
+            (start_layout_drag.run_if(pointer_free), drive_layout_drag)
                 .chain()
                 .in_set(EditorSystems::Input)
                 .before(crate::shortcuts::click_to_select),
@@ -32,18 +32,6 @@ pub(crate) fn plugin(app: &mut App) {
         .add_systems(Update, sync_layout.in_set(EditorSystems::Sync))
         .add_systems(Update, draw_handles.after(EditorSystems::Sync));
 }
-
-/// A handle of the top view.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LayoutHandle {
-    Corner(usize),
-    Wall(usize),
-}
-
-/// The layout drag in progress: the handle, the layout it started from and where it was
-/// grabbed on the floor plan (x, z).
-#[derive(Resource, Debug, Default, Clone)]
-pub struct LayoutDrag(pub Option<(LayoutHandle, Layout, Vec2)>);
 
 /// The main and the plan cameras, and which is the plan's.
 type ViewCameras<'w, 's> = Query<

@@ -62,6 +62,7 @@ use scene::MaterialOverride;
 
 pub mod app;
 pub mod autosave;
+pub mod basics;
 mod commands;
 pub mod drag;
 pub mod export;

@@ -15,7 +15,7 @@ use pano_bevy::SignalsReady;
 use room_bevy::RoomCollision;
 use scene_bevy::{SceneLight, spawn_lights};
 
-use crate::views::EditorCamera;
+use crate::basics::EditorCamera;
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems, Selected, Selection};
 
 /// The radius of a light's marker, and of the sphere a click picks it by, m.

@@ -10,8 +10,8 @@ use bevy::window::PrimaryWindow;
 use bevy_egui::input::EguiWantsInput;
 use scene_bevy::{SceneLight, ScenePiece};
 
+use crate::basics::{EditorCamera, LayoutDrag, ViewMode, cursor_ray, keyboard_free, pointer_free};
 use crate::lights::pick_light;
-use crate::views::{EditorCamera, ViewMode, cursor_ray};
 use crate::{EditorCommand, EditorSystems, Selected};
 
 pub(crate) fn plugin(app: &mut App) {
@@ -26,16 +26,6 @@ pub(crate) fn plugin(app: &mut App) {
             )
                 .in_set(EditorSystems::Input),
         );
-}
-
-/// Whether no panel wants the keyboard (a text field being typed in, say).
-pub fn keyboard_free(egui: Option<Res<EguiWantsInput>>) -> bool {
-    !egui.is_some_and(|e| e.wants_any_keyboard_input())
-}
-
-/// Whether the pointer is over the 3D view, not over a panel.
-pub fn pointer_free(egui: Option<Res<EguiWantsInput>>) -> bool {
-    !egui.is_some_and(|e| e.wants_any_pointer_input())
 }
 
 /// The gizmo never takes a click meant for a panel, but a drag under way goes on over one.
@@ -117,7 +107,7 @@ pub(crate) fn click_to_select(
     pieces: Query<&ScenePiece>,
     lights: Query<(&SceneLight, &Transform)>,
     mut commands: MessageWriter<EditorCommand>,
-    layout_drag: Res<crate::layout::LayoutDrag>,
+    layout_drag: Res<LayoutDrag>,
 ) {
     if !mouse.just_pressed(MouseButton::Left)
         || gizmo.active

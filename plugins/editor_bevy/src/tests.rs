@@ -740,7 +740,7 @@ fn a_wall_moved_out_moves_the_room_mesh_and_collision_and_reopens() {
         "mesh reaches {mesh_x}, wall at {x}"
     );
     let grab = (fitted.wall(wall).0 + fitted.wall(wall).1) / 2.0;
-    let handle = crate::layout::LayoutHandle::Wall(wall);
+    let handle = crate::basics::LayoutHandle::Wall(wall);
     // A drag in three steps is one edit.
     for step in [0.2, 0.4, 0.6] {
         let moved = crate::layout::dragged(&fitted, handle, grab, grab + Vec2::new(step, 0.0))
@@ -846,7 +846,8 @@ fn the_room_switches_between_its_planes_and_its_depth_mesh() {
 /// eye 64 mm to its right in the right half, both looking the same way; a plan has no eyes.
 #[test]
 fn stereo_shows_two_eyes_side_by_side_and_plans_keep_one_camera() {
-    use crate::views::{EditorCamera, RightEyeCamera, StereoView, ViewMode};
+    use crate::basics::{EditorCamera, StereoView, ViewMode};
+    use crate::views::RightEyeCamera;
     use bevy::window::{PrimaryWindow, WindowResolution};
     let mut app = app();
     app.world_mut().spawn((

@@ -17,8 +17,11 @@ use lighting_bevy::SgLight;
 use room_bevy::RoomLayout;
 use scene_bevy::{SceneLight, ScenePiece};
 
+use crate::basics::{
+    EditorCamera, PlanCamera, SplitView, StereoView, ViewArea, ViewMode, cursor_ray,
+};
 use crate::pipeline::{Pipeline, Thumbnails};
-use crate::views::{EditorCamera, PlanCamera, SplitView, StereoView, ViewMode, wall_labels};
+use crate::views::wall_labels;
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, Selected, Selection};
 
 /// Adds the panels (needs `EguiPlugin`).
@@ -35,13 +38,6 @@ impl Plugin for EditorUiPlugin {
                 (panels, crate::autosave::windows, crate::export::export_ui).chain(),
             );
     }
-}
-
-/// What the panels leave of the window for the 3D view, logical pixels.
-#[derive(Resource, Debug, Clone, Copy, PartialEq)]
-pub struct ViewArea {
-    pub min: Vec2,
-    pub max: Vec2,
 }
 
 /// The asset browser's folders and their GLB/glTF files.
@@ -790,7 +786,7 @@ fn panels(
         if let (Some(asset), false) = (asset, over_panel) {
             let floor_y = layouts.iter().next().map_or(-1.6, |l| l.0.floor_y);
             let rays = cameras.iter().map(|(c, t, _)| (c, t));
-            let at = crate::views::cursor_ray(&window, rays).and_then(|ray| {
+            let at = cursor_ray(&window, rays).and_then(|ray| {
                 let t = (floor_y - ray.origin.y) / ray.direction.y;
                 (t.is_finite() && t > 0.0).then(|| ray.origin + ray.direction * t)
             });

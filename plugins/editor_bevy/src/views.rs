@@ -27,7 +27,8 @@ use room_bevy::{RoomCollision, RoomLayout};
 use scene_bevy::{SceneLight, ScenePiece};
 use sg_material::{SgLightBuffer, photo_skybox};
 
-use crate::shortcuts::{keyboard_free, pointer_free};
+use crate::basics::{EditorCamera, PlanCamera, SplitView, StereoView, ViewMode};
+use crate::basics::{LayoutDrag, ViewArea, keyboard_free, pointer_free};
 use crate::{EditorSystems, Selected, Selection};
 
 pub use editor::walk::{BODY_HALF_WIDTH_M, EYE_HEIGHT_M, WALK_SPEED_M_S};
@@ -59,67 +60,6 @@ pub(crate) fn plugin(app: &mut App) {
                 .after(EditorSystems::Sync),
         );
 }
-
-/// The main view's camera.
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct EditorCamera;
-
-/// The top plan of the split view.
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct PlanCamera;
-
-/// What the main camera shows.
-#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ViewMode {
-    /// From the panorama's centre, looking around: what the photograph shows.
-    #[default]
-    Centre,
-    /// Around a point, from anywhere.
-    Orbit,
-    /// Orthographic from above, north (−Z) up.
-    Top,
-    /// Orthographic along −Z.
-    Front,
-    /// Orthographic from +X, looking along −X.
-    Side,
-    /// First person at eye height, colliding.
-    Walk,
-}
-
-impl ViewMode {
-    pub const ALL: [ViewMode; 6] = [
-        ViewMode::Centre,
-        ViewMode::Orbit,
-        ViewMode::Top,
-        ViewMode::Front,
-        ViewMode::Side,
-        ViewMode::Walk,
-    ];
-
-    pub fn label(self) -> &'static str {
-        match self {
-            ViewMode::Centre => "Centre",
-            ViewMode::Orbit => "Orbit",
-            ViewMode::Top => "Top",
-            ViewMode::Front => "Front",
-            ViewMode::Side => "Side",
-            ViewMode::Walk => "Walk",
-        }
-    }
-
-    pub fn is_plan(self) -> bool {
-        matches!(self, ViewMode::Top | ViewMode::Front | ViewMode::Side)
-    }
-}
-
-/// Whether the view is split: the main view left, the top plan right.
-#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct SplitView(pub bool);
-
-/// Whether the perspective views (centre, orbit, walk) are shown for two eyes side by side, the
-/// left eye on the left: a headset's side-by-side mode, or a phone in a viewer.
-#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct StereoView(pub bool);
 
 /// The right eye of [`StereoView`]: it shows what the editor's camera shows, from
 /// [`render::EYE_SEPARATION_M`] to its right; picking and the gizmo stay with the left eye.
@@ -269,30 +209,6 @@ fn match_gizmo_overlay(
     if settings.screen_scale_factor != factor {
         settings.screen_scale_factor = factor;
     }
-}
-
-/// The ray through the cursor of whichever camera's viewport holds it.
-pub fn cursor_ray<'a>(
-    window: &Window,
-    cameras: impl Iterator<Item = (&'a Camera, &'a GlobalTransform)>,
-) -> Option<Ray3d> {
-    let cursor = window.cursor_position()?;
-    for (camera, transform) in cameras {
-        if !camera.is_active {
-            continue;
-        }
-        // Bevy's viewport coordinates are the window's (the viewport's corner is added back).
-        if camera
-            .logical_viewport_rect()
-            .is_some_and(|r| !r.contains(cursor))
-        {
-            continue;
-        }
-        if let Ok(ray) = camera.viewport_to_world(transform, cursor) {
-            return Some(ray);
-        }
-    }
-    None
 }
 
 /// The room's bounds in the plane: min and max of (x, z), and floor and ceiling heights.
@@ -526,7 +442,7 @@ fn place_cameras(
     rig: Res<Rig>,
     layouts: Query<&RoomLayout>,
     window: Single<&Window, With<PrimaryWindow>>,
-    area: Option<Res<crate::ui::ViewArea>>,
+    area: Option<Res<ViewArea>>,
     mut main: Query<
         (&mut Camera, &mut Transform, &mut Projection),
         (
@@ -540,7 +456,7 @@ fn place_cameras(
         (With<PlanCamera>, Without<RightEyeCamera>),
     >,
     mut right_eye: Query<(&mut Camera, &mut Transform, &mut Projection), With<RightEyeCamera>>,
-    layout_drag: Res<crate::layout::LayoutDrag>,
+    layout_drag: Res<LayoutDrag>,
 ) {
     let stereo = stereo.0 && !view.is_plan();
     let split = split.0 && !stereo;

@@ -31,8 +31,25 @@ pub struct Args {
     #[arg(long, conflicts_with = "count")]
     bundle: bool,
     /// Write only the rooms of this split among the --count (the same rooms as in the whole set)
-    #[arg(long, value_parser = ["train", "val", "test"], conflicts_with = "bundle")]
-    split: Option<String>,
+    #[arg(long, value_enum, conflicts_with = "bundle")]
+    split: Option<SplitArg>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SplitArg {
+    Train,
+    Val,
+    Test,
+}
+
+impl From<SplitArg> for synth::Split {
+    fn from(s: SplitArg) -> Self {
+        match s {
+            SplitArg::Train => synth::Split::Train,
+            SplitArg::Val => synth::Split::Val,
+            SplitArg::Test => synth::Split::Test,
+        }
+    }
 }
 
 /// `vispi synth -o DIR --count N --seed S [--size HxW]`.
@@ -52,12 +69,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         println!("wrote {} ({size})", args.output.display());
         return Ok(());
     }
-    let only = match args.split.as_deref() {
-        Some("train") => Some(synth::Split::Train),
-        Some("val") => Some(synth::Split::Val),
-        Some("test") => Some(synth::Split::Test),
-        _ => None,
-    };
+    let only = args.split.map(synth::Split::from);
     let rooms = synth::dataset::rooms_of(args.count, args.seed, only).len() as u64;
     let bar = ProgressBar::new(rooms);
     bar.set_style(

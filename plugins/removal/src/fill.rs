@@ -111,14 +111,15 @@ pub fn fill_traced(canvas: &mut Canvas, options: &FillOptions) -> (FillStats, Op
     if holes == 0 {
         return (stats, None);
     }
-    let mut finest = Level::new(canvas.clone(), r, canvas.max_row_shift, canvas.row_cost);
+    let cost = canvas.row_cost.unwrap_or(0.0);
+    let mut finest = Level::new(canvas.clone(), r, canvas.max_row_shift, cost);
     if finest.sources.len() < MIN_SOURCES && canvas.sharp.is_some() {
         // Too few sharp sources: any known patch will do.
         let any = Canvas {
             sharp: None,
             ..canvas.clone()
         };
-        finest = Level::new(any, r, canvas.max_row_shift, canvas.row_cost);
+        finest = Level::new(any, r, canvas.max_row_shift, cost);
     }
     stats.source_patches = finest.sources.len();
     if finest.sources.len() < MIN_SOURCES {
@@ -138,8 +139,7 @@ pub fn fill_traced(canvas: &mut Canvas, options: &FillOptions) -> (FillStats, Op
         }
         // A row of this level is two of the last's: the same height in fewer rows.
         let shift = last.shift.map(|s| s.div_ceil(2).max(1));
-        let cost = (last.cost > 0.0).then_some(2.0 * last.cost);
-        let coarser = Level::new(downsample(&last.c), r, shift, cost);
+        let coarser = Level::new(downsample(&last.c), r, shift, 2.0 * last.cost);
         if coarser.sources.len() < MIN_SOURCES {
             break;
         }
@@ -263,8 +263,9 @@ const PROFILE_MIN_KNOWN: f32 = 0.2;
 /// and below (the nearest one's past the last).
 fn row_profile(c: &Canvas, light: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let w = c.width;
-    let measured: Vec<Option<[f32; 3]>> = (0..c.height)
-        .map(|y| {
+    // The rows that speak for their height, with their mean light.
+    let rows: Vec<(usize, [f32; 3])> = (0..c.height)
+        .filter_map(|y| {
             let (mut sum, mut known, mut wall) = ([0.0f32; 3], 0.0f32, 0.0f32);
             for x in 0..w {
                 match c.texel[y * w + x] {
@@ -277,11 +278,8 @@ fn row_profile(c: &Canvas, light: &[[f32; 3]]) -> Vec<[f32; 3]> {
                     Texel::Void => {}
                 }
             }
-            (known > 0.0 && known >= PROFILE_MIN_KNOWN * wall).then(|| sum.map(|s| s / known))
+            (known > 0.0 && known >= PROFILE_MIN_KNOWN * wall).then(|| (y, sum.map(|s| s / known)))
         })
-        .collect();
-    let rows: Vec<(usize, [f32; 3])> = (0..c.height)
-        .filter_map(|y| measured[y].map(|p| (y, p)))
         .collect();
     (0..c.height)
         .map(|y| {
@@ -453,7 +451,7 @@ struct Level {
 }
 
 impl Level {
-    fn new(c: Canvas, r: usize, shift: Option<usize>, cost: Option<f32>) -> Level {
+    fn new(c: Canvas, r: usize, shift: Option<usize>, cost: f32) -> Level {
         let (w, h) = (c.width, c.height);
         // Summed-area tables of known and of hole texels.
         let mut known_sat = vec![0u32; (w + 1) * (h + 1)];
@@ -522,7 +520,7 @@ impl Level {
             field: vec![0; w * h],
             dist: vec![f32::INFINITY; w * h],
             count,
-            cost: cost.unwrap_or(0.0),
+            cost,
             c,
             r,
             shift,

@@ -55,7 +55,7 @@ struct SgOccluder {
 }
 
 // `sg_material::OCCLUDER_GRID` squared.
-const OCCLUDER_CELLS: u32 = 256u;
+const OCCLUDER_CELLS: u32 = 1024u;
 
 struct SgOccluders {
     // x and z of the grid's corner, then its cells per metre along x and along z.

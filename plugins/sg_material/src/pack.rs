@@ -90,14 +90,18 @@ pub fn pack_lights(lights: &[GpuLight], ambient: &Ambient) -> Vec<u8> {
 }
 
 /// The most cells of the occluder grid along x and along z.
-pub const OCCLUDER_GRID: usize = 16;
+pub const OCCLUDER_GRID: usize = 32;
 /// Bytes before the first occluder: the grid's frame, its side and its cells.
 pub const GPU_OCCLUDER_HEADER_BYTES: usize = 32 + 8 * OCCLUDER_GRID * OCCLUDER_GRID;
 /// Bytes per occluder: the ellipsoid's world centre and the squared radius of the sphere it acts
 /// within, then three rows of the map into its unit-sphere frame.
 pub const GPU_OCCLUDER_BYTES: usize = 64;
-/// The grid is as fine as it can be while it holds at most this many entries per occluder.
-const ENTRIES_PER_OCCLUDER: usize = 8;
+/// The grid is as fine as it can be while it holds at most this many entries per occluder. A
+/// piece's reach (three radii) spans metres, so a coarse cell lists pieces that reach some of
+/// it but not the pixel being shaded; with up to 32 × 32 cells instead of 16 × 16 the contact
+/// loop reads fewer of those, and a 50-piece frame on llvmpipe took 0.85 times as long (README,
+/// "Frame time").
+const ENTRIES_PER_OCCLUDER: usize = 64;
 
 /// How much larger than the box's inscribed ellipsoid the contact-shadow ellipsoid is, so that
 /// it reaches the box's footprint corners about as far as its sides.
@@ -109,9 +113,9 @@ pub const OCCLUDER_INFLATION: f32 = 1.2;
 /// ```text
 /// struct SgOccluders {                 // offset
 ///     grid: vec4<f32>,                 //    0: x and z of the grid's corner, cells per metre along x and z
-///     side: u32, (12 bytes pad)        //   16: cells along each axis, 1 to 16
-///     cells: array<vec2<u32>, 256>,    //   32: the first entry and the entries of cell (i, j) at j·side + i
-///     boxes: array<SgOccluder>,        // 2080: each cell's occluders, one cell after another
+///     side: u32, (12 bytes pad)        //   16: cells along each axis, 1 to 32
+///     cells: array<vec2<u32>, 1024>,   //   32: the first entry and the entries of cell (i, j) at j·side + i
+///     boxes: array<SgOccluder>,        // 8224: each cell's occluders, one cell after another
 /// }
 /// struct SgOccluder { bound: vec4<f32>, unit_from_world: array<vec4<f32>, 3> }
 /// ```
@@ -120,7 +124,7 @@ pub const OCCLUDER_INFLATION: f32 = 1.2;
 /// three, past which it has no effect. The grid lies on the floor plane over every sphere, and
 /// each of its cells lists the occluders whose sphere reaches over it, so a pixel reads only
 /// the pieces near it (a copy of an occluder per cell it reaches; the grid is coarser where
-/// that would take more than eight copies per occluder); a pixel outside the grid has none.
+/// that would take more than 64 copies per occluder); a pixel outside the grid has none.
 ///
 /// A box whose transform cannot be inverted (a zero scale, a zero extent) is left out.
 pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {

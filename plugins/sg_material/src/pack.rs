@@ -14,7 +14,7 @@
 //! each vec3 is followed by one scalar. A runtime-sized array needs at least one element bound,
 //! so an empty scene carries one disabled light.
 
-use bevy::math::{Affine3A, Vec3, Vec4};
+use bevy::math::{Affine3A, Mat2, Vec2, Vec3, Vec4};
 use bevy::transform::components::Transform;
 use lighting::Ambient;
 use lighting_bevy::SgLight;
@@ -121,40 +121,36 @@ pub const OCCLUDER_INFLATION: f32 = 1.2;
 /// ```
 ///
 /// `bound` is the centre and the squared radius of a sphere holding the ellipsoid scaled by
-/// three, past which it has no effect. The grid lies on the floor plane over every sphere, and
-/// each of its cells lists the occluders whose sphere reaches over it, so a pixel reads only
-/// the pieces near it (a copy of an occluder per cell it reaches; the grid is coarser where
-/// that would take more than 64 copies per occluder); a pixel outside the grid has none.
+/// three, past which it has no effect. The grid lies on the floor plane over every such
+/// ellipsoid, and each of its cells lists the occluders whose ellipsoid reaches over it (seen
+/// from above, [`Footprint`]), so a pixel reads only the pieces near it (a copy of an occluder
+/// per cell it reaches; the grid is coarser where that would take more than 64 copies per
+/// occluder); a pixel outside the grid has none.
 ///
 /// A box whose transform cannot be inverted (a zero scale, a zero extent) is left out.
 pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
-    let occluders: Vec<[Vec4; 4]> = boxes.iter().filter_map(gpu_occluder).collect();
+    let (occluders, footprints): (Vec<[Vec4; 4]>, Vec<Footprint>) =
+        boxes.iter().filter_map(gpu_occluder).unzip();
     let mut out = vec![0; GPU_OCCLUDER_HEADER_BYTES];
     if occluders.is_empty() {
         // Cells per metre of zero: every pixel is in cell 0, which is empty.
         out.resize(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES, 0);
         return out;
     }
-    let reach = |o: &[Vec4; 4]| (o[0].x, o[0].z, o[0].w.sqrt());
-    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
-    for o in &occluders {
-        let (x, z, r) = reach(o);
-        lo = [lo[0].min(x - r), lo[1].min(z - r)];
-        hi = [hi[0].max(x + r), hi[1].max(z + r)];
+    let (mut lo, mut hi) = (Vec2::INFINITY, Vec2::NEG_INFINITY);
+    for f in &footprints {
+        lo = lo.min(f.centre - f.half);
+        hi = hi.max(f.centre + f.half);
     }
-    let size = [(hi[0] - lo[0]).max(1e-6), (hi[1] - lo[1]).max(1e-6)];
+    let size = (hi - lo).max(Vec2::splat(1e-6));
     // Each cell's occluders, on the finest grid that keeps to the copies allowed.
     let cells_of = |side: usize| -> Vec<Vec<usize>> {
-        let cell = [size[0] / side as f32, size[1] / side as f32];
+        let cell = size / side as f32;
         let mut cells = vec![Vec::new(); side * side];
-        for (k, o) in occluders.iter().enumerate() {
-            let (x, z, r) = reach(o);
+        for (k, f) in footprints.iter().enumerate() {
             for (j, i) in (0..side).flat_map(|j| (0..side).map(move |i| (j, i))) {
-                let x0 = lo[0] + i as f32 * cell[0];
-                let z0 = lo[1] + j as f32 * cell[1];
-                let dx = x - x.clamp(x0, x0 + cell[0]);
-                let dz = z - z.clamp(z0, z0 + cell[1]);
-                if dx * dx + dz * dz <= r * r {
+                let corner = lo + cell * Vec2::new(i as f32, j as f32);
+                if f.meets(corner, corner + cell) {
                     cells[j * side + i].push(k);
                 }
             }
@@ -169,8 +165,8 @@ pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
         side /= 2;
         cells = cells_of(side);
     }
-    let per_m = [side as f32 / size[0], side as f32 / size[1]];
-    for (i, v) in [lo[0], lo[1], per_m[0], per_m[1]].into_iter().enumerate() {
+    let per_m = side as f32 / size;
+    for (i, v) in [lo.x, lo.y, per_m.x, per_m.y].into_iter().enumerate() {
         out[4 * i..4 * i + 4].copy_from_slice(&v.to_le_bytes());
     }
     out[16..20].copy_from_slice(&(side as u32).to_le_bytes());
@@ -187,9 +183,61 @@ pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
     out
 }
 
-/// One box as the shader reads it (`bound`, then `unit_from_world`'s rows), or `None` for a box
-/// whose transform cannot be inverted.
-fn gpu_occluder((world, centre, half): &(Affine3A, Vec3, Vec3)) -> Option<[Vec4; 4]> {
+/// Where an occluder acts, seen from above: its ellipsoid scaled by three (past which the shader
+/// skips it) projected onto the floor plane, an ellipse. A cell lists the occluders whose
+/// ellipse meets it: for a long, flat or tall piece far fewer cells than the disc of its
+/// bounding sphere, whose radius is three times the ellipsoid's longest axis.
+struct Footprint {
+    centre: Vec2,
+    /// Maps a point's offset from `centre` (x, z) into the frame where the ellipse is the unit
+    /// disc.
+    to_unit: Mat2,
+    /// The half extents of the ellipse's bounding box.
+    half: Vec2,
+}
+
+impl Footprint {
+    /// The footprint of the ball of radius 3 mapped by `ellipsoid` (world from unit sphere).
+    fn of(ellipsoid: &Affine3A) -> Footprint {
+        let m = ellipsoid.matrix3 * 3.0;
+        // The rows of x and z of the map: the ellipse is { N u : |u| <= 1 }, whose quadratic
+        // form is S = N Nᵀ; with S = L Lᵀ (Cholesky), L⁻¹ maps it onto the unit disc.
+        let (rx, rz) = (m.row(0), m.row(2));
+        let (a, b, d) = (rx.dot(rx), rx.dot(rz), rz.dot(rz));
+        let l11 = a.sqrt().max(1e-12);
+        let l21 = b / l11;
+        let l22 = (d - l21 * l21).max(0.0).sqrt().max(1e-12);
+        let to_unit = Mat2::from_cols(
+            Vec2::new(1.0 / l11, -l21 / (l11 * l22)),
+            Vec2::new(0.0, 1.0 / l22),
+        );
+        Footprint {
+            centre: Vec2::new(ellipsoid.translation.x, ellipsoid.translation.z),
+            to_unit,
+            half: Vec2::new(a.sqrt(), d.sqrt()),
+        }
+    }
+
+    /// Whether the ellipse meets the rectangle from `lo` to `hi`: its centre is inside, or an
+    /// edge comes within the unit disc in the ellipse's frame (a linear map keeps segments).
+    fn meets(&self, lo: Vec2, hi: Vec2) -> bool {
+        if self.centre.cmpge(lo).all() && self.centre.cmple(hi).all() {
+            return true;
+        }
+        let corners = [lo, Vec2::new(hi.x, lo.y), hi, Vec2::new(lo.x, hi.y)]
+            .map(|c| self.to_unit * (c - self.centre));
+        (0..4).any(|e| {
+            let (p, q) = (corners[e], corners[(e + 1) % 4]);
+            let along = q - p;
+            let t = (-p.dot(along) / along.length_squared().max(1e-30)).clamp(0.0, 1.0);
+            (p + along * t).length_squared() <= 1.0
+        })
+    }
+}
+
+/// One box as the shader reads it (`bound`, then `unit_from_world`'s rows) and where it acts
+/// seen from above, or `None` for a box whose transform cannot be inverted.
+fn gpu_occluder((world, centre, half): &(Affine3A, Vec3, Vec3)) -> Option<([Vec4; 4], Footprint)> {
     // World from the unit sphere: the piece's transform after the box's centre and scale.
     let ellipsoid = *world
         * Affine3A::from_scale_rotation_translation(
@@ -212,12 +260,15 @@ fn gpu_occluder((world, centre, half): &(Affine3A, Vec3, Vec3)) -> Option<[Vec4;
         .map(|a| a.length())
         .fold(0.0f32, f32::max);
     let centre = Vec3::from(ellipsoid.translation);
-    Some([
-        centre.extend(reach * reach),
-        Vec3::from(m.x_axis).extend(unit.translation.x),
-        Vec3::from(m.y_axis).extend(unit.translation.y),
-        Vec3::from(m.z_axis).extend(unit.translation.z),
-    ])
+    Some((
+        [
+            centre.extend(reach * reach),
+            Vec3::from(m.x_axis).extend(unit.translation.x),
+            Vec3::from(m.y_axis).extend(unit.translation.y),
+            Vec3::from(m.z_axis).extend(unit.translation.z),
+        ],
+        Footprint::of(&ellipsoid),
+    ))
 }
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
@@ -357,11 +408,12 @@ mod tests {
         let boxes = boxes_around(&centres);
         let grid = Grid::read(&pack_occluders(&boxes));
         assert!(grid.side > 1, "50 pieces over a room get a grid");
-        let every: Vec<[f32; 4]> = boxes
+        let occluders: Vec<[Vec4; 4]> = boxes
             .iter()
             .filter_map(gpu_occluder)
-            .map(|o| o[0].into())
+            .map(|(o, _)| o)
             .collect();
+        let every: Vec<[f32; 4]> = occluders.iter().map(|o| o[0].into()).collect();
         assert!(grid.entries.len() <= ENTRIES_PER_OCCLUDER * every.len());
         let mut read = 0;
         for (i, j, k) in
@@ -374,8 +426,14 @@ mod tests {
             );
             let here = grid.occluders_at(x);
             read += here.len();
-            for b in &every {
-                let reaches = (x - Vec3::new(b[0], b[1], b[2])).length_squared() < b[3];
+            for (o, b) in occluders.iter().zip(&every) {
+                // Where the shader's loop does anything: inside the ellipsoid scaled by three.
+                let unit = Vec3::new(
+                    o[1].truncate().dot(x) + o[1].w,
+                    o[2].truncate().dot(x) + o[2].w,
+                    o[3].truncate().dot(x) + o[3].w,
+                );
+                let reaches = unit.length_squared() < 9.0;
                 assert!(
                     !reaches || here.contains(b),
                     "{x} misses the occluder at {b:?}"

@@ -678,22 +678,9 @@ fn decode_rgba16f(
     Ok(Plane::from_fn(width, height, |x, y| {
         let x = if mirror { width - 1 - x } else { x };
         let p = y as usize * row + x as usize * 8;
-        let h = |k: usize| half_to_f32(u16::from_le_bytes([bytes[p + k], bytes[p + k + 1]]));
+        let h = |k: usize| half::f16::from_le_bytes([bytes[p + k], bytes[p + k + 1]]).to_f32();
         Vec3::new(h(0), h(2), h(4))
     }))
-}
-
-/// An IEEE half-precision float.
-pub fn half_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = i32::from((h >> 10) & 0x1f);
-    let frac = f32::from(h & 0x3ff);
-    sign * match exp {
-        0 => frac * 2f32.powi(-24),
-        31 if frac == 0.0 => f32::INFINITY,
-        31 => f32::NAN,
-        _ => (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
-    }
 }
 
 /// Linear radiance as 8-bit sRGB (clamped to [0, 1]; NaN gives 0).
@@ -708,15 +695,6 @@ pub fn srgb8(linear: &Plane<Vec3>) -> Plane<[u8; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn halves_decode() {
-        assert_eq!(half_to_f32(0x3c00), 1.0);
-        assert_eq!(half_to_f32(0xc000), -2.0);
-        assert_eq!(half_to_f32(0x0001), 2f32.powi(-24));
-        assert_eq!(half_to_f32(0x7c00), f32::INFINITY);
-        assert!(half_to_f32(0x7e00).is_nan());
-    }
 
     #[test]
     fn padded_rows_and_mirroring_decode() {

@@ -190,21 +190,10 @@ fn render(app: &mut App, target: Handle<Image>) -> Vec<[f32; 3]> {
     bytes
         .chunks_exact(8)
         .map(|p| {
-            let h = |i: usize| half_to_f32(u16::from_le_bytes([p[i], p[i + 1]]));
+            let h = |i: usize| half::f16::from_le_bytes([p[i], p[i + 1]]).to_f32();
             [h(0), h(2), h(4)]
         })
         .collect()
-}
-
-fn half_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = i32::from((h >> 10) & 0x1f);
-    let frac = f32::from(h & 0x3ff);
-    sign * match exp {
-        0 => frac * 2f32.powi(-24),
-        31 => f32::INFINITY,
-        _ => (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
-    }
 }
 
 /// The world direction of the ray through pixel position `(px, py)`.

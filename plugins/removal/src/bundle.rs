@@ -174,7 +174,14 @@ pub fn empty(
         empty,
         report,
         canvases,
-    } = remove(rgb, &used, layout.as_ref(), empty_room, options);
+    } = remove(
+        rgb,
+        &used,
+        bundle.semantic.as_ref(),
+        layout.as_ref(),
+        empty_room,
+        options,
+    );
     bundle.empty = Some(empty);
     bundle.mask = Some(used.map(|&m| if m { 255 } else { 0 }));
     Some((report, canvases))

@@ -152,6 +152,7 @@ const MIN_COSINE: f64 = 0.05;
 pub fn remove(
     photo: &Plane<[u8; 3]>,
     mask: &Plane<bool>,
+    labels: Option<&Plane<u8>>,
     layout: Option<&Layout>,
     empty_room: Option<EmptyRoom>,
     options: &RemovalOptions,
@@ -237,6 +238,7 @@ pub fn remove(
             let plane = PlaneInput {
                 photo,
                 mask,
+                labels,
                 layout,
                 kind,
                 empty_room: luminances.as_ref(),
@@ -281,6 +283,8 @@ pub fn remove(
 struct PlaneInput<'a> {
     photo: &'a Plane<[u8; 3]>,
     mask: &'a Plane<bool>,
+    /// The photo's NYU40 labels (the network's), any size of its aspect.
+    labels: Option<&'a Plane<u8>>,
     layout: &'a Layout,
     kind: Kind,
     /// The empty room's albedo and shading luminance over the panorama (for the shadows).
@@ -420,6 +424,7 @@ fn fill_plane(
     let &PlaneInput {
         photo,
         mask,
+        labels,
         layout,
         kind,
         empty_room,
@@ -446,7 +451,7 @@ fn fill_plane(
         }
         texel_m *= rect.width.max(rect.height) as f64 / MAX_CANVAS_SIDE as f64 * 1.01;
     };
-    let mut canvas = rectify(photo, mask, layout, &rect);
+    let mut canvas = rectify(photo, mask, labels, layout, &rect);
     // The canvas as the photo gave it, before shadows are lifted: what the grain is measured
     // against.
     let plain = canvas.clone();
@@ -796,10 +801,23 @@ fn strip_canvas(layout: &Layout, pixels: &[(u32, Hit)], texel_m: f64, r: f64) ->
 fn rectify(
     photo: &Plane<[u8; 3]>,
     mask: &Plane<bool>,
+    labels: Option<&Plane<u8>>,
     layout: &Layout,
     rect: &Rectified,
 ) -> Canvas {
     let (pw, ph) = photo.size();
+    // Whether the photo's pixel (x, y) shows, by its label, something on or in the surface
+    // rather than the surface ([`NOT_THE_SURFACE`]).
+    let on_the_surface = |x: u32, y: u32| {
+        labels.is_some_and(|l| {
+            let (lw, lh) = l.size();
+            let label = l.get(
+                ((u64::from(x) * u64::from(lw)) / u64::from(pw)) as u32,
+                ((u64::from(y) * u64::from(lh)) / u64::from(ph)) as u32,
+            );
+            NOT_THE_SURFACE.contains(&label)
+        })
+    };
     let eq = Equirect {
         width: pw,
         height: ph,
@@ -828,6 +846,12 @@ fn rectify(
                     let row = taps[0].1;
                     let cos = h.normal.dot(dir).abs().max(MIN_COSINE);
                     let side_m = h.t * (eq.pixel_solid_angle(row) / cos).sqrt();
+                    let nearest = taps
+                        .iter()
+                        .fold(taps[0], |a, &t| if t.2 > a.2 { t } else { a });
+                    if on_the_surface(nearest.0, nearest.1) {
+                        return void;
+                    }
                     let sharp = side_m <= SHARP_SOURCE * rect.texel_m;
                     (bilinear(photo, &taps), Texel::Known, sharp)
                 })
@@ -846,6 +870,13 @@ fn rectify(
     canvas.sharp = Some(sharp);
     canvas
 }
+
+/// Labels whose known pixels are left out of a plane's canvas, as the layout's own openings
+/// are: doors, windows and lamps are in or on a wall, a floor or a ceiling, not the surface.
+/// Copied, they would put a piece of a door where a wardrobe stood; compared and blended, their
+/// colour would bleed into the fill beside them (tested). The network's labels mark the
+/// openings a layout from lines does not have, and curtains (which the network calls doors).
+const NOT_THE_SURFACE: [u8; 3] = [nyu40::DOOR, nyu40::WINDOW, nyu40::LAMP];
 
 fn label_of(surface: Surface) -> u8 {
     match surface {

@@ -105,7 +105,7 @@ fn remove_plainly(
     mask: &Plane<bool>,
     layout: Option<&Layout>,
 ) -> crate::Removal {
-    remove(photo, mask, layout, None, &RemovalOptions::default())
+    remove(photo, mask, None, layout, None, &RemovalOptions::default())
 }
 
 /// With `VISPI_DEBUG_DIR` set, writes `image` there to look at.
@@ -267,6 +267,75 @@ fn a_wall_band_hidden_all_round_takes_the_wall_above_not_what_shows_at_its_heigh
     assert!(ours < 25.0, "mean error {ours:.1}");
 }
 
+#[test]
+fn a_door_the_labels_mark_is_not_copied_beside_it() {
+    // A wardrobe stands against the wall right of a brown door, and the layout (from lines, as
+    // on photos) has no opening there: only the network's labels say it is a door.
+    let layout = layout();
+    let door = |s: Surface, p: DVec3| {
+        matches!(s, Surface::Wall(_))
+            && p.x > 2.39
+            && (0.2..1.0).contains(&p.z)
+            && p.y < f64::from(layout.floor_y) + 2.0
+    };
+    let (photo, where_) = render_with(&layout, 256, |l, s, p, along| {
+        if door(s, p) {
+            // Panels: a darker line every 0.2 m across the door.
+            if (p.z / 0.2).fract() < 0.15 {
+                [70.0, 40.0, 20.0]
+            } else {
+                [120.0, 70.0, 35.0]
+            }
+        } else {
+            texture(l, s, p, along)
+        }
+    });
+    let mask = mask_where(&where_, 256, |&(s, p)| {
+        matches!(s, Surface::Wall(_))
+            && p.x > 2.39
+            && (1.0..1.8).contains(&p.z)
+            && p.y < f64::from(layout.floor_y) + 2.2
+    });
+    let labels = Plane::from_vec(
+        512,
+        256,
+        where_
+            .iter()
+            .map(|&(s, p)| if door(s, p) { pano::nyu40::DOOR } else { 1 })
+            .collect(),
+    )
+    .expect("size");
+    let masked: Vec<usize> = (0..where_.len()).filter(|&i| mask.data()[i]).collect();
+    let brown = |empty: &Plane<[u8; 3]>| {
+        masked
+            .iter()
+            .filter(|&&i| {
+                let [r, g, b] = empty.data()[i].map(i32::from);
+                r > g + 30 && g > b + 15 && r < 150
+            })
+            .count()
+    };
+    let options = RemovalOptions::default();
+    let unlabelled = remove(&photo, &mask, None, Some(&layout), None, &options);
+    let labelled = remove(&photo, &mask, Some(&labels), Some(&layout), None, &options);
+    debug_png("door-unlabelled", &unlabelled.empty);
+    debug_png("door-labelled", &labelled.empty);
+    let (before, after) = (brown(&unlabelled.empty), brown(&labelled.empty));
+    eprintln!(
+        "door-brown masked pixels: {before} unlabelled, {after} labelled of {}",
+        masked.len()
+    );
+    assert!(
+        after * 50 < masked.len(),
+        "{after} of {} masked pixels are the door's brown",
+        masked.len()
+    );
+    assert!(
+        after * 4 < before,
+        "the labels take the door out of the sources: {before} -> {after}"
+    );
+}
+
 /// Mean squared difference of luminance between horizontal and vertical neighbours that are
 /// both marked.
 fn gradient_energy(image: &Plane<[u8; 3]>, mask: &Plane<bool>) -> f64 {
@@ -332,7 +401,7 @@ fn the_fill_is_a_function_of_the_seed() {
             },
             ..RemovalOptions::default()
         };
-        remove(&photo, &mask, Some(&layout), None, &options).empty
+        remove(&photo, &mask, None, Some(&layout), None, &options).empty
     };
     let a = run(7);
     assert_eq!(a.data(), run(7).data(), "the same seed, the same room");
@@ -569,6 +638,7 @@ fn shadows_of_what_goes_are_lifted_unless_the_empty_room_has_them() {
         remove(
             &photo,
             &mask,
+            None,
             Some(&layout),
             Some(room),
             &RemovalOptions::default(),

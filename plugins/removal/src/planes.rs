@@ -148,7 +148,9 @@ const MIN_COSINE: f64 = 0.05;
 /// Removes what `mask` marks from `photo`: on `layout`'s planes when one is given, else in the
 /// panorama (see the module docs). Pixels outside the mask keep their value, but for the
 /// shadows lifted around it with `empty_room` ([`crate::shadow`], counted in the report). A mask
-/// of another size than the photo is taken at the nearest pixel.
+/// of another size than the photo is taken at the nearest pixel. Where `labels` (the photo's
+/// NYU40 labels, any size of its aspect) show a door, a window or a lamp, the planes' canvases
+/// leave the photo out ([`NOT_THE_SURFACE`]).
 pub fn remove(
     photo: &Plane<[u8; 3]>,
     mask: &Plane<bool>,
@@ -808,7 +810,7 @@ fn rectify(
     let (pw, ph) = photo.size();
     // Whether the photo's pixel (x, y) shows, by its label, something on or in the surface
     // rather than the surface ([`NOT_THE_SURFACE`]).
-    let on_the_surface = |x: u32, y: u32| {
+    let not_the_surface = |x: u32, y: u32| {
         labels.is_some_and(|l| {
             let (lw, lh) = l.size();
             let label = l.get(
@@ -842,16 +844,16 @@ fn rectify(
                     if taps.iter().any(|&(x, y, _)| mask.get(x, y)) {
                         return ([0.0; 3], Texel::Hole, false);
                     }
+                    let nearest = taps
+                        .iter()
+                        .fold(taps[0], |a, &t| if t.2 > a.2 { t } else { a });
+                    if not_the_surface(nearest.0, nearest.1) {
+                        return void;
+                    }
                     // The side of the photo's pixel on the plane, against the texel's.
                     let row = taps[0].1;
                     let cos = h.normal.dot(dir).abs().max(MIN_COSINE);
                     let side_m = h.t * (eq.pixel_solid_angle(row) / cos).sqrt();
-                    let nearest = taps
-                        .iter()
-                        .fold(taps[0], |a, &t| if t.2 > a.2 { t } else { a });
-                    if on_the_surface(nearest.0, nearest.1) {
-                        return void;
-                    }
                     let sharp = side_m <= SHARP_SOURCE * rect.texel_m;
                     (bilinear(photo, &taps), Texel::Known, sharp)
                 })

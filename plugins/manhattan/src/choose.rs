@@ -128,7 +128,7 @@ pub fn planar_layout(bundle: &pano::Bundle, geometric: Option<&Layout>) -> Optio
     let (depth, semantic) = (bundle.depth_m.as_ref()?, bundle.semantic.as_ref()?);
     let fit = room::layout::fit_layout(
         depth,
-        semantic,
+        &room::layout::labels_without(semantic, bundle.mask.as_ref()),
         bundle.normal.as_ref(),
         &room::layout::LayoutOptions::default(),
     )

@@ -156,8 +156,8 @@ pub fn empty(
     geometric: Option<&Layout>,
     options: &RemovalOptions,
 ) -> Option<(RemovalReport, Vec<CanvasPictures>)> {
-    let rgb = bundle.rgb.as_ref()?;
-    let (grow_network, grow_user) = mask::grow_radii(rgb.width(), Some(masks.model_width));
+    let width = bundle.rgb.as_ref()?.width();
+    let (grow_network, grow_user) = mask::grow_radii(width, Some(masks.model_width));
     let used = mask::combine(
         masks.network,
         masks.user,
@@ -165,7 +165,12 @@ pub fn empty(
         grow_network,
         grow_user,
     )?;
+    // The mask is the bundle's before its layout is chosen: the room is fitted without what
+    // the mask marks (`room::layout::labels_without`), here as `room::build_room` will, so the
+    // planes the fill paints are the room's.
+    bundle.mask = Some(used.map(|&m| if m { 255 } else { 0 }));
     let layout = manhattan::choose::planar_layout(bundle, geometric);
+    let rgb = bundle.rgb.as_ref()?;
     let empty_room = match (&bundle.albedo, &bundle.shading) {
         (Some(albedo), Some(shading)) => Some(EmptyRoom { albedo, shading }),
         _ => None,
@@ -183,7 +188,6 @@ pub fn empty(
         options,
     );
     bundle.empty = Some(empty);
-    bundle.mask = Some(used.map(|&m| if m { 255 } else { 0 }));
     Some((report, canvases))
 }
 

@@ -21,8 +21,9 @@ use crate::shell::{self, Shell};
 pub const NEEDED: [Signal; 2] = [Signal::Depth, Signal::Semantic];
 /// Used when present: normals give wall directions and the mesh's shading normals; the emptied
 /// panorama is the mesh's texture, or the photo where there is none (`vispi infer --geometric`
-/// empties nothing).
-pub const WANTED: [Signal; 3] = [Signal::Normal, Signal::Empty, Signal::Rgb];
+/// empties nothing); what the mask marks went and is left out of the layout's fit
+/// ([`crate::layout::labels_without`]).
+pub const WANTED: [Signal; 4] = [Signal::Normal, Signal::Empty, Signal::Rgb, Signal::Mask];
 
 /// File names inside the output folder.
 pub const GLB_FILE: &str = "room.glb";
@@ -162,6 +163,7 @@ pub fn build_room(bundle: &Bundle, options: &RoomOptions) -> Result<Room, RoomEr
     let semantic = bundle.semantic.as_ref().ok_or(RoomError::MissingSignal {
         signal: Signal::Semantic,
     })?;
+    let semantic = &*crate::layout::labels_without(semantic, bundle.mask.as_ref());
     let normal = bundle.normal.as_ref();
     if options.geometry != Geometry::Depth {
         let fit = fit_layout(depth, semantic, normal, &options.layout)?;

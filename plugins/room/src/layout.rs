@@ -238,6 +238,32 @@ mod tests;
 
 pub use fit::{MANHATTAN_TOLERANCE_DEG, fit_layout};
 
+/// The labels a layout is fitted to: `semantic`, unknown wherever `mask` (what goes, 255; any
+/// size of the panorama's aspect) marks the pixel. What goes is furniture, not the room: a
+/// wardrobe against a wall, labelled wall or door, would otherwise be fitted as a wall of its
+/// own, and the emptied room would keep a pillar where it stood.
+pub fn labels_without<'a>(
+    semantic: &'a pano::Plane<u8>,
+    mask: Option<&pano::Plane<u8>>,
+) -> std::borrow::Cow<'a, pano::Plane<u8>> {
+    let Some(mask) = mask else {
+        return std::borrow::Cow::Borrowed(semantic);
+    };
+    let (w, h) = semantic.size();
+    let (mw, mh) = mask.size();
+    std::borrow::Cow::Owned(pano::Plane::from_fn(w, h, |x, y| {
+        let (mx, my) = (
+            (u64::from(x) * u64::from(mw) / u64::from(w)) as u32,
+            (u64::from(y) * u64::from(mh) / u64::from(h)) as u32,
+        );
+        if mask.get(mx, my) >= 128 {
+            pano::nyu40::UNKNOWN
+        } else {
+            semantic.get(x, y)
+        }
+    }))
+}
+
 /// The outline of a room given as a grid of cells (`xs` and `zs` the grid lines, `inside` the
 /// cells row-major over `(i, j)`: `inside[j·(xs.len()−1) + i]`), as corners with positive signed
 /// area and no collinear corners: the form `vispi synth` writes its floor plans in, so layouts can

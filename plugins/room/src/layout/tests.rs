@@ -350,3 +350,47 @@ fn synthetic_rooms_within_two_centimetres() {
         }
     }
 }
+
+#[test]
+fn what_the_mask_takes_away_is_no_wall() {
+    // A wardrobe 0.6 m deep stands against the wall x = 2.5: its faces, labelled wall as a
+    // network labels a wardrobe's front, would be fitted as a notch of the room.
+    let room = rect(-2.0, -3.0, 2.5, 1.5);
+    let with_wardrobe = vec![
+        DVec2::new(-2.0, -3.0),
+        DVec2::new(2.5, -3.0),
+        DVec2::new(2.5, -1.0),
+        DVec2::new(1.9, -1.0),
+        DVec2::new(1.9, 0.0),
+        DVec2::new(2.5, 0.0),
+        DVec2::new(2.5, 1.5),
+        DVec2::new(-2.0, 1.5),
+    ];
+    let (depth, label, normal) = prism_room(&with_wardrobe, -1.5, 1.2, 128, None);
+    let (empty_depth, ..) = prism_room(&room, -1.5, 1.2, 128, None);
+    // What goes: the pixels where the wardrobe is seen instead of the room.
+    let mask = Plane::from_fn(256, 128, |x, y| {
+        if (depth.get(x, y) - empty_depth.get(x, y)).abs() > 0.01 {
+            255
+        } else {
+            0
+        }
+    });
+    let options = LayoutOptions::default();
+    let notched = fit_layout(&depth, &label, Some(&normal), &options).unwrap();
+    assert_eq!(notched.layout.walls.len(), 8, "{:?}", notched.layout.walls);
+    let without = labels_without(&label, Some(&mask));
+    let fit = fit_layout(&depth, &without, Some(&normal), &options).unwrap();
+    let cmp = WallComparison::new(&fit.layout, &as_vec2(&room));
+    assert_eq!(cmp.fitted_walls, 4, "{:?}", fit.layout.walls);
+    assert!(cmp.worst_m() < 0.02, "{cmp:?}");
+    // No mask: the labels as they are; a mask of another size is resampled.
+    assert!(matches!(
+        labels_without(&label, None),
+        std::borrow::Cow::Borrowed(_)
+    ));
+    let small = Plane::from_fn(64, 32, |x, y| mask.get(4 * x + 2, 4 * y + 2));
+    let resampled = labels_without(&label, Some(&small));
+    let unknown = |l: &Plane<u8>| l.data().iter().filter(|&&v| v == nyu40::UNKNOWN).count();
+    assert!(unknown(&resampled).abs_diff(unknown(&without)) < unknown(&without) / 4);
+}

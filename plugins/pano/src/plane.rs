@@ -62,6 +62,16 @@ impl<T: Copy> Plane<T> {
         self.data[self.index(x, y)]
     }
 
+    /// The value of the pixel that covers pixel `(x, y)` of a `width × height` grid over the
+    /// same picture (the nearest, by proportion): a plane of another size read as if it had that
+    /// one. Panics when `(x, y)` is outside that grid.
+    pub fn get_scaled(&self, x: u32, y: u32, (width, height): (u32, u32)) -> T {
+        self.get(
+            ((u64::from(x) * u64::from(self.width)) / u64::from(width)) as u32,
+            ((u64::from(y) * u64::from(self.height)) / u64::from(height)) as u32,
+        )
+    }
+
     pub fn set(&mut self, x: u32, y: u32, value: T) {
         let i = self.index(x, y);
         self.data[i] = value;
@@ -96,5 +106,29 @@ impl<T: Copy> Plane<T> {
             self.height
         );
         y as usize * self.width as usize + x as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Plane;
+
+    #[test]
+    fn a_plane_of_another_size_is_read_at_the_pixel_covering_each() {
+        // 4 × 2, each pixel its index.
+        let p = Plane::from_fn(4, 2, |x, y| y * 4 + x);
+        // Read as 8 × 4: each pixel twice along each axis.
+        let up: Vec<u32> = (0..4)
+            .flat_map(|y| (0..8).map(move |x| (x, y)))
+            .map(|(x, y)| p.get_scaled(x, y, (8, 4)))
+            .collect();
+        assert_eq!(&up[..8], &[0, 0, 1, 1, 2, 2, 3, 3]);
+        assert_eq!(&up[16..24], &[4, 4, 5, 5, 6, 6, 7, 7]);
+        // Read as 2 × 1: the top-left pixel of each 2 × 2 block; at its own size, itself.
+        assert_eq!(
+            [p.get_scaled(0, 0, (2, 1)), p.get_scaled(1, 0, (2, 1))],
+            [0, 2]
+        );
+        assert_eq!(p.get_scaled(3, 1, (4, 2)), 7);
     }
 }

@@ -207,13 +207,10 @@ impl MaskDraft {
     /// Marks what `region` (any size of the draft's aspect) holds, taken at the nearest pixel.
     pub fn region(&mut self, region: &Plane<bool>, mark: Mark) {
         let (w, h) = self.mask.size();
-        let (rw, rh) = region.size();
         let (mut lo, mut hi) = ([u32::MAX; 2], [0u32; 2]);
         for y in 0..h {
-            let ry = ((u64::from(y) * u64::from(rh)) / u64::from(h)) as u32;
             for x in 0..w {
-                let rx = ((u64::from(x) * u64::from(rw)) / u64::from(w)) as u32;
-                if region.get(rx, ry) {
+                if region.get_scaled(x, y, (w, h)) {
                     self.mask.set(x, y, mark.value());
                     lo = [lo[0].min(x), lo[1].min(y)];
                     hi = [hi[0].max(x + 1), hi[1].max(y + 1)];

@@ -169,13 +169,7 @@ pub fn remove(
     let mask = if mask.size() == (w, h) {
         mask
     } else {
-        let (mw, mh) = mask.size();
-        resized = Plane::from_fn(w, h, |x, y| {
-            mask.get(
-                ((u64::from(x) * u64::from(mw)) / u64::from(w)) as u32,
-                ((u64::from(y) * u64::from(mh)) / u64::from(h)) as u32,
-            )
-        });
+        resized = Plane::from_fn(w, h, |x, y| mask.get_scaled(x, y, (w, h)));
         &resized
     };
     let masked: Vec<u32> = (0..w * h).filter(|&i| mask.data()[i as usize]).collect();
@@ -811,14 +805,7 @@ fn rectify(
     // Whether the photo's pixel (x, y) shows, by its label, something on or in the surface
     // rather than the surface ([`NOT_THE_SURFACE`]).
     let not_the_surface = |x: u32, y: u32| {
-        labels.is_some_and(|l| {
-            let (lw, lh) = l.size();
-            let label = l.get(
-                ((u64::from(x) * u64::from(lw)) / u64::from(pw)) as u32,
-                ((u64::from(y) * u64::from(lh)) / u64::from(ph)) as u32,
-            );
-            NOT_THE_SURFACE.contains(&label)
-        })
+        labels.is_some_and(|l| NOT_THE_SURFACE.contains(&l.get_scaled(x, y, (pw, ph))))
     };
     let eq = Equirect {
         width: pw,

@@ -249,14 +249,9 @@ pub fn labels_without<'a>(
     let Some(mask) = mask else {
         return std::borrow::Cow::Borrowed(semantic);
     };
-    let (w, h) = semantic.size();
-    let (mw, mh) = mask.size();
-    std::borrow::Cow::Owned(pano::Plane::from_fn(w, h, |x, y| {
-        let (mx, my) = (
-            (u64::from(x) * u64::from(mw) / u64::from(w)) as u32,
-            (u64::from(y) * u64::from(mh) / u64::from(h)) as u32,
-        );
-        if mask.get(mx, my) >= 128 {
+    let size = semantic.size();
+    std::borrow::Cow::Owned(pano::Plane::from_fn(size.0, size.1, |x, y| {
+        if mask.get_scaled(x, y, size) >= 128 {
             pano::nyu40::UNKNOWN
         } else {
             semantic.get(x, y)

@@ -60,8 +60,12 @@ const OCCLUDER_CELLS: u32 = 1024u;
 struct SgOccluders {
     // x and z of the grid's corner, then its cells per metre along x and along z.
     grid: vec4<f32>,
-    // Cells along each axis (and the padding to the cells' offset, 32).
-    @size(16) side: u32,
+    // Cells along each axis.
+    side: u32,
+    // The floor's height, and 1 where `floor_contact` holds `contact` on it (and the padding to
+    // the cells' offset, 32).
+    floor_y: f32,
+    @size(8) floor_baked: u32,
     // The first entry of `boxes` and the entries of cell (i, j), at j * side + i.
     cells: array<vec2<u32>, OCCLUDER_CELLS>,
     boxes: array<SgOccluder>,
@@ -74,6 +78,9 @@ struct SgOccluders {
 @group(#{MATERIAL_BIND_GROUP}) @binding(4) var<storage, read> sg_occluders: SgOccluders;
 @group(#{MATERIAL_BIND_GROUP}) @binding(5) var environment_cube: texture_cube<f32>;
 @group(#{MATERIAL_BIND_GROUP}) @binding(6) var environment_sampler: sampler;
+// `sg_material::Occluders::floor_contact`: `contact` on the floor at floor_y over the grid.
+@group(#{MATERIAL_BIND_GROUP}) @binding(7) var floor_contact: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(8) var floor_contact_sampler: sampler;
 
 // The fraction of `light` that reaches `x` past the shadow casters: Bevy's shadow map of the
 // point light at the light's position (1 when there is none).
@@ -106,10 +113,16 @@ fn visibility(light: SgLight, x: vec3<f32>, n: vec3<f32>, frag_xy: vec2<f32>) ->
 // * `y`: how much of the lights' shadows to keep, 1 within one radius of a piece, fading to 0 at
 //   three. Fitted lights sit where the fit to the photo's shading put them, not where lamps
 //   are, and the long shadows they throw across a room land where the photo shows none.
+// On the layout's floor both come from `floor_contact`, baked on the CPU when a piece moves: a
+// texture sample instead of the loop, which was most of the room's cost (README, "Frame time").
+// There a piece also darkens the floor inside its own box (under a sofa, between a table's
+// legs), as the floor beside it.
 const CONTACT_KEEP: f32 = 0.4;
 // The box inside its contact ellipsoid, in the ellipsoid's unit frame: 1 / OCCLUDER_INFLATION
 // (`sg_material::OCCLUDER_INFLATION` = 1.2).
 const BOX_IN_UNIT: f32 = 0.8333333;
+// How far from the floor's height a surface facing up still takes the floor's baked contact.
+const FLOOR_TOLERANCE_M: f32 = 0.01;
 
 fn contact(x: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     var open = 1.0;
@@ -119,6 +132,9 @@ fn contact(x: vec3<f32>, n: vec3<f32>) -> vec2<f32> {
     let side = f32(sg_occluders.side);
     if !(all(cell >= vec2<f32>(0.0)) && all(cell < vec2<f32>(side))) {
         return vec2<f32>(1.0, 0.0);
+    }
+    if sg_occluders.floor_baked != 0u && n.y > 0.999 && abs(x.y - sg_occluders.floor_y) < FLOOR_TOLERANCE_M {
+        return textureSampleLevel(floor_contact, floor_contact_sampler, cell / side, 0.0).xy;
     }
     let at = sg_occluders.cells[u32(cell.y) * sg_occluders.side + u32(cell.x)];
     for (var k = at.x; k < at.x + at.y; k++) {

@@ -37,6 +37,7 @@ fn app() -> App {
         buffer: Handle::default(),
         count: 0,
         occluders: Handle::default(),
+        floor_contact: Handle::default(),
         environment: None,
         quality: sg_material::SgQuality::FULL,
     })

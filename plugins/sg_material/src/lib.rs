@@ -27,7 +27,9 @@
 //!   without repainting the floor. Soft contact shadows: the room's ambient term is also
 //!   occluded by an ellipsoid around the box of every [`SgOccluder`] (the analytic occlusion of a
 //!   sphere, cos θ · (r/d)², in the ellipsoid's unit-sphere frame, faded out at two radii), so
-//!   furniture stands on the photographed floor instead of floating over it. On the room, the
+//!   furniture stands on the photographed floor instead of floating over it; on the floor of the
+//!   room's layout this is baked into a texture when a piece moves ([`Occluders::floor_contact`],
+//!   [`SgLightBuffer::floor_contact`]) and sampled, not looped over per pixel. On the room, the
 //!   lights' shadows fade out three radii from any piece: fitted lights sit where the fit to the
 //!   photo's shading put them, not where the lamps are, and the long shadows they would throw
 //!   across the room land where the photo shows none.
@@ -41,31 +43,33 @@
 //! |---|---|
 //! | schedule | `PostUpdate`, after transform propagation |
 //! | sets | [`SgMaterialSystems::Upload`] |
-//! | reads | `SgLight` + `GlobalTransform`, `SgOccluder` + `GlobalTransform`, `SgAmbient`, `SgShadows`, `SgQuality`, `RoomSurface` (added) |
-//! | writes | the `SgLightBuffer` storage buffers, `SgMaterial` assets (light count, quality), the lights' `PointLight` (shadow maps only), the room's `MeshMaterial3d<SgMaterial>` and `NotShadowCaster` |
+//! | reads | `SgLight` + `GlobalTransform`, `SgOccluder` + `GlobalTransform`, `SgAmbient`, `SgShadows`, `SgQuality`, `RoomSurface` (added), `RoomLayout` (its floor) |
+//! | writes | the `SgLightBuffer` storage buffers and floor contact texture, `SgMaterial` assets (light count, quality), the lights' `PointLight` (shadow maps only), the room's `MeshMaterial3d<SgMaterial>` and `NotShadowCaster` |
 
 use bevy::asset::{RenderAssetUsages, uuid_handle};
+use bevy::image::ImageSampler;
 use bevy::light::{NotShadowCaster, PointLightShadowMap};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
 use bevy::render::render_resource::{
-    AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
+    AsBindGroup, Extent3d, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError,
+    TextureDimension, TextureFormat,
 };
 use bevy::render::storage::ShaderBuffer;
 use bevy::shader::{Shader, ShaderDefVal, ShaderRef};
 use bevy::transform::TransformSystems;
 use lighting::Ambient;
 use lighting_bevy::{SgAmbient, SgLight};
-use room_bevy::RoomSurface;
+use room_bevy::{RoomLayout, RoomSurface};
 
 mod environment;
 mod pack;
 
 pub use environment::{panorama_cubemap, photo_skybox};
 pub use pack::{
-    GPU_HEADER_BYTES, GPU_LIGHT_BYTES, GPU_OCCLUDER_BYTES, GPU_OCCLUDER_HEADER_BYTES, GpuLight,
-    OCCLUDER_GRID, OCCLUDER_INFLATION, pack_lights, pack_occluders,
+    FLOOR_CONTACT_TEXELS, GPU_HEADER_BYTES, GPU_LIGHT_BYTES, GPU_OCCLUDER_BYTES,
+    GPU_OCCLUDER_HEADER_BYTES, GpuLight, OCCLUDER_GRID, OCCLUDER_INFLATION, Occluders, pack_lights,
 };
 
 /// The model's functions (`#import vispi::sg_lighting`).
@@ -91,8 +95,12 @@ pub struct SgLightBuffer {
     pub buffer: Handle<ShaderBuffer>,
     /// Lights in the buffer (the enabled `SgLight` entities).
     pub count: u32,
-    /// The contact-shadow ellipsoids of the [`SgOccluder`]s (`pack::pack_occluders` layout).
+    /// The contact-shadow ellipsoids of the [`SgOccluder`]s ([`Occluders`] layout).
     pub occluders: Handle<ShaderBuffer>,
+    /// What they do to the room's floor ([`Occluders::floor_contact`]): RG16F, the fraction of
+    /// the ambient light left and how much of the lights' shadows to keep, over the occluder
+    /// grid. The room's floor samples it instead of looping over the occluders.
+    pub floor_contact: Handle<Image>,
     /// The room's photograph as a cube map with mips ([`panorama_cubemap`]), once there is a
     /// room: the background ([`photo_skybox`]) and what specular surfaces reflect.
     pub environment: Option<Handle<Image>>,
@@ -102,7 +110,8 @@ pub struct SgLightBuffer {
 
 /// A box that darkens the photographed room's ambient light around it (a soft contact shadow):
 /// its centre and half extents in the entity's frame. The furniture plugin gives every piece
-/// its model's box.
+/// its model's box. The lights' shadow maps are drawn only while there is at least one: the
+/// shadow casters are the furniture.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 pub struct SgOccluder {
     pub centre: Vec3,
@@ -191,6 +200,10 @@ pub struct SgMaterial {
     pub lights: Handle<ShaderBuffer>,
     #[storage(4, read_only)]
     pub occluders: Handle<ShaderBuffer>,
+    /// The floor's contact shadow ([`SgLightBuffer::floor_contact`]).
+    #[texture(7)]
+    #[sampler(8)]
+    pub floor_contact: Handle<Image>,
     /// The photograph as a cube map, reflected by specular surfaces (set by the plugin).
     #[texture(5, dimension = "cube")]
     #[sampler(6)]
@@ -246,6 +259,7 @@ impl SgMaterial {
             texture: None,
             lights: lights.buffer.clone(),
             occluders: lights.occluders.clone(),
+            floor_contact: lights.floor_contact.clone(),
             environment: lights.environment.clone(),
             specular,
             unlit: false,
@@ -266,6 +280,7 @@ impl SgMaterial {
             texture: Some(texture),
             lights: lights.buffer.clone(),
             occluders: lights.occluders.clone(),
+            floor_contact: lights.floor_contact.clone(),
             environment: None,
             specular: false,
             unlit: true,
@@ -309,9 +324,17 @@ impl Material for SgMaterial {
         SG_MATERIAL_SHADER.into()
     }
 
+    /// Blended where the base colour is not opaque. The room is drawn in Bevy's alpha-mask phase
+    /// (its alpha is 1, so nothing is masked out; the shader discards nothing either), which
+    /// comes after every opaque mesh: Bevy batches opaque meshes by material, not front to
+    /// back, and drawn first the room shaded every pixel behind the furniture that then covered
+    /// it; drawn last it fails the depth test there before it is shaded (a 50-piece frame on
+    /// llvmpipe 0.75 times as long, the same pixels; README, "Frame time").
     fn alpha_mode(&self) -> AlphaMode {
         if self.surface.base_colour.w < 1.0 {
             AlphaMode::Blend
+        } else if self.unlit && self.projected {
+            AlphaMode::Mask(0.5)
         } else {
             AlphaMode::Opaque
         }
@@ -354,11 +377,16 @@ impl Plugin for SgMaterialPlugin {
         let mut add =
             |bytes: Vec<u8>| buffers.add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
         let buffer = add(pack_lights(&[], &Ambient::Constant([0.0; 3])));
-        let occluders = add(pack_occluders(&[]));
+        let occluders = add(Occluders::new(&[]).gpu_bytes(None));
+        let floor_contact = app
+            .world_mut()
+            .resource_mut::<Assets<Image>>()
+            .add(floor_contact_image(&Occluders::new(&[]).floor_contact(0.0)));
         app.insert_resource(SgLightBuffer {
             buffer,
             count: 0,
             occluders,
+            floor_contact,
             environment: None,
             quality: SgQuality::FULL,
         })
@@ -449,46 +477,96 @@ fn follow_quality(
     }
 }
 
-/// Rewrites the occluder buffer in a frame where an occluder moved, changed, came or went.
+/// Rewrites the occluder buffer in a frame where an occluder moved, changed, came or went, or
+/// the room's layout did, and bakes the occluders' contact on the layout's floor (18 ms for
+/// 50 pieces on this project's two cores, the dev profile), at a quality with shadows.
 #[allow(clippy::type_complexity)]
 fn upload_occluders(
     occluders: Query<(&SgOccluder, &GlobalTransform)>,
     changed: Query<
         (),
-        (
-            With<SgOccluder>,
-            Or<(Changed<SgOccluder>, Changed<GlobalTransform>)>,
-        ),
+        Or<(
+            (
+                With<SgOccluder>,
+                Or<(Changed<SgOccluder>, Changed<GlobalTransform>)>,
+            ),
+            Changed<RoomLayout>,
+        )>,
     >,
-    mut removed: RemovedComponents<SgOccluder>,
-    state: Res<SgLightBuffer>,
-    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    rooms: Query<&RoomLayout>,
+    (mut removed, mut unlaid): (RemovedComponents<SgOccluder>, RemovedComponents<RoomLayout>),
+    (state, quality): (Res<SgLightBuffer>, Res<SgQuality>),
+    (mut buffers, mut images): (ResMut<Assets<ShaderBuffer>>, ResMut<Assets<Image>>),
 ) {
-    let removed = removed.read().count() > 0;
-    if changed.is_empty() && !removed {
+    let removed = removed.read().count() + unlaid.read().count() > 0;
+    let resumed = quality.is_changed() && quality.shadows;
+    if changed.is_empty() && !removed && !resumed {
         return;
     }
     let boxes: Vec<_> = occluders
         .iter()
         .map(|(o, at)| (at.affine(), o.centre, o.half_extents))
         .collect();
+    let occluders = Occluders::new(&boxes);
+    let floor_y = rooms
+        .iter()
+        .next()
+        .map(|room| room.0.floor_y)
+        // At a quality without shadows the shader takes no contact, and a piece dragged at
+        // it is not baked every frame, only when the shadows come back.
+        .filter(|y| y.is_finite() && !boxes.is_empty() && quality.shadows);
     if let Some(mut buffer) = buffers.get_mut(&state.occluders) {
-        buffer.data = Some(pack_occluders(&boxes));
+        buffer.data = Some(occluders.gpu_bytes(floor_y));
+    }
+    if let Some(y) = floor_y
+        && let Some(mut image) = images.get_mut(&state.floor_contact)
+    {
+        // The same size and format every time, so the texture is rewritten in place and the
+        // materials' bind groups stay valid.
+        *image = floor_contact_image(&occluders.floor_contact(y));
     }
 }
 
-/// Keeps a shadow-only Bevy `PointLight` on every enabled light while shadows are on.
+/// The floor's contact texture: [`FLOOR_CONTACT_TEXELS`]² RG16F texels, filtered linearly.
+fn floor_contact_image(texels: &[[f32; 2]]) -> Image {
+    let side = FLOOR_CONTACT_TEXELS as u32;
+    let data = texels
+        .iter()
+        .flatten()
+        .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
+        .collect();
+    let mut image = Image::new(
+        Extent3d {
+            width: side,
+            height: side,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        data,
+        TextureFormat::Rg16Float,
+        RenderAssetUsages::default(),
+    );
+    image.sampler = ImageSampler::linear();
+    image
+}
+
+/// Keeps a shadow-only Bevy `PointLight` on every enabled light while shadows are on and used.
+/// Bevy renders every shadow map in every frame, so a light has one only while something can
+/// use it: shadows on, at a quality that draws them, and furniture to cast them (an empty room
+/// is the photo as it is).
 fn shadow_maps(
     mut commands: Commands,
     lights: Query<(Entity, &SgLight, Has<PointLight>)>,
-    settings: Res<SgShadows>,
+    casters: Query<(), With<SgOccluder>>,
+    (settings, quality): (Res<SgShadows>, Res<SgQuality>),
     mut map: ResMut<PointLightShadowMap>,
 ) {
     if settings.is_changed() && map.size != settings.map_size {
         map.size = settings.map_size;
     }
+    let used = settings.enabled && quality.shadows && !casters.is_empty();
     for (entity, light, has) in &lights {
-        let want = settings.enabled && light.enabled;
+        let want = used && light.enabled;
         if want && !has {
             commands.entity(entity).insert(PointLight {
                 intensity: 0.0,

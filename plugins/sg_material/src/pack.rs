@@ -91,7 +91,8 @@ pub fn pack_lights(lights: &[GpuLight], ambient: &Ambient) -> Vec<u8> {
 
 /// The most cells of the occluder grid along x and along z.
 pub const OCCLUDER_GRID: usize = 32;
-/// Bytes before the first occluder: the grid's frame, its side and its cells.
+/// Bytes before the first occluder: the grid's frame, its side, the floor's height and whether
+/// the floor's contact is baked, then the cells.
 pub const GPU_OCCLUDER_HEADER_BYTES: usize = 32 + 8 * OCCLUDER_GRID * OCCLUDER_GRID;
 /// Bytes per occluder: the ellipsoid's world centre and the squared radius of the sphere it acts
 /// within, then three rows of the map into its unit-sphere frame.
@@ -107,13 +108,23 @@ const ENTRIES_PER_OCCLUDER: usize = 64;
 /// it reaches the box's footprint corners about as far as its sides.
 pub const OCCLUDER_INFLATION: f32 = 1.2;
 
-/// The occluder buffer (`shaders/sg_material.wgsl`'s `SgOccluders`) for boxes given as the
-/// piece's world transform and its box (centre and half extents) in the piece's frame:
+/// Texels along each side of the floor's contact texture ([`Occluders::floor_contact`]), which
+/// spans the occluder grid: 2 cm in a grid 10 m across.
+pub const FLOOR_CONTACT_TEXELS: usize = 512;
+
+/// The least fraction of the ambient light the occluders leave (the shader's `CONTACT_KEEP`):
+/// under a sofa a real room is dim, not black.
+const CONTACT_KEEP: f32 = 0.4;
+
+/// The contact-shadow ellipsoids of a frame's furniture boxes, binned into cells of a grid on the
+/// floor plane: what the occluder buffer (`shaders/sg_material.wgsl`'s `SgOccluders`) holds.
 ///
 /// ```text
 /// struct SgOccluders {                 // offset
 ///     grid: vec4<f32>,                 //    0: x and z of the grid's corner, cells per metre along x and z
-///     side: u32, (12 bytes pad)        //   16: cells along each axis, 1 to 32
+///     side: u32,                       //   16: cells along each axis, 0 (no occluders) to 32
+///     floor_y: f32,                    //   20: the floor's height
+///     floor_baked: u32, (4 bytes pad)  //   24: 1 when the floor's contact texture holds the contact at floor_y
 ///     cells: array<vec2<u32>, 1024>,   //   32: the first entry and the entries of cell (i, j) at j·side + i
 ///     boxes: array<SgOccluder>,        // 8224: each cell's occluders, one cell after another
 /// }
@@ -126,61 +137,160 @@ pub const OCCLUDER_INFLATION: f32 = 1.2;
 /// from above, [`Footprint`]), so a pixel reads only the pieces near it (a copy of an occluder
 /// per cell it reaches; the grid is coarser where that would take more than 64 copies per
 /// occluder); a pixel outside the grid has none.
-///
-/// A box whose transform cannot be inverted (a zero scale, a zero extent) is left out.
-pub fn pack_occluders(boxes: &[(Affine3A, Vec3, Vec3)]) -> Vec<u8> {
-    let (occluders, footprints): (Vec<[Vec4; 4]>, Vec<Footprint>) =
-        boxes.iter().filter_map(gpu_occluder).unzip();
-    let mut out = vec![0; GPU_OCCLUDER_HEADER_BYTES];
-    if occluders.is_empty() {
-        // Cells per metre of zero: every pixel is in cell 0, which is empty.
-        out.resize(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES, 0);
-        return out;
-    }
-    let (mut lo, mut hi) = (Vec2::INFINITY, Vec2::NEG_INFINITY);
-    for f in &footprints {
-        lo = lo.min(f.centre - f.half);
-        hi = hi.max(f.centre + f.half);
-    }
-    let size = (hi - lo).max(Vec2::splat(1e-6));
-    // Each cell's occluders, on the finest grid that keeps to the copies allowed.
-    let cells_of = |side: usize| -> Vec<Vec<usize>> {
-        let cell = size / side as f32;
-        let mut cells = vec![Vec::new(); side * side];
-        for (k, f) in footprints.iter().enumerate() {
-            for (j, i) in (0..side).flat_map(|j| (0..side).map(move |i| (j, i))) {
-                let corner = lo + cell * Vec2::new(i as f32, j as f32);
-                if f.meets(corner, corner + cell) {
-                    cells[j * side + i].push(k);
+#[derive(Debug, Clone)]
+pub struct Occluders {
+    /// Each occluder as the shader reads it: `bound`, then `unit_from_world`'s rows.
+    boxes: Vec<[Vec4; 4]>,
+    /// The grid's corner (x, z) and cells per metre.
+    lo: Vec2,
+    per_m: Vec2,
+    side: usize,
+    /// Each cell's occluders, at j·side + i.
+    cells: Vec<Vec<usize>>,
+}
+
+impl Occluders {
+    /// The occluders of boxes given as the piece's world transform and its box (centre and half
+    /// extents) in the piece's frame. A box whose transform cannot be inverted (a zero scale, a
+    /// zero extent) is left out.
+    pub fn new(boxes: &[(Affine3A, Vec3, Vec3)]) -> Occluders {
+        let (boxes, footprints): (Vec<[Vec4; 4]>, Vec<Footprint>) =
+            boxes.iter().filter_map(gpu_occluder).unzip();
+        if boxes.is_empty() {
+            // Cells per metre of zero and no cells: every pixel is outside the grid.
+            return Occluders {
+                boxes,
+                lo: Vec2::ZERO,
+                per_m: Vec2::ZERO,
+                side: 0,
+                cells: Vec::new(),
+            };
+        }
+        let (mut lo, mut hi) = (Vec2::INFINITY, Vec2::NEG_INFINITY);
+        for f in &footprints {
+            lo = lo.min(f.centre - f.half);
+            hi = hi.max(f.centre + f.half);
+        }
+        let size = (hi - lo).max(Vec2::splat(1e-6));
+        // Each cell's occluders, on the finest grid that keeps to the copies allowed.
+        let cells_of = |side: usize| -> Vec<Vec<usize>> {
+            let cell = size / side as f32;
+            let mut cells = vec![Vec::new(); side * side];
+            for (k, f) in footprints.iter().enumerate() {
+                for (j, i) in (0..side).flat_map(|j| (0..side).map(move |i| (j, i))) {
+                    let corner = lo + cell * Vec2::new(i as f32, j as f32);
+                    if f.meets(corner, corner + cell) {
+                        cells[j * side + i].push(k);
+                    }
                 }
             }
+            cells
+        };
+        let mut side = OCCLUDER_GRID;
+        let mut cells = cells_of(side);
+        while side > 1
+            && cells.iter().map(Vec::len).sum::<usize>() > ENTRIES_PER_OCCLUDER * boxes.len()
+        {
+            side /= 2;
+            cells = cells_of(side);
         }
-        cells
-    };
-    let mut side = OCCLUDER_GRID;
-    let mut cells = cells_of(side);
-    while side > 1
-        && cells.iter().map(Vec::len).sum::<usize>() > ENTRIES_PER_OCCLUDER * occluders.len()
-    {
-        side /= 2;
-        cells = cells_of(side);
-    }
-    let per_m = side as f32 / size;
-    for (i, v) in [lo.x, lo.y, per_m.x, per_m.y].into_iter().enumerate() {
-        out[4 * i..4 * i + 4].copy_from_slice(&v.to_le_bytes());
-    }
-    out[16..20].copy_from_slice(&(side as u32).to_le_bytes());
-    let mut first = 0u32;
-    for (c, list) in cells.iter().enumerate() {
-        let at = 32 + 8 * c;
-        out[at..at + 4].copy_from_slice(&first.to_le_bytes());
-        out[at + 4..at + 8].copy_from_slice(&(list.len() as u32).to_le_bytes());
-        first += list.len() as u32;
-        for v in list.iter().flat_map(|&k| occluders[k]) {
-            push_vec3(&mut out, v.truncate(), v.w);
+        Occluders {
+            boxes,
+            lo,
+            per_m: side as f32 / size,
+            side,
+            cells,
         }
     }
-    out
+
+    /// The occluder buffer, with the floor at `floor_y` when its contact is baked
+    /// ([`Occluders::floor_contact`]) for the shader to sample there instead of looping.
+    pub fn gpu_bytes(&self, floor_y: Option<f32>) -> Vec<u8> {
+        let mut out = vec![0; GPU_OCCLUDER_HEADER_BYTES];
+        for (i, v) in [self.lo.x, self.lo.y, self.per_m.x, self.per_m.y]
+            .into_iter()
+            .enumerate()
+        {
+            out[4 * i..4 * i + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        out[16..20].copy_from_slice(&(self.side as u32).to_le_bytes());
+        out[20..24].copy_from_slice(&floor_y.unwrap_or(0.0).to_le_bytes());
+        out[24..28].copy_from_slice(&u32::from(floor_y.is_some()).to_le_bytes());
+        let mut first = 0u32;
+        for (c, list) in self.cells.iter().enumerate() {
+            let at = 32 + 8 * c;
+            out[at..at + 4].copy_from_slice(&first.to_le_bytes());
+            out[at + 4..at + 8].copy_from_slice(&(list.len() as u32).to_le_bytes());
+            first += list.len() as u32;
+            for v in list.iter().flat_map(|&k| self.boxes[k]) {
+                push_vec3(&mut out, v.truncate(), v.w);
+            }
+        }
+        if self.cells.iter().all(Vec::is_empty) {
+            // A runtime-sized array needs at least one element bound.
+            out.resize(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES, 0);
+        }
+        out
+    }
+
+    /// What the occluders do to the horizontal floor at height `floor_y`, sampled at the centres
+    /// of [`FLOOR_CONTACT_TEXELS`]² texels over the grid (row j along z, column i along x): the
+    /// shader's `contact` for a floor point, the fraction of the ambient light left and how much
+    /// of the lights' shadows to keep. The floor under a piece counts its own piece too (the
+    /// shader's loop leaves a piece out inside its own box, for walls a piece was pushed into):
+    /// the floor under a sofa or between a table's legs is as dim as the floor just beside it,
+    /// and the texture has no step at the box's edge for its filtering to blur. All ones and
+    /// zeros when there are no occluders.
+    pub fn floor_contact(&self, floor_y: f32) -> Vec<[f32; 2]> {
+        let n = FLOOR_CONTACT_TEXELS;
+        let mut texels = vec![[1.0, 0.0]; n * n];
+        if self.side == 0 {
+            return texels;
+        }
+        let texel = Vec2::splat(self.side as f32) / self.per_m / n as f32;
+        // Rows split between the cores: a piece dragged at full quality is baked every frame.
+        let threads = std::thread::available_parallelism().map_or(1, |t| t.get().min(8));
+        let rows = n.div_ceil(threads);
+        std::thread::scope(|scope| {
+            for (chunk, part) in texels.chunks_mut(rows * n).enumerate() {
+                scope.spawn(move || {
+                    for (t, out) in part.iter_mut().enumerate() {
+                        let (i, j) = (t % n, chunk * rows + t / n);
+                        let at = self.lo + texel * (Vec2::new(i as f32, j as f32) + 0.5);
+                        *out = self.contact_on_floor(Vec3::new(at.x, floor_y, at.y));
+                    }
+                });
+            }
+        });
+        texels
+    }
+
+    /// The shader's `contact` at the floor point `x` (normal up), its own pieces included.
+    fn contact_on_floor(&self, x: Vec3) -> [f32; 2] {
+        let cell = (Vec2::new(x.x, x.z) - self.lo) * self.per_m;
+        let side = self.side as f32;
+        if !(cell.cmpge(Vec2::ZERO).all() && cell.cmplt(Vec2::splat(side)).all()) {
+            return [1.0, 0.0];
+        }
+        let (mut open, mut near) = (1.0f32, 0.0f32);
+        for &k in &self.cells[cell.y as usize * self.side + cell.x as usize] {
+            let [bound, rows @ ..] = self.boxes[k];
+            let offset = x - bound.truncate();
+            if offset.length_squared() >= bound.w {
+                continue;
+            }
+            let p = Vec3::from(rows.map(|r| r.truncate().dot(x) + r.w));
+            let d2 = p.length_squared();
+            if d2 >= 9.0 {
+                continue;
+            }
+            let cosine = (-offset).normalize_or_zero().y.max(0.0);
+            let fade = ((4.0 - d2) / 3.0).clamp(0.0, 1.0);
+            open *= 1.0 - (cosine / d2.max(1e-6) * fade * fade).clamp(0.0, 1.0);
+            near = near.max((9.0 - d2) / 8.0);
+        }
+        [open.max(CONTACT_KEEP), near]
+    }
 }
 
 /// Where an occluder acts, seen from above: its ellipsoid scaled by three (past which the shader
@@ -306,7 +416,8 @@ mod tests {
             Vec3::new(1.0, -1.6, 2.0),
         );
         let (centre, half) = (Vec3::new(0.0, 0.4, 0.0), Vec3::new(1.0, 0.4, 0.45));
-        let bytes = pack_occluders(&[(world, centre, half), (world, centre, Vec3::ZERO)]);
+        let bytes =
+            Occluders::new(&[(world, centre, half), (world, centre, Vec3::ZERO)]).gpu_bytes(None);
         let grid = Grid::read(&bytes);
         assert!(
             grid.entries.iter().all(|e| *e == grid.entries[0]),
@@ -329,7 +440,7 @@ mod tests {
         // The top of the box, inflated, is on the unit sphere.
         let top = world.transform_point3(centre + Vec3::Y * half.y * OCCLUDER_INFLATION);
         assert!((unit(top).length() - 1.0).abs() < 1e-5, "{}", unit(top));
-        let empty = pack_occluders(&[]);
+        let empty = Occluders::new(&[]).gpu_bytes(None);
         assert_eq!(empty.len(), GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES);
         assert!(Grid::read(&empty).occluders_at(Vec3::ZERO).is_empty());
     }
@@ -406,7 +517,7 @@ mod tests {
             .collect();
         centres.push(Vec3::new(6.0, 0.0, -4.0));
         let boxes = boxes_around(&centres);
-        let grid = Grid::read(&pack_occluders(&boxes));
+        let grid = Grid::read(&Occluders::new(&boxes).gpu_bytes(None));
         assert!(grid.side > 1, "50 pieces over a room get a grid");
         let occluders: Vec<[Vec4; 4]> = boxes
             .iter()
@@ -449,7 +560,7 @@ mod tests {
     #[test]
     fn pieces_stacked_in_one_place_keep_the_buffer_small() {
         let boxes = boxes_around(&[Vec3::ZERO; 50]);
-        let bytes = pack_occluders(&boxes);
+        let bytes = Occluders::new(&boxes).gpu_bytes(None);
         let grid = Grid::read(&bytes);
         assert!(
             grid.entries.len() <= ENTRIES_PER_OCCLUDER * 50,
@@ -457,6 +568,72 @@ mod tests {
             grid.entries.len()
         );
         assert_eq!(grid.occluders_at(Vec3::ZERO).len(), 50);
+    }
+
+    #[test]
+    fn the_floor_texture_holds_the_contact_at_each_texel_centre() {
+        let floor = -1.6;
+        let centres: Vec<Vec3> = (0..12)
+            .map(|i| {
+                Vec3::new(
+                    -1.5 + (i % 4) as f32 * 1.1,
+                    floor,
+                    -1.0 + (i / 4) as f32 * 0.9,
+                )
+            })
+            .collect();
+        let boxes = boxes_around(&centres);
+        let occluders = Occluders::new(&boxes);
+        let bytes = occluders.gpu_bytes(Some(floor));
+        assert_eq!(f32_at(&bytes, 20), floor);
+        assert_eq!(bytes[24..28], 1u32.to_le_bytes());
+        let texels = occluders.floor_contact(floor);
+        let n = FLOOR_CONTACT_TEXELS;
+        assert_eq!(texels.len(), n * n);
+        // Against every occluder, without the grid's cells or the bounding spheres.
+        let every: Vec<[Vec4; 4]> = boxes
+            .iter()
+            .filter_map(gpu_occluder)
+            .map(|(o, _)| o)
+            .collect();
+        let size = Vec2::splat(occluders.side as f32) / occluders.per_m;
+        let (mut dim, mut near, mut worst) = (0, 0, 0.0f32);
+        for (t, got) in texels.iter().enumerate().step_by(7) {
+            let at =
+                occluders.lo + size * (Vec2::new((t % n) as f32, (t / n) as f32) + 0.5) / n as f32;
+            let x = Vec3::new(at.x, floor, at.y);
+            let (mut open, mut reach) = (1.0f32, 0.0f32);
+            for o in &every {
+                let d2 = Vec3::new(
+                    o[1].truncate().dot(x) + o[1].w,
+                    o[2].truncate().dot(x) + o[2].w,
+                    o[3].truncate().dot(x) + o[3].w,
+                )
+                .length_squared();
+                if d2 < 9.0 {
+                    let up = (o[0].truncate() - x).normalize_or_zero().y.max(0.0);
+                    let fade = ((4.0 - d2) / 3.0).clamp(0.0, 1.0);
+                    open *= 1.0 - (up / d2 * fade * fade).min(1.0);
+                    reach = reach.max((9.0 - d2) / 8.0);
+                }
+            }
+            worst = worst.max(
+                (got[0] - open.max(CONTACT_KEEP))
+                    .abs()
+                    .max((got[1] - reach).abs()),
+            );
+            dim += usize::from(open < 0.9);
+            near += usize::from(reach > 0.0);
+        }
+        assert!(worst < 1e-5, "{worst}");
+        assert!(
+            dim > 1000 && near > 2 * dim,
+            "{dim} darkened, {near} near a piece"
+        );
+        // Nothing to bake: the floor is as it is.
+        let none = Occluders::new(&[]);
+        assert!(none.floor_contact(floor).iter().all(|t| *t == [1.0, 0.0]));
+        assert_eq!(none.gpu_bytes(None)[24..28], [0; 4]);
     }
 
     #[test]

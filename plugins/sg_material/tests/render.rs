@@ -314,9 +314,14 @@ fn the_gpu_draws_what_the_cpu_model_computes() {
         )
     };
     world.spawn((Mesh3d(floor_mesh), MeshMaterial3d(floor_material)));
+    // A piece of furniture: the lights have shadow maps while there is one.
     world.spawn((
         Mesh3d(box_mesh),
         MeshMaterial3d(box_material),
+        sg_material::SgOccluder {
+            centre: Vec3::ZERO,
+            half_extents: Vec3::splat(BOX_HALF),
+        },
         Transform::from_translation(BOX_CENTRE).with_rotation(Quat::from_rotation_y(BOX_TURN)),
     ));
     let view = standard_view();
@@ -685,6 +690,153 @@ fn the_planar_room_seen_from_its_centre_is_its_photograph() {
         share > 0.99 && mean <= 1.0,
         "{share} within 3 codes, mean {mean}, worst {worst}"
     );
+}
+
+/// On the room's layout floor the contact shadow is sampled from the texture baked on the CPU;
+/// it draws what the shader's loop over the occluders draws wherever the floor is outside the
+/// pieces' boxes, and is no lighter under them (where the loop leaves a piece out of its own
+/// box). A piece moved after the bake moves its shadow.
+#[test]
+fn the_baked_floor_contact_draws_what_the_loop_draws() {
+    let mut app = app();
+    app.insert_resource(SgAmbient(ambient()));
+    for light in lights() {
+        app.world_mut().spawn(SgLight::from_model(&light));
+    }
+    // Two occluders without meshes: nothing casts a shadow map, the floor shows only the contact.
+    // The first stands on the floor, the second 5 cm into it (the floor is inside its box).
+    let boxes = [
+        (BOX_CENTRE, Vec3::splat(BOX_HALF), BOX_TURN),
+        (Vec3::new(-0.8, 0.2, 0.5), Vec3::new(0.5, 0.25, 0.3), 0.0),
+    ];
+    let pieces: Vec<Entity> = boxes
+        .iter()
+        .map(|&(centre, half, turn)| {
+            app.world_mut()
+                .spawn((
+                    sg_material::SgOccluder {
+                        centre: Vec3::ZERO,
+                        half_extents: half,
+                    },
+                    Transform::from_translation(centre).with_rotation(Quat::from_rotation_y(turn)),
+                ))
+                .id()
+        })
+        .collect();
+    let world = app.world_mut();
+    let grey = Image::new(
+        Extent3d {
+            width: 2,
+            height: 2,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        [180, 170, 160, 255].repeat(4),
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::default(),
+    );
+    let texture = world.resource_mut::<Assets<Image>>().add(grey);
+    let floor = world.resource_mut::<Assets<Mesh>>().add(
+        Plane3d::default()
+            .mesh()
+            .size(2.0 * FLOOR_HALF, 2.0 * FLOOR_HALF),
+    );
+    let layout = room_bevy::RoomLayout(room::Layout {
+        floor_y: 0.0,
+        ceiling_y: 2.5,
+        walls: [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .map(|(x, z)| Vec2::new(x, z) * FLOOR_HALF)
+            .to_vec(),
+        openings: Vec::new(),
+        manhattan: true,
+        guessed_walls: Vec::new(),
+    });
+    let room = world
+        .spawn((Mesh3d(floor), RoomSurface { texture }, layout.clone()))
+        .id();
+    let view = standard_view();
+    let target = camera(&mut app, Color::BLACK, view);
+    let baked = render(&mut app, target.clone());
+    app.world_mut()
+        .entity_mut(room)
+        .remove::<room_bevy::RoomLayout>();
+    let looped = render(&mut app, target.clone());
+    // Where each pixel meets the floor, and whether that is inside a box (with a texel's margin).
+    let origin = view.translation.as_dvec3();
+    let inside = |x: u32, y: u32| -> Option<bool> {
+        let d = ray(f64::from(x) + 0.5, f64::from(y) + 0.5, &view);
+        let p = (origin - d * (origin.y / d.y)).as_vec3();
+        boxes
+            .iter()
+            .map(|&(centre, half, turn)| {
+                let local = Quat::from_rotation_y(-turn) * (p - centre);
+                local.x.abs() < half.x + 0.02 && local.z.abs() < half.z + 0.02
+            })
+            .reduce(|a, b| a || b)
+            .filter(|_| d.y < 0.0)
+    };
+    let photo = pano::colour::linear_from_srgb8(180);
+    let (mut compared, mut darkened, mut worst, mut under, mut dimmer) = (0, 0, 0.0f32, 0, 0);
+    for y in 0..H {
+        for x in 0..W {
+            let i = (y * W + x) as usize;
+            let (a, b) = (baked[i][0], looped[i][0]);
+            match inside(x, y) {
+                Some(false) => {
+                    worst = worst.max((a - b).abs() / b.max(1e-3));
+                    compared += 1;
+                    darkened += usize::from(b < 0.95 * photo as f32);
+                }
+                Some(true) => {
+                    assert!(
+                        a <= b * 1.001,
+                        "({x}, {y}) under a piece: {a} baked, {b} looped"
+                    );
+                    under += 1;
+                    dimmer += usize::from(a < 0.98 * b);
+                }
+                None => {}
+            }
+        }
+    }
+    println!(
+        "{compared} floor pixels compared, {darkened} darkened by the pieces, worst relative difference {worst:.2e}; {under} under the boxes, {dimmer} of them dimmer baked"
+    );
+    assert!(compared > (W * H / 2) as usize && darkened > 400 && under > 200);
+    // The floor took the texture's path: only it darkens the floor inside a piece's own box.
+    assert!(dimmer > 300, "{dimmer} of {under}");
+    assert!(worst < 5e-3, "worst relative difference {worst:.3e}");
+    // Baked again after the first piece moves 1 m along x: the floor by its old place clears.
+    app.world_mut().entity_mut(room).insert(layout);
+    app.world_mut()
+        .get_mut::<Transform>(pieces[0])
+        .unwrap()
+        .translation
+        .x += 1.0;
+    let moved = render(&mut app, target.clone());
+    let changed = baked
+        .iter()
+        .zip(&moved)
+        .filter(|(a, b)| (a[0] - b[0]).abs() > 0.01 * a[0])
+        .count();
+    assert!(changed > 400, "{changed} pixels changed");
+    // Moved back at the fast quality, which bakes nothing, then at full quality again: baked
+    // where it stands.
+    app.insert_resource(sg_material::SgQuality::FAST);
+    app.world_mut()
+        .get_mut::<Transform>(pieces[0])
+        .unwrap()
+        .translation
+        .x -= 1.0;
+    app.update();
+    app.insert_resource(sg_material::SgQuality::FULL);
+    let back = render(&mut app, target);
+    let worst = baked
+        .iter()
+        .zip(&back)
+        .map(|(a, b)| (a[0] - b[0]).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-3, "{worst}");
 }
 
 /// The light buffer is written in a frame where a light, its transform or the ambient term

@@ -369,7 +369,7 @@ fn the_gpu_computes_the_cpu_model() {
 
 /// The occluder buffer as `shaders/sg_material.wgsl` declares it, laid out by naga's WGSL front
 /// end (the material shader itself needs Bevy's imports, so its declarations are cut out and
-/// parsed alone), has the offsets `pack_occluders` writes.
+/// parsed alone), has the offsets `Occluders::gpu_bytes` writes.
 #[test]
 fn the_occluder_buffer_is_laid_out_as_pack_writes_it() {
     let shader = include_str!("../../../shaders/sg_material.wgsl");
@@ -405,7 +405,10 @@ fn the_occluder_buffer_is_laid_out_as_pack_writes_it() {
     };
     assert_eq!(layout("SgOccluder").1, sg_material::GPU_OCCLUDER_BYTES);
     let (offsets, _) = layout("SgOccluders");
-    assert_eq!(offsets, [0, 16, 32, sg_material::GPU_OCCLUDER_HEADER_BYTES]);
+    assert_eq!(
+        offsets,
+        [0, 16, 20, 24, 32, sg_material::GPU_OCCLUDER_HEADER_BYTES]
+    );
     assert!(
         cut("const OCCLUDER_CELLS", ";").contains(&format!(
             "{}u",

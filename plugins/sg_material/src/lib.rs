@@ -377,11 +377,12 @@ impl Plugin for SgMaterialPlugin {
         let mut add =
             |bytes: Vec<u8>| buffers.add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
         let buffer = add(pack_lights(&[], &Ambient::Constant([0.0; 3])));
-        let occluders = add(Occluders::new(&[]).gpu_bytes(None));
+        let none = Occluders::new(&[]);
+        let occluders = add(none.gpu_bytes(None));
         let floor_contact = app
             .world_mut()
             .resource_mut::<Assets<Image>>()
-            .add(floor_contact_image(&Occluders::new(&[]).floor_contact(0.0)));
+            .add(floor_contact_image(&none.floor_contact(0.0)));
         app.insert_resource(SgLightBuffer {
             buffer,
             count: 0,

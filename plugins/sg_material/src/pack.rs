@@ -226,7 +226,7 @@ impl Occluders {
                 push_vec3(&mut out, v.truncate(), v.w);
             }
         }
-        if self.cells.iter().all(Vec::is_empty) {
+        if self.boxes.is_empty() {
             // A runtime-sized array needs at least one element bound.
             out.resize(GPU_OCCLUDER_HEADER_BYTES + GPU_OCCLUDER_BYTES, 0);
         }

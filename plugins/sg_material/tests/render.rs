@@ -766,14 +766,12 @@ fn the_baked_floor_contact_draws_what_the_loop_draws() {
     let inside = |x: u32, y: u32| -> Option<bool> {
         let d = ray(f64::from(x) + 0.5, f64::from(y) + 0.5, &view);
         let p = (origin - d * (origin.y / d.y)).as_vec3();
-        boxes
-            .iter()
-            .map(|&(centre, half, turn)| {
+        (d.y < 0.0).then(|| {
+            boxes.iter().any(|&(centre, half, turn)| {
                 let local = Quat::from_rotation_y(-turn) * (p - centre);
                 local.x.abs() < half.x + 0.02 && local.z.abs() < half.z + 0.02
             })
-            .reduce(|a, b| a || b)
-            .filter(|_| d.y < 0.0)
+        })
     };
     let photo = pano::colour::linear_from_srgb8(180);
     let (mut compared, mut darkened, mut worst, mut under, mut dimmer) = (0, 0, 0.0f32, 0, 0);

@@ -10,7 +10,12 @@
 //! fast quality (`SgQuality::FAST`), and the empty room at both qualities, all in one run on
 //! one device. `passes` and `terms` below split a frame by render pass and by shading term.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stdout)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::print_stdout,
+    reason = "a test fails by panicking and prints its measurements"
+)]
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -131,8 +136,9 @@ fn frame_time_at_1280x720_with_50_pieces() {
 
 /// Where a frame's time goes, per render pass, from Bevy's render diagnostics (timestamp
 /// queries where the device has them — Mesa's lavapipe does — and the CPU time of recording
-/// each pass): 1280×720, the corner camera, 10 frames after the warm-up, the 50-piece room and
-/// the empty room, one run. A measurement, not a check:
+/// each pass, the median of 10 frames after the warm-up): 1280×720, the corner camera, the
+/// 50-piece room at full quality and the empty room at full and fast quality, one run. A
+/// measurement, not a check:
 ///
 /// ```sh
 /// cargo test --workspace --test frame_time passes -- --ignored --nocapture
@@ -145,20 +151,39 @@ fn frame_passes_at_1280x720() {
     let mut app = render::headless_app_with(|app| {
         app.add_plugins(bevy::render::diagnostic::RenderDiagnosticsPlugin);
     });
-    for n in [50, 0] {
+    for (n, quality) in [
+        (50, render::SgQuality::FULL),
+        (0, render::SgQuality::FULL),
+        (0, render::SgQuality::FAST),
+    ] {
+        let label = format!(
+            "{n} pieces, {} quality",
+            if quality.shadows { "full" } else { "fast" }
+        );
+        app.insert_resource(quality);
         render::open(&mut app, &scene(&dir, n), Duration::from_secs(120)).unwrap();
+        // A pass the previous configuration ran and this one does not must not be counted.
+        let mut store = app.world_mut().resource_mut::<DiagnosticsStore>();
+        store.iter_mut().for_each(|d| d.clear_history());
         let times = render::frame_times(&mut app, View::Camera, 1280, 720, 10).unwrap();
-        summary(&format!("{n} pieces: whole frame"), times);
+        summary(&format!("{label}: whole frame"), times);
         let store = app.world().resource::<DiagnosticsStore>();
+        // The measured frames' median (the history also holds the warm-up's).
+        let median = |d: &bevy::diagnostic::Diagnostic| {
+            let all: Vec<f64> = d.values().copied().collect();
+            let mut last = all[all.len().saturating_sub(10)..].to_vec();
+            last.sort_by(f64::total_cmp);
+            last.get(last.len() / 2).copied()
+        };
         let mut rows: Vec<(String, f64)> = store
             .iter()
             .filter(|d| d.path().as_str().starts_with("render/"))
-            .filter_map(|d| Some((d.path().as_str().to_owned(), d.average()?)))
+            .filter_map(|d| Some((d.path().as_str().to_owned(), median(d)?)))
             .collect();
         rows.sort_by(|a, b| b.1.total_cmp(&a.1));
         for (path, ms) in rows {
             if path.ends_with("elapsed_gpu") || path.ends_with("elapsed_cpu") {
-                println!("| {n} pieces: {path} | {ms:.1} ms |");
+                println!("| {label}: {path} | {ms:.1} ms |");
             }
         }
     }

@@ -104,7 +104,8 @@ pub struct SgLightBuffer {
     /// The room's photograph as a cube map with mips ([`panorama_cubemap`]), once there is a
     /// room: the background ([`photo_skybox`]) and what specular surfaces reflect.
     pub environment: Option<Handle<Image>>,
-    /// The [`SgQuality`] the materials are at (new ones start at it).
+    /// The [`SgQuality`] the materials are at (new ones start at it): the resource's, without
+    /// the shadows while no [`SgOccluder`] casts any.
     pub quality: SgQuality,
 }
 
@@ -221,7 +222,7 @@ pub struct SgMaterial {
     pub shadows: bool,
     /// Lights compiled into the shader; kept equal to [`SgLightBuffer::count`] by the plugin.
     pub light_count: u32,
-    /// The terms drawn; kept equal to the [`SgQuality`] resource by the plugin.
+    /// The terms drawn; kept equal to [`SgLightBuffer::quality`] by the plugin.
     pub quality: SgQuality,
 }
 
@@ -412,7 +413,10 @@ impl Plugin for SgMaterialPlugin {
 
 /// Rewrites the light buffer in a frame where a light or the ambient term changed, and keeps
 /// every material's compiled light count equal to the buffer's.
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn upload_lights(
     lights: Query<(&SgLight, &GlobalTransform)>,
     changed: Query<
@@ -456,24 +460,34 @@ fn upload_lights(
     }
 }
 
-/// Puts every material at the [`SgQuality`] asked for, in a frame where it changed.
+/// Puts every material at the [`SgQuality`] asked for, in a frame where it changed, without
+/// the shadows while no furniture casts any (an unfurnished room is the photo as it is). The
+/// shader's early return for the room's pixels that no piece darkens saves nothing on Mesa's
+/// llvmpipe, which runs both sides of a branch that differs between pixels under a mask: the
+/// compiled variant without shadows is what makes the empty room cheap (1280×720: its main
+/// pass 142 → 27 ms, README "Frame time").
 fn follow_quality(
     quality: Res<SgQuality>,
+    casters: Query<(), With<SgOccluder>>,
     mut state: ResMut<SgLightBuffer>,
     mut materials: ResMut<Assets<SgMaterial>>,
 ) {
-    if state.quality == *quality {
+    let drawn = SgQuality {
+        shadows: quality.shadows && !casters.is_empty(),
+        ..*quality
+    };
+    if state.quality == drawn {
         return;
     }
-    state.quality = *quality;
+    state.quality = drawn;
     let stale: Vec<_> = materials
         .iter()
-        .filter(|(_, m)| m.quality != *quality)
+        .filter(|(_, m)| m.quality != drawn)
         .map(|(id, _)| id)
         .collect();
     for id in stale {
         if let Some(mut m) = materials.get_mut(id) {
-            m.quality = *quality;
+            m.quality = drawn;
         }
     }
 }
@@ -481,7 +495,10 @@ fn follow_quality(
 /// Rewrites the occluder buffer in a frame where an occluder moved, changed, came or went, or
 /// the room's layout did, and bakes the occluders' contact on the layout's floor (18 ms for
 /// 50 pieces on this project's two cores, the dev profile), at a quality with shadows.
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn upload_occluders(
     occluders: Query<(&SgOccluder, &GlobalTransform)>,
     changed: Query<

@@ -1,7 +1,11 @@
 //! The project's own rules, checked like any other test: formatting, clippy with warnings as
 //! errors, and the layering rule that engine-free crates never pull in Bevy.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -135,4 +139,278 @@ fn clippy_finds_nothing() {
         .arg(base.join("clippy"))
         .args(["--", "-D", "warnings"]));
     assert!(ok, "clippy:\n{text}");
+}
+
+/// No crate's modules import each other in a ring: a module may use its ancestors' and its
+/// descendants' items (the crate root's shared types, a submodule's helpers), and any other
+/// module only where that one needs nothing of it, directly or through others. Read from the
+/// sources: every `crate::` and `super::` path outside comments and test code, resolved to the
+/// deepest module it names.
+#[test]
+fn no_crate_has_a_module_cycle() {
+    let mut sources: Vec<(String, PathBuf)> = std::fs::read_dir(workspace().join("plugins"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("src").is_dir())
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                p.join("src"),
+            )
+        })
+        .collect();
+    sources.push(("vispi".into(), workspace().join("src")));
+    sources.sort();
+    let mut rings = Vec::new();
+    for (krate, src) in &sources {
+        let graph = module_graph(src);
+        assert!(!graph.is_empty(), "{krate}: no modules read in {src:?}");
+        if let Some(ring) = find_ring(&graph) {
+            rings.push(format!("{krate}: {}", ring.join(" → ")));
+        }
+    }
+    assert!(rings.is_empty(), "modules in a ring:\n{}", rings.join("\n"));
+    // The rule finds what it is for, and leaves test code out.
+    let graph = graph_of(
+        [
+            ("a", "use crate::b::B;"),
+            ("b", "fn f() { crate::c::{self, C}; }"),
+            ("c", "use super::{a::A, d};"),
+            ("d", "use crate::a::A; // crate::b"),
+            ("e", "use crate::f::F;"),
+            (
+                "f",
+                "pub struct F;\n#[cfg(test)]\nmod tests {\n    use crate::e::E;\n}",
+            ),
+        ]
+        .iter()
+        .map(|(m, text)| (vec![m.to_string()], text.to_string()))
+        .collect(),
+    );
+    assert_eq!(find_ring(&graph).unwrap().join(" → "), "a → b → c → a");
+    assert!(graph[&vec!["f".to_string()]].is_empty());
+}
+
+type Module = Vec<String>;
+
+/// Each module of the crate at `src` and the other modules it uses (test code left out).
+fn module_graph(
+    src: &Path,
+) -> std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>> {
+    let mut files = Vec::new();
+    let mut dirs = vec![src.to_owned()];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() && path != src.join("bin") {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                files.push(path);
+            }
+        }
+    }
+    let modules = files
+        .iter()
+        .map(|path| {
+            let rel = path.strip_prefix(src).unwrap().with_extension("");
+            let mut module: Module = rel
+                .iter()
+                .map(|s| s.to_string_lossy().into_owned())
+                .collect();
+            if module.last().is_some_and(|m| m == "mod") || module == ["lib"] || module == ["main"]
+            {
+                module.pop();
+            }
+            (module, std::fs::read_to_string(path).unwrap())
+        })
+        .collect();
+    graph_of(modules)
+}
+
+fn graph_of(
+    modules: Vec<(Module, String)>,
+) -> std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>> {
+    // Modules declared `#[cfg(test)] mod name;` and everything under them are test code.
+    let mut test_only = Vec::new();
+    for (module, text) in &modules {
+        let code = code_of(text);
+        let mut rest = code.as_str();
+        while let Some(at) = rest.find("#[cfg(test)]") {
+            rest = &rest[at + "#[cfg(test)]".len()..];
+            let declaration = rest.trim_start();
+            let declaration = declaration
+                .strip_prefix("pub(crate) ")
+                .or_else(|| declaration.strip_prefix("pub "))
+                .unwrap_or(declaration);
+            if let Some(name) = declaration
+                .strip_prefix("mod ")
+                .and_then(|d| d.split_once(';'))
+            {
+                let mut test = module.clone();
+                test.push(name.0.trim().to_owned());
+                test_only.push(test);
+            }
+        }
+    }
+    let modules: Vec<(Module, String)> = modules
+        .into_iter()
+        .filter(|(m, _)| !test_only.iter().any(|t| m.starts_with(t)))
+        .collect();
+    let known: std::collections::BTreeSet<Module> =
+        modules.iter().map(|(m, _)| m.clone()).collect();
+    let related = |a: &Module, b: &Module| a.starts_with(b) || b.starts_with(a);
+    modules
+        .iter()
+        .map(|(module, text)| {
+            let code = code_of(text);
+            let uses = used_paths(&code)
+                .into_iter()
+                .filter_map(|(supers, path)| {
+                    let mut full: Module = match supers {
+                        0 => Vec::new(),
+                        n => module[..module.len().checked_sub(n)?].to_vec(),
+                    };
+                    full.extend(path);
+                    (1..=full.len())
+                        .rev()
+                        .map(|n| full[..n].to_vec())
+                        .find(|m| known.contains(m))
+                })
+                .filter(|used| !related(used, module))
+                .collect();
+            (module.clone(), uses)
+        })
+        .collect()
+}
+
+/// `text` without its line comments, and cut where an inline `#[cfg(test)] mod … {` begins.
+fn code_of(text: &str) -> String {
+    let mut code: String = text
+        .lines()
+        .map(|line| line.split_once("//").map_or(line, |(code, _)| code))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut from = 0;
+    while let Some(at) = code[from..].find("#[cfg(test)]").map(|a| a + from) {
+        let after = code[at + "#[cfg(test)]".len()..].trim_start();
+        let inline = after.starts_with("mod ")
+            && after
+                .find('{')
+                .is_some_and(|b| after.find(';').is_none_or(|s| b < s));
+        if inline {
+            code.truncate(at);
+            break;
+        }
+        from = at + 1;
+    }
+    code
+}
+
+/// Every path that starts `crate::` or `super::` (the number of `super`s first, 0 for `crate`),
+/// with `{a, b::c}` groups spread out.
+fn used_paths(code: &str) -> Vec<(usize, Vec<String>)> {
+    let ident = |s: &str| -> usize {
+        s.find(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .unwrap_or(s.len())
+    };
+    // The paths of a tree such as `b::{c, d::{e}}` at the start of `s`.
+    fn tree(
+        s: &str,
+        prefix: Vec<String>,
+        ident: &dyn Fn(&str) -> usize,
+        out: &mut Vec<Vec<String>>,
+    ) {
+        let s = s.trim_start();
+        if let Some(inner) = s.strip_prefix('{') {
+            let (mut depth, mut start) = (0, 0);
+            for (i, c) in inner.char_indices() {
+                match c {
+                    '{' => depth += 1,
+                    '}' if depth == 0 => {
+                        tree(&inner[start..i], prefix.clone(), ident, out);
+                        return;
+                    }
+                    '}' => depth -= 1,
+                    ',' if depth == 0 => {
+                        tree(&inner[start..i], prefix.clone(), ident, out);
+                        start = i + 1;
+                    }
+                    _ => {}
+                }
+            }
+            return;
+        }
+        let n = ident(s);
+        if n == 0 {
+            if !prefix.is_empty() {
+                out.push(prefix);
+            }
+            return;
+        }
+        let mut path = prefix;
+        path.push(s[..n].to_owned());
+        match s[n..].strip_prefix("::") {
+            Some(rest) => tree(rest, path, ident, out),
+            None => out.push(path),
+        }
+    }
+    let mut found = Vec::new();
+    for (at, _) in code
+        .match_indices("crate::")
+        .chain(code.match_indices("super::"))
+    {
+        let boundary = code[..at]
+            .chars()
+            .next_back()
+            .is_none_or(|c| !(c.is_alphanumeric() || c == '_' || c == ':'));
+        if !boundary {
+            continue;
+        }
+        let mut rest = &code[at..];
+        let mut supers = 0;
+        if let Some(r) = rest.strip_prefix("crate::") {
+            rest = r;
+        }
+        while let Some(r) = rest.strip_prefix("super::") {
+            supers += 1;
+            rest = r;
+        }
+        let mut paths = Vec::new();
+        tree(rest, Vec::new(), &ident, &mut paths);
+        found.extend(paths.into_iter().map(|p| (supers, p)));
+    }
+    found
+}
+
+/// A ring of modules, the first repeated at its end, if there is one.
+fn find_ring(
+    graph: &std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>>,
+) -> Option<Vec<String>> {
+    fn visit(
+        m: &Module,
+        graph: &std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>>,
+        done: &mut std::collections::BTreeSet<Module>,
+        stack: &mut Vec<Module>,
+    ) -> Option<Vec<String>> {
+        if let Some(at) = stack.iter().position(|s| s == m) {
+            let mut ring: Vec<String> = stack[at..].iter().map(|m| m.join("::")).collect();
+            ring.push(m.join("::"));
+            return Some(ring);
+        }
+        if !done.insert(m.clone()) {
+            return None;
+        }
+        stack.push(m.clone());
+        for next in graph.get(m).into_iter().flatten() {
+            if let Some(ring) = visit(next, graph, done, stack) {
+                return Some(ring);
+            }
+        }
+        stack.pop();
+        None
+    }
+    let mut done = std::collections::BTreeSet::new();
+    graph
+        .keys()
+        .find_map(|m| visit(m, graph, &mut done, &mut Vec::new()))
 }

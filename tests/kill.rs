@@ -2,7 +2,11 @@
 //! readable: every signal, report, layout, light file and mesh is the old one or the new one,
 //! never half of either.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 
@@ -37,7 +41,7 @@ fn check(dir: &Path) -> Result<usize, String> {
             Some("json") => serde_json::from_str::<serde_json::Value>(&text()?).is_ok(),
             Some("ron") if name == "layout.ron" => room::build::read_layout(&path).is_ok(),
             Some("ron") if name == "lights.ron" => {
-                lighting::output::LightsFile::from_ron(&path, &text()?).is_ok()
+                lighting::LightsFile::from_ron(&path, &text()?).is_ok()
             }
             Some("ron") => ron::from_str::<ron::Value>(&text()?).is_ok(),
             Some("glb") => gltf::Gltf::from_slice(&std::fs::read(&path).unwrap()).is_ok(),

@@ -2,8 +2,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
+use lighting::LightsFile;
 use lighting::fit::{AmbientModel, FitData, FitOptions};
-use lighting::output::{self, LightsFile};
+use lighting::output;
 use pano::{Bundle, BundleDir, Signal};
 
 /// `vispi fit-lights BUNDLE [-o OUT] [--max-lights N] [--samples N] [--seed S]`.

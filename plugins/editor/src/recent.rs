@@ -52,16 +52,14 @@ pub fn write(path: &Path, list: &[PathBuf]) -> std::io::Result<()> {
     write_ron(path, &list)
 }
 
-/// Writes `value` as RON to `path` through a temporary file, making its folder if need be.
+/// Writes `value` as RON to `path` atomically ([`pano::atomic`]), making its folder if need be.
 pub fn write_ron(path: &Path, value: &impl serde::Serialize) -> std::io::Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;
     }
     let text = ron::ser::to_string_pretty(value, ron::ser::PrettyConfig::default())
         .map_err(std::io::Error::other)?;
-    let tmp = path.with_extension(format!("ron.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, text + "\n")?;
-    std::fs::rename(&tmp, path)
+    pano::atomic::write(path, (text + "\n").as_bytes())
 }
 
 #[cfg(test)]

@@ -252,7 +252,7 @@ fn autosave_thread(messages: &mpsc::Receiver<Message>, report: &mpsc::Sender<Out
                     let written = path
                         .parent()
                         .map_or(Ok(()), std::fs::create_dir_all)
-                        .and_then(|()| scene::replace_file(&path, text.as_bytes()));
+                        .and_then(|()| pano::atomic::write(&path, text.as_bytes()));
                     let _ = report.send(match written {
                         Ok(()) => Outcome::Written {
                             path,
@@ -546,7 +546,7 @@ mod tests {
                 scene: absolute(scene),
                 file,
             };
-            assert!(scene::replace_file(path, r.to_ron().as_bytes()).is_ok());
+            assert!(pano::atomic::write(path, r.to_ron().as_bytes()).is_ok());
         };
         let beside_file = dir.join("photo.ron.autosave");
         write(&beside_file, &scene_path, 2.0);
@@ -561,7 +561,7 @@ mod tests {
         write(&beside_file, &scene_path, 2.0);
         std::thread::sleep(Duration::from_millis(20));
         assert!(
-            scene::replace_file(&scene_path, SceneFile::new("photo.jpg").to_ron().as_bytes())
+            pano::atomic::write(&scene_path, SceneFile::new("photo.jpg").to_ron().as_bytes())
                 .is_ok()
         );
         assert_eq!(

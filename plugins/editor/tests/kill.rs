@@ -207,7 +207,7 @@ fn parent() -> Result<(), String> {
             let _ = std::fs::remove_file(stale);
         }
         let _ = std::fs::remove_file(scene::bak_path(&scene_path));
-        scene::replace_file(&scene_path, state(0).to_ron().as_bytes())
+        pano::atomic::write(&scene_path, state(0).to_ron().as_bytes())
             .map_err(|e| e.to_string())?;
         let mut child = Command::new(&me)
             .arg("--child")

@@ -42,7 +42,7 @@ pub(crate) fn plugin(app: &mut App) {
                 // After the commands became edits (the scene adopted, Save and Open done), before
                 // the world follows the document: ordered by the sets, so this module needs
                 // nothing of `commands`, which asks it whether an Open may go ahead.
-                .after(EditorSystems::Apply)
+                .after(EditorSystems::Features)
                 .before(EditorSystems::Sync),
         );
 }
@@ -297,7 +297,10 @@ fn ago(at: SystemTime) -> String {
 
 /// The recovery offer and the unsaved-changes question, each a modal window (added by the
 /// panels' plugin). Enter recovers, or saves; Esc cancels closing.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 pub(crate) fn windows(
     mut contexts: EguiContexts,
     mut autosaving: ResMut<Autosaving>,

@@ -80,7 +80,10 @@ fn keep_also_selected(selection: Res<Selection>, mut also: ResMut<crate::AlsoSel
 pub(crate) struct Unsettled;
 
 /// A finished opening becomes the document; a failed one is reported.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn adopt_opened_scene(
     mut ready: MessageReader<SceneReady>,
     mut failed: MessageReader<SceneFailed>,
@@ -141,8 +144,11 @@ fn adopt_opened_scene(
     selection.0 = None;
 }
 
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn apply_commands(
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
+fn apply_commands(
     mut commands: MessageReader<EditorCommand>,
     mut document: ResMut<EditorDocument>,
     mut selection: ResMut<Selection>,
@@ -551,7 +557,10 @@ fn in_front_of(camera: &GlobalTransform, floor_y: f32) -> Vec3 {
 
 /// Makes the pieces in the world match the document: poses always, the set of pieces when one
 /// came or went or changed its file.
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn sync_world(
     mut commands: Commands,
     mut document: ResMut<EditorDocument>,
@@ -619,7 +628,11 @@ fn sync_world(
 /// pieces are set down one after the other in file order, each slid to the nearest clear spot on
 /// its own (else pushed out of what it overlaps), against the room, the furniture and the pieces
 /// before it.
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[allow(
+    clippy::too_many_arguments,
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn settle_placed(
     mut commands: Commands,
     placed: Query<(Entity, &ScenePiece, &Transform, &FurnitureBounds), With<Unsettled>>,

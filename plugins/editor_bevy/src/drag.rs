@@ -2,7 +2,7 @@
 //!
 //! Bevy's gizmo writes the pose the pointer asks for into the focused piece's `Transform`
 //! (`PostUpdate`, before transform propagation), recomputed every frame from where the drag
-//! started. [`constrain_drag`] runs after the gizmo's systems and replaces that pose by where the
+//! started. `constrain_drag` runs after the gizmo's systems and replaces that pose by where the
 //! piece can actually go from its last valid pose ([`editor::placement::sweep`] for moves; for
 //! turns and scaling, the pose pushed out of whatever it now overlaps), then brings the piece's
 //! and its parts' `GlobalTransform`s up to date itself, since propagation has already run. When
@@ -31,7 +31,8 @@ pub(crate) fn plugin(app: &mut App) {
     app.init_resource::<Drag>()
         .configure_sets(
             PostUpdate,
-            EditorSystems::Drag
+            (EditorSystems::Drag, EditorSystems::Dragged)
+                .chain()
                 .after(TransformGizmoSystems)
                 .before(bevy::camera::visibility::VisibilitySystems::CheckVisibility),
         )
@@ -86,8 +87,12 @@ fn sync_gizmo_settings(settings: Res<EditorSettings>, mut gizmo: ResMut<Transfor
     gizmo.snap_scale = settings.scale_step;
 }
 
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-pub(crate) fn constrain_drag(
+#[allow(
+    clippy::too_many_arguments,
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
+fn constrain_drag(
     state: Res<TransformGizmoState>,
     gizmo: Res<TransformGizmoSettings>,
     settings: Res<EditorSettings>,

@@ -13,12 +13,7 @@ use crate::basics::EditorCamera;
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems, Selected, Selection};
 
 pub(crate) fn plugin(app: &mut App) {
-    app.add_systems(
-        Update,
-        apply_group_commands
-            .in_set(EditorSystems::Apply)
-            .after(crate::commands::apply_commands),
-    );
+    app.add_systems(Update, apply_group_commands.in_set(EditorSystems::Features));
 }
 
 fn apply_group_commands(

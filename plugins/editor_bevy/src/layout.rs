@@ -26,8 +26,7 @@ pub(crate) fn plugin(app: &mut App) {
             Update,
             (start_layout_drag.run_if(pointer_free), drive_layout_drag)
                 .chain()
-                .in_set(EditorSystems::Input)
-                .before(crate::shortcuts::click_to_select),
+                .in_set(EditorSystems::Handles),
         )
         .add_systems(Update, sync_layout.in_set(EditorSystems::Sync))
         .add_systems(Update, draw_handles.after(EditorSystems::Sync));
@@ -105,7 +104,10 @@ fn plan_point(window: &Window, view: ViewMode, split: bool, cameras: &ViewCamera
     Some(Vec2::new(ray.origin.x, ray.origin.z))
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn start_layout_drag(
     mouse: Res<ButtonInput<MouseButton>>,
     gizmo: Res<TransformGizmoState>,

@@ -47,7 +47,7 @@
 //! | | |
 //! |---|---|
 //! | schedule | `Update`; the drag constraint in `PostUpdate` after the gizmo |
-//! | sets | [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] in `PostUpdate` |
+//! | sets | [`EditorSystems::Handles`] → [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Features`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] → [`EditorSystems::Dragged`] in `PostUpdate` |
 //! | reads | `SceneReady` / `SceneFailed`, `SignalsReady`, `InferenceDone` / `InferenceFailed`, `BundleFailed`, `RoomBuilt`, `LightsFitted`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `FurnitureFailed`, `TransformGizmoState`, `WindowCloseRequested`, keyboard and mouse |
 //! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`], `FitLights`, `OpenBundle`, `RunInference` and `AppExit` messages; the recovery file (a thread of its own); a 360° stereo export (a `vispi render` process of its own) |
 
@@ -57,7 +57,7 @@ use std::time::{Duration, Instant};
 use bevy::prelude::*;
 use editor::Document;
 use editor::pose::Pose;
-use lighting::output::{LightRecord, LightsFile};
+use lighting::{LightRecord, LightsFile};
 use scene::MaterialOverride;
 
 pub mod app;
@@ -87,14 +87,20 @@ pub struct EditorPlugin;
 /// The editor's systems, for others to order against.
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum EditorSystems {
+    /// Handles in the view (the layout's corners and walls) take a press before it selects.
+    Handles,
     /// Keyboard shortcuts and clicks in the view become commands.
     Input,
-    /// Commands become edits of the document.
+    /// Commands become edits of the document: the scene and its pieces.
     Apply,
+    /// The features' own commands (lights, groups), once the document has taken its.
+    Features,
     /// The world follows the document.
     Sync,
     /// The gizmo's proposed pose is clamped by collision (`PostUpdate`).
     Drag,
+    /// What follows a dragged pose, once it is clamped (`PostUpdate`).
+    Dragged,
 }
 
 /// The scene being edited; `None` while the first scene is still opening.
@@ -412,8 +418,10 @@ impl Plugin for EditorPlugin {
             .configure_sets(
                 Update,
                 (
+                    EditorSystems::Handles,
                     EditorSystems::Input,
                     EditorSystems::Apply,
+                    EditorSystems::Features,
                     EditorSystems::Sync,
                 )
                     .chain()

@@ -9,7 +9,7 @@ use bevy::gizmos::transform_gizmo::{
     TransformGizmoMode, TransformGizmoSettings, TransformGizmoState,
 };
 use bevy::prelude::*;
-use lighting::output::{LightRecord, LightsFile};
+use lighting::{LightRecord, LightsFile};
 use lighting_bevy::{FitLights, LightsFitted, SgAmbient, SgLight};
 use pano_bevy::SignalsReady;
 use room_bevy::RoomCollision;
@@ -28,18 +28,12 @@ pub(crate) fn plugin(app: &mut App) {
             (
                 (apply_light_commands, collect_refit)
                     .chain()
-                    .in_set(EditorSystems::Apply)
-                    .after(crate::commands::apply_commands),
+                    .in_set(EditorSystems::Features),
                 sync_lights.in_set(EditorSystems::Sync),
                 draw_lights.after(EditorSystems::Sync),
             ),
         )
-        .add_systems(
-            PostUpdate,
-            finish_light_drag
-                .in_set(EditorSystems::Drag)
-                .after(crate::drag::constrain_drag),
-        );
+        .add_systems(PostUpdate, finish_light_drag.in_set(EditorSystems::Dragged));
 }
 
 /// A fit asked for by the user, not answered yet.
@@ -48,7 +42,10 @@ pub struct Refit {
     pub pending: bool,
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn apply_light_commands(
     mut commands: MessageReader<EditorCommand>,
     mut document: ResMut<EditorDocument>,
@@ -166,7 +163,10 @@ fn collect_refit(
 
 /// The lights in the world are the document's: rebuilt when their number or origin differs (a
 /// fit's own entities are replaced), updated in place after every change.
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn sync_lights(
     mut commands: Commands,
     document: Res<EditorDocument>,

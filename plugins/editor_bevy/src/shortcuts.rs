@@ -95,8 +95,11 @@ fn keyboard(
 
 /// A click on a piece selects it (Ctrl+click adds it to the selection or takes it out); a click
 /// on the room clears the selection. Clicks that start a gizmo drag are the gizmo's.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn click_to_select(
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
+fn click_to_select(
     mouse: Res<ButtonInput<MouseButton>>,
     keys: Res<ButtonInput<KeyCode>>,
     gizmo: Res<TransformGizmoState>,

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use bevy::gizmos::transform_gizmo::{TransformGizmoPlugin, TransformGizmoState};
 use bevy::render::storage::ShaderBuffer;
 use furniture_bevy::FurnitureBounds;
-use lighting::output::LightRecord;
+use lighting::LightRecord;
 use room_bevy::RoomCollision;
 use scene_bevy::{OpenScene, ScenePiece};
 use sg_material::{SgLightBuffer, SgMaterial};

@@ -244,12 +244,12 @@ fn a_layout() -> room::Layout {
     layout
 }
 
-fn a_lights_file() -> lighting::output::LightsFile {
+fn a_lights_file() -> lighting::LightsFile {
     let text = "(light_radius_m: 0.1, lights: [(colour: (3.0, 2.8, 2.5), position_m: (0.2, 1.0, \
                 -0.5), axis: (0.0, -1.0, 0.0), sharpness: 2.0, decay: 1.5), (colour: (0.5, 0.5, \
                 0.6), position_m: (-1.0, 0.5, 1.0), axis: (1.0, 0.0, 0.0), sharpness: 0.01, \
                 decay: 0.0, enabled: false)], ambient: Constant((0.1, 0.1, 0.1)))";
-    match lighting::output::LightsFile::from_ron(Path::new("seed"), text) {
+    match lighting::LightsFile::from_ron(Path::new("seed"), text) {
         Ok(file) => file,
         Err(e) => panic!("the lights seed does not read: {e}"),
     }
@@ -339,10 +339,9 @@ fn lights_seeds() -> Vec<Vec<u8>> {
 
 fn run_lights(input: &[u8], scratch: &Path) -> Result<(), String> {
     let path = scratch.join("lights.ron");
-    let read =
-        |t: &str| lighting::output::LightsFile::from_ron(&path, t).map_err(|e| e.to_string());
+    let read = |t: &str| lighting::LightsFile::from_ron(&path, t).map_err(|e| e.to_string());
     let file = read(text(input)?)?;
-    round_trips(&file, lighting::output::LightsFile::to_ron, read);
+    round_trips(&file, lighting::LightsFile::to_ron, read);
     let _ = file.lighting();
     Ok(())
 }

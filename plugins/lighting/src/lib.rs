@@ -88,6 +88,7 @@
 pub mod diffuse;
 mod error;
 pub mod fit;
+mod lights_file;
 pub mod model;
 pub mod output;
 pub mod render;
@@ -97,4 +98,5 @@ pub mod specular;
 
 pub use error::LightingError;
 pub use fit::{FitData, FitOptions, FitResult, Skipped, fit};
+pub use lights_file::{LightRecord, LightsFile};
 pub use model::{Ambient, Lighting, SgLight};

@@ -1,5 +1,6 @@
-//! Rendering the fitted model over a panorama, the quality measures, and the files `fit-lights`
-//! writes: `lights.ron`, `approx.png`, `approx.exr`, `fit-report.json`.
+//! Rendering the fitted model over a panorama, the quality measures, and the images `fit-lights`
+//! writes: `approx.png` and `approx.exr` (its OpenEXR writer in `openexr`, the SSIM in `ssim`;
+//! `lights.ron` is [`crate::LightsFile`]).
 //!
 //! **One pass.** [`render_and_measure`] walks the panorama once, row by row in parallel, in chunks
 //! of [`render::CHUNK`] pixels: it builds each pixel's point, normal and albedo, evaluates the
@@ -16,18 +17,11 @@
 //! **SSIM** (Wang et al. 2004, C₁ = (0.01)², C₂ = (0.03)², 7×7 box windows fully inside the
 //! image, their mean) is of the Rec. 709 luma of the sRGB images over the whole grid, emitters and
 //! pixels without geometry included (the model renders those black).
-//!
-//! **approx.exr** holds half floats (linear R, G, B, scan lines RLE-compressed, a block a row),
-//! written here directly in the OpenEXR file layout rather than through the `exr` crate, whose
-//! writer took 0.3 s for a 4096×2048 image: half precision (11 significant bits, relative error
-//! ≤ 4.9e-4) is OpenEXR's native pixel type and finer than the 8-bit preview by a factor of eight
-//! at mid grey; the fitted model itself is no better than about 5 % (its RMSE). Each row is
-//! compressed by the thread that renders it ([`exr_rle_block`]). RLE is OpenEXR's cheapest
-//! lossless compression: the model is smooth, so a 4096×2048 file shrinks to about a third
-//! (18 MB, not 50 MB), and the time it takes is won back in writing (crate README).
 
-// The per-chunk loops index their lanes across several arrays, the form the compiler vectorises.
-#![allow(clippy::needless_range_loop)]
+#![allow(
+    clippy::needless_range_loop,
+    reason = "the per-chunk loops index their lanes across several arrays, the form the compiler vectorises"
+)]
 
 use std::io::Write as _;
 use std::path::Path;
@@ -36,18 +30,21 @@ use glam::DVec3;
 use pano::image_io;
 use pano::{Bundle, Equirect, nyu40};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::LightingError;
-use crate::model::{Ambient, Lighting, SgLight};
+use crate::model::Lighting;
 use crate::render::{self, CHUNK, RenderLighting, Scratch, Surfaces};
 use pano::colour::{linear_from_srgb8, linear_rgb_from_srgb8, srgb8_from_linear};
 
+mod openexr;
+mod ssim;
+
+use openexr::{exr_file, exr_rle_block};
+pub use ssim::{ssim, ssim_many};
+
 /// The widest metric grid (module docs).
 pub const METRIC_WIDTH: u32 = 1024;
-const SSIM_RADIUS: usize = 3;
-const SSIM_C1: f64 = 0.01 * 0.01;
-const SSIM_C2: f64 = 0.03 * 0.03;
 
 /// Quality of a model against the bundle's `empty.png`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -101,152 +98,6 @@ pub fn render_linear(bundle: &Bundle, lighting: &Lighting) -> (u32, u32, Vec<[f3
 /// Linear → 8-bit sRGB, clamped; NaN becomes 0.
 pub fn srgb8(linear: f64) -> u8 {
     srgb8_from_linear(linear)
-}
-
-/// SSIM of two equally sized luma images with 7×7 box windows (windows fully inside), their
-/// mean. See [`ssim_many`].
-pub fn ssim(a: &[f64], b: &[f64], w: usize, h: usize) -> f64 {
-    let to32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
-    if a.len() != w * h || b.len() != w * h {
-        return ssim_window(a.iter().copied().zip(b.iter().copied()));
-    }
-    ssim_many(&[&to32(a)], &to32(b), w, h)
-        .first()
-        .copied()
-        .unwrap_or(f64::NAN)
-}
-
-/// SSIM of each of `models` against `target` (f32 luma, `w × h`, row-major), as [`ssim`]. The
-/// target's moments are shared; parallel over bands of output rows, the bands' totals summed in
-/// order (so the result does not depend on the threads).
-pub fn ssim_many(models: &[&[f32]], target: &[f32], w: usize, h: usize) -> Vec<f64> {
-    let side = 2 * SSIM_RADIUS + 1;
-    let sizes_ok = target.len() == w * h && models.iter().all(|m| m.len() == w * h);
-    if w < side || h < side || !sizes_ok {
-        // Too small for one window (or inconsistent): compare the whole images as one window.
-        return models
-            .iter()
-            .map(|m| {
-                ssim_window(
-                    m.iter()
-                        .zip(target)
-                        .map(|(&p, &q)| (f64::from(p), f64::from(q))),
-                )
-            })
-            .collect();
-    }
-    let out_rows = h - side + 1;
-    let per_band: Vec<Vec<f64>> = (0..out_rows.div_ceil(SSIM_BAND))
-        .into_par_iter()
-        .map(|band| {
-            let first = band * SSIM_BAND;
-            ssim_band(models, target, w, first, (first + SSIM_BAND).min(out_rows))
-        })
-        .collect();
-    let windows = (out_rows * (w - side + 1)) as f64;
-    (0..models.len())
-        .map(|k| per_band.iter().map(|r| r[k]).sum::<f64>() / windows)
-        .collect()
-}
-
-/// Output rows per parallel SSIM band.
-const SSIM_BAND: usize = 32;
-
-/// Adds `sign·f(a, b)` of image row `y` to the column sums `col`.
-#[inline(always)]
-fn add_row(
-    col: &mut [f64],
-    a: &[f32],
-    b: &[f32],
-    y: usize,
-    sign: f64,
-    f: impl Fn(f64, f64) -> f64,
-) {
-    let w = col.len();
-    let (ra, rb) = (&a[y * w..y * w + w], &b[y * w..y * w + w]);
-    for x in 0..w {
-        col[x] += sign * f(f64::from(ra[x]), f64::from(rb[x]));
-    }
-}
-
-/// Window means along a row from column sums: the seven-term sums written out (independent per
-/// window, so they vectorise; a prefix sum would be one long dependency chain).
-#[inline(always)]
-fn window_means(col: &[f64], out: &mut [f64]) {
-    let side = 2 * SSIM_RADIUS + 1;
-    let inv = 1.0 / (side * side) as f64;
-    for (x, o) in out.iter_mut().enumerate() {
-        let c = &col[x..x + side];
-        *o = (c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + c[6]) * inv;
-    }
-}
-
-/// The SSIM totals, one per model, of the windows whose top rows are `first..last`: column sums
-/// over the window's seven rows, slid down the band (one row added, one taken away, in f64).
-#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
-fn ssim_band(models: &[&[f32]], target: &[f32], w: usize, first: usize, last: usize) -> Vec<f64> {
-    let side = 2 * SSIM_RADIUS + 1;
-    let n = w - side + 1;
-    let col = || vec![0.0f64; w];
-    let (mut cb, mut cbb) = (col(), col());
-    let mut per_model: Vec<[Vec<f64>; 3]> = models.iter().map(|_| [col(), col(), col()]).collect();
-    let mut mean: [Vec<f64>; 5] = std::array::from_fn(|_| vec![0.0f64; n]);
-    let mut totals = vec![0.0f64; models.len()];
-    for y in first..last {
-        let rows: Vec<(usize, f64)> = if y == first {
-            (y..y + side).map(|r| (r, 1.0)).collect()
-        } else {
-            vec![(y + side - 1, 1.0), (y - 1, -1.0)]
-        };
-        for &(r, sign) in &rows {
-            add_row(&mut cb, target, target, r, sign, |_, q| q);
-            add_row(&mut cbb, target, target, r, sign, |_, q| q * q);
-            for (m, [ca, caa, cab]) in models.iter().zip(per_model.iter_mut()) {
-                add_row(ca, m, target, r, sign, |p, _| p);
-                add_row(caa, m, target, r, sign, |p, _| p * p);
-                add_row(cab, m, target, r, sign, |p, q| p * q);
-            }
-        }
-        let [ma, mb, maa, mbb, mab] = &mut mean;
-        window_means(&cb, mb);
-        window_means(&cbb, mbb);
-        for (total, [ca, caa, cab]) in totals.iter_mut().zip(&per_model) {
-            window_means(ca, ma);
-            window_means(caa, maa);
-            window_means(cab, mab);
-            let mut sum = 0.0;
-            for x in 0..n {
-                sum += ssim_of_moments([ma[x], mb[x], maa[x], mbb[x], mab[x]]);
-            }
-            *total += sum;
-        }
-    }
-    totals
-}
-
-#[inline(always)]
-fn ssim_of_moments(m: [f64; 5]) -> f64 {
-    let (ma, mb) = (m[0], m[1]);
-    let va = (m[2] - ma * ma).max(0.0);
-    let vb = (m[3] - mb * mb).max(0.0);
-    let cov = m[4] - ma * mb;
-    ((2.0 * ma * mb + SSIM_C1) * (2.0 * cov + SSIM_C2))
-        / ((ma * ma + mb * mb + SSIM_C1) * (va + vb + SSIM_C2))
-}
-
-fn ssim_window(pairs: impl Iterator<Item = (f64, f64)>) -> f64 {
-    let mut m = [0.0; 5];
-    let mut n = 0.0;
-    for (p, q) in pairs {
-        for (r, v) in m.iter_mut().zip([p, q, p * p, q * q, p * q]) {
-            *r += v;
-        }
-        n += 1.0;
-    }
-    if n == 0.0 {
-        return 1.0;
-    }
-    ssim_of_moments(m.map(|v| v / n))
 }
 
 /// Rec. 709 luma.
@@ -417,8 +268,7 @@ fn measure_chunk(chunk: &Chunk, radiance: &[[f32; CHUNK]; 3], m: &mut RowMeasure
     let mut enc = [[0.0f32; CHUNK]; 3];
     for (e, r) in enc.iter_mut().zip(radiance) {
         for i in 0..CHUNK {
-            // max/min, not clamp: NaN becomes 0.
-            #[allow(clippy::manual_clamp)]
+            #[allow(clippy::manual_clamp, reason = "max/min, not clamp: NaN becomes 0")]
             let c = r[i].max(0.0).min(1.0);
             e[i] = render::srgb_encode(c);
         }
@@ -715,269 +565,6 @@ pub fn evaluate(bundle: &Bundle, lighting: &Lighting) -> Metrics {
         .unwrap_or(Metrics::NAN)
 }
 
-/// A single-part scan-line OpenEXR file of `B, G, R` half channels, `w × h`, RLE-compressed
-/// (compression 1), one block a row, in pieces: the header with the offset table, then the rows'
-/// blocks (each from [`exr_rle_block`]) in order, as they are (not copied into one buffer).
-fn exr_file(w: u32, h: u32, blocks: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
-    let mut head = exr_header(w, h);
-    let mut offset = head.len() + 8 * blocks.len();
-    for block in &blocks {
-        head.extend_from_slice(&(offset as u64).to_le_bytes());
-        offset += block.len();
-    }
-    std::iter::once(head).chain(blocks).collect()
-}
-
-/// Row `y`'s OpenEXR block into `out` (cleared first): `y`, the byte count, the data. `split` is
-/// the row's B, G, R half planes byte-split (every low byte, then every high byte), the
-/// reordering of OpenEXR's RLE compression, and is used as scratch. The data is that compression:
-/// the split bytes as differences of neighbours plus 128, in runs (a count `n − 1` in 2..=127,
-/// then the byte repeated `n` times) and literal groups (`−n`, then the `n` bytes); or, where that
-/// would not be smaller, the halves as they are (little-endian planes), which is how OpenEXR
-/// readers tell the two apart. The fitted model is smooth, so the high bytes barely change along
-/// a row: a 4096×2048 file is about a third of its uncompressed size.
-fn exr_rle_block(y: usize, split: &mut [u8], out: &mut Vec<u8>) {
-    let n = split.len();
-    // Differences in place (each byte less the one before it, as it was).
-    let mut before = split.first().copied().unwrap_or(0);
-    for v in split.iter_mut().skip(1) {
-        let now = *v;
-        *v = now.wrapping_sub(before).wrapping_add(128);
-        before = now;
-    }
-    out.clear();
-    out.reserve(8 + n + n / 127 + 1);
-    out.extend_from_slice(&(y as i32).to_le_bytes());
-    out.extend_from_slice(&[0; 4]);
-    rle_tokens(split, out);
-    if out.len() - 8 >= n {
-        // Not smaller: the bytes back from their differences, stored as they are.
-        let mut sum = split.first().copied().unwrap_or(0);
-        for v in split.iter_mut().skip(1) {
-            sum = sum.wrapping_add(*v).wrapping_sub(128);
-            *v = sum;
-        }
-        out.truncate(8);
-        let (low, high) = split.split_at(n / 2);
-        for (&lo, &hi) in low.iter().zip(high) {
-            out.extend_from_slice(&[lo, hi]);
-        }
-    }
-    let size = (out.len() - 8) as i32;
-    out[4..8].copy_from_slice(&size.to_le_bytes());
-}
-
-/// OpenEXR's RLE tokens of `bytes` appended to `out` ([`exr_rle_block`]): every run of three or
-/// more equal bytes (up to 128 a token), the bytes between as literal groups of up to 127. The
-/// scans go eight bytes at a time.
-fn rle_tokens(bytes: &[u8], out: &mut Vec<u8>) {
-    fn literals(group: &[u8], out: &mut Vec<u8>) {
-        for part in group.chunks(127) {
-            out.push((part.len() as i8).wrapping_neg() as u8);
-            out.extend_from_slice(part);
-        }
-    }
-    let n = bytes.len();
-    let mut pending = 0;
-    let mut start = next_triple(bytes, 0);
-    while start < n {
-        let value = bytes[start];
-        let end = run_end(bytes, start + 3, value);
-        literals(&bytes[pending..start], out);
-        let mut k = start;
-        while end - k >= 3 {
-            let len = (end - k).min(128);
-            out.extend_from_slice(&[(len - 1) as u8, value]);
-            k += len;
-        }
-        // One or two bytes of a run over 128 are left to the next literal group.
-        pending = k;
-        start = next_triple(bytes, end);
-    }
-    literals(&bytes[pending..], out);
-}
-
-fn word(bytes: &[u8], at: usize) -> u64 {
-    let mut w = [0u8; 8];
-    w.copy_from_slice(&bytes[at..at + 8]);
-    u64::from_le_bytes(w)
-}
-
-const ONES: u64 = 0x0101_0101_0101_0101;
-const HIGHS: u64 = 0x8080_8080_8080_8080;
-
-/// The first `k ≥ from` where `bytes[k..k + 3]` are equal, or `bytes.len()`. Eight starts at a
-/// time: byte `b` of `(x₀ ⊕ x₁) | (x₁ ⊕ x₂)` (the words at `k`, `k + 1`, `k + 2`) is zero where a
-/// triple starts at `k + b`, and the lowest zero byte of a word `v` is the lowest set high bit of
-/// `(v − 0x01…01) & ¬v & 0x80…80`.
-fn next_triple(bytes: &[u8], from: usize) -> usize {
-    let n = bytes.len();
-    let mut k = from;
-    while k + 10 <= n {
-        let (x0, x1, x2) = (word(bytes, k), word(bytes, k + 1), word(bytes, k + 2));
-        let v = (x0 ^ x1) | (x1 ^ x2);
-        let zero = v.wrapping_sub(ONES) & !v & HIGHS;
-        if zero != 0 {
-            return k + (zero.trailing_zeros() / 8) as usize;
-        }
-        k += 8;
-    }
-    while k + 3 <= n {
-        if bytes[k] == bytes[k + 1] && bytes[k + 1] == bytes[k + 2] {
-            return k;
-        }
-        k += 1;
-    }
-    n
-}
-
-/// The first `k ≥ from` where `bytes[k] ≠ value`, or `bytes.len()`; eight at a time.
-fn run_end(bytes: &[u8], from: usize, value: u8) -> usize {
-    let n = bytes.len();
-    let splat = ONES * u64::from(value);
-    let mut k = from;
-    while k + 8 <= n {
-        let x = word(bytes, k) ^ splat;
-        if x != 0 {
-            return k + (x.trailing_zeros() / 8) as usize;
-        }
-        k += 8;
-    }
-    while k < n && bytes[k] == value {
-        k += 1;
-    }
-    k
-}
-
-/// The header of [`exr_file`] (OpenEXR file layout: magic, version 2, the required attributes,
-/// a zero byte).
-fn exr_header(w: u32, h: u32) -> Vec<u8> {
-    let mut out: Vec<u8> = Vec::new();
-    out.extend(20_000_630i32.to_le_bytes());
-    out.extend(2i32.to_le_bytes());
-    let mut attribute = |name: &str, kind: &str, value: &[u8]| {
-        out.extend(name.as_bytes());
-        out.push(0);
-        out.extend(kind.as_bytes());
-        out.push(0);
-        out.extend((value.len() as i32).to_le_bytes());
-        out.extend(value);
-    };
-    let mut channels = Vec::new();
-    for name in ["B", "G", "R"] {
-        channels.extend(name.as_bytes());
-        channels.push(0);
-        channels.extend(1i32.to_le_bytes()); // HALF
-        channels.extend([0u8; 4]); // pLinear, reserved
-        channels.extend(1i32.to_le_bytes()); // x sampling
-        channels.extend(1i32.to_le_bytes()); // y sampling
-    }
-    channels.push(0);
-    attribute("channels", "chlist", &channels);
-    attribute("compression", "compression", &[1]); // RLE
-    let window: Vec<u8> = [0i32, 0, w as i32 - 1, h as i32 - 1]
-        .iter()
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    attribute("dataWindow", "box2i", &window);
-    attribute("displayWindow", "box2i", &window);
-    attribute("lineOrder", "lineOrder", &[0]);
-    attribute("pixelAspectRatio", "float", &1.0f32.to_le_bytes());
-    attribute("screenWindowCenter", "v2f", &[0u8; 8]);
-    attribute("screenWindowWidth", "float", &1.0f32.to_le_bytes());
-    out.push(0);
-    out
-}
-
-/// The on-disk form of `lights.ron`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LightsFile {
-    /// Radius `r₀` of every light (metres), part of the model's equations.
-    pub light_radius_m: f64,
-    pub lights: Vec<LightRecord>,
-    pub ambient: Ambient,
-}
-
-/// One light in `lights.ron`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LightRecord {
-    pub colour: [f64; 3],
-    pub position_m: [f64; 3],
-    pub axis: [f64; 3],
-    pub sharpness: f64,
-    pub decay: f64,
-    /// A light switched off by the user is kept, but lights nothing; written only when off.
-    #[serde(default = "switched_on", skip_serializing_if = "is_on")]
-    pub enabled: bool,
-}
-
-fn switched_on() -> bool {
-    true
-}
-
-fn is_on(enabled: &bool) -> bool {
-    *enabled
-}
-
-impl LightRecord {
-    /// The model of this light (whether or not it is on).
-    pub fn model(&self) -> SgLight {
-        SgLight {
-            colour: DVec3::from_array(self.colour),
-            position_m: DVec3::from_array(self.position_m),
-            axis: DVec3::from_array(self.axis),
-            sharpness: self.sharpness,
-            decay: self.decay,
-        }
-    }
-
-    pub fn of(light: &SgLight) -> LightRecord {
-        LightRecord {
-            colour: light.colour.to_array(),
-            position_m: light.position_m.to_array(),
-            axis: light.axis.to_array(),
-            sharpness: light.sharpness,
-            decay: light.decay,
-            enabled: true,
-        }
-    }
-}
-
-impl LightsFile {
-    pub fn of(lighting: &Lighting) -> LightsFile {
-        LightsFile {
-            light_radius_m: crate::model::LIGHT_RADIUS_M,
-            lights: lighting.lights.iter().map(LightRecord::of).collect(),
-            ambient: lighting.ambient.clone(),
-        }
-    }
-
-    /// The lighting these records make: the lights that are on, and the ambient term.
-    pub fn lighting(&self) -> Lighting {
-        Lighting {
-            lights: self
-                .lights
-                .iter()
-                .filter(|l| l.enabled)
-                .map(LightRecord::model)
-                .collect(),
-            ambient: self.ambient.clone(),
-        }
-    }
-
-    pub fn to_ron(&self) -> String {
-        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
-            .unwrap_or_else(|e| format!("// cannot encode lights: {e}\n"))
-    }
-
-    pub fn from_ron(path: &Path, text: &str) -> Result<LightsFile, LightingError> {
-        ron::from_str(text).map_err(|e| LightingError::BadLightsFile {
-            path: path.to_owned(),
-            reason: e.to_string(),
-        })
-    }
-}
-
 pub fn write_text(path: &Path, text: &str) -> Result<(), LightingError> {
     Ok(image_io::write_text(path, text)?)
 }
@@ -1049,23 +636,16 @@ fn size_mismatch(path: &Path) -> LightingError {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#[allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 mod tests {
     use super::*;
+    use crate::model::{Ambient, SgLight};
+    use openexr::tests::read_halves;
     use pano::Plane;
-
-    #[test]
-    fn ssim_of_identical_images_is_one_and_of_different_less() {
-        let w = 32;
-        let h = 16;
-        let a: Vec<f64> = (0..w * h)
-            .map(|i| ((i * 7919) % 97) as f64 / 97.0)
-            .collect();
-        assert!((ssim(&a, &a, w, h) - 1.0).abs() < 1e-12);
-        let b: Vec<f64> = a.iter().map(|v| 1.0 - v).collect();
-        assert!(ssim(&a, &b, w, h) < 0.5);
-        assert!(ssim(&a[..4], &a[..4], 2, 2).is_finite());
-    }
 
     fn lighting() -> Lighting {
         let mut sh = [[0.0; 3]; 9];
@@ -1165,135 +745,6 @@ mod tests {
         assert_eq!(evaluate(&bundle, &lighting), m);
     }
 
-    /// The channels of an OpenEXR file read by the `exr` crate: name and half samples each.
-    fn read_halves(file: Vec<u8>) -> Vec<(String, Vec<exr::prelude::f16>)> {
-        use exr::prelude::{ReadChannels as _, ReadLayers as _};
-        let image = exr::prelude::read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .all_channels()
-            .first_valid_layer()
-            .all_attributes()
-            .from_buffered(std::io::Cursor::new(file))
-            .unwrap();
-        let channels = image.layer_data.channel_data.list;
-        channels
-            .into_iter()
-            .map(|c| match c.sample_data {
-                exr::prelude::FlatSamples::F16(values) => (c.name.to_string(), values),
-                _ => panic!("{} is not half", c.name),
-            })
-            .collect()
-    }
-
-    /// OpenEXR's RLE tokens decoded (a count `c ≥ 0`: the next byte `c + 1` times; `c < 0`: the
-    /// next `−c` bytes), with the limits every reader keeps checked.
-    fn unpack_rle(tokens: &[u8]) -> Vec<u8> {
-        let (mut out, mut at) = (Vec::new(), 0);
-        while at < tokens.len() {
-            let count = tokens[at] as i8;
-            if count < 0 {
-                let n = usize::from(count.unsigned_abs());
-                assert!(n <= 127, "a literal group of {n}");
-                out.extend_from_slice(&tokens[at + 1..at + 1 + n]);
-                at += 1 + n;
-            } else {
-                assert!(count >= 2, "a run of {} bytes", count + 1);
-                out.extend(std::iter::repeat_n(tokens[at + 1], count as usize + 1));
-                at += 2;
-            }
-        }
-        out
-    }
-
-    #[test]
-    fn rle_tokens_round_trip_at_every_boundary() {
-        let mut cases: Vec<Vec<u8>> = vec![vec![], vec![7], vec![7, 7], vec![7, 7, 7]];
-        for n in [127, 128, 129, 130, 131, 255, 256, 257, 1000] {
-            cases.push(vec![9; n]);
-            cases.push((0..n).map(|i| (i * 37 % 251) as u8).collect());
-            // Pairs never make a run; a third equal byte every so often does.
-            cases.push((0..n).map(|i| (i / 2) as u8).collect());
-            cases.push((0..n).map(|i| (i / 3) as u8).collect());
-            let mut mixed = vec![1u8; n];
-            mixed.extend((0..n).map(|i| i as u8));
-            mixed.extend(vec![2u8; n + 1]);
-            cases.push(mixed);
-        }
-        for bytes in &cases {
-            let mut tokens = Vec::new();
-            rle_tokens(bytes, &mut tokens);
-            assert_eq!(&unpack_rle(&tokens), bytes, "{bytes:?}");
-        }
-        // A constant kilobyte is eight run tokens; distinct bytes cost one count per 127.
-        let mut tokens = Vec::new();
-        rle_tokens(&[5; 1024], &mut tokens);
-        assert_eq!(tokens.len(), 16);
-        tokens.clear();
-        rle_tokens(&cases[5], &mut tokens);
-        assert_eq!(tokens.len(), 127 + 1);
-    }
-
-    /// The blocks of [`exr_file`] read back with the `exr` crate, bit for bit, whatever a row
-    /// holds: one value (runs past 128), noise (stored as it is, RLE being no smaller), a ramp, and
-    /// stretches of noise between runs.
-    #[test]
-    fn rle_exr_files_read_back_bit_for_bit() {
-        let (w, h) = (300usize, 4usize);
-        let mut state = 0x2545_f491_u32;
-        let mut noise = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            (state % 0x7BFF) as u16
-        };
-        // planes[y][plane][x]: B, G, R halves.
-        let planes: Vec<[Vec<u16>; 3]> = (0..h)
-            .map(|y| {
-                std::array::from_fn(|plane| {
-                    (0..w)
-                        .map(|x| match y {
-                            0 => 0x3C00 + plane as u16,
-                            1 => noise(),
-                            2 => 0x3000 + x as u16,
-                            _ if (x / 150) % 2 == plane % 2 => 0x3555,
-                            _ => noise(),
-                        })
-                        .collect()
-                })
-            })
-            .collect();
-        let blocks: Vec<Vec<u8>> = planes
-            .iter()
-            .enumerate()
-            .map(|(y, row)| {
-                let mut split = vec![0u8; 6 * w];
-                let (low, high) = split.split_at_mut(3 * w);
-                for (plane, values) in row.iter().enumerate() {
-                    for (x, v) in values.iter().enumerate() {
-                        [low[plane * w + x], high[plane * w + x]] = v.to_le_bytes();
-                    }
-                }
-                let mut block = Vec::new();
-                exr_rle_block(y, &mut split, &mut block);
-                block
-            })
-            .collect();
-        let data = |y: usize| blocks[y].len() - 8;
-        assert!(data(0) < 64, "a constant row takes {} bytes", data(0));
-        assert_eq!(data(1), 6 * w, "noise is stored as it is");
-        assert!(data(2) < 100, "a ramp takes {} bytes", data(2));
-        assert!(data(3) < 6 * w);
-
-        let channels = read_halves(exr_file(w as u32, h as u32, blocks).concat());
-        for (plane, (name, values)) in channels.iter().enumerate() {
-            for (i, v) in values.iter().enumerate() {
-                let (y, x) = (i / w, i % w);
-                assert_eq!(v.to_bits(), planes[y][plane][x], "{name} at ({x}, {y})");
-            }
-        }
-    }
-
     /// A bundle wider than the metric grid is measured on every `f`-th pixel of every `f`-th row.
     #[test]
     fn wide_bundles_are_measured_on_the_grid() {
@@ -1324,44 +775,5 @@ mod tests {
             (on_grid.ssim - direct.ssim).abs() < 0.02,
             "{on_grid:?} {direct:?}"
         );
-    }
-
-    #[test]
-    fn lights_file_round_trips() {
-        let lighting = Lighting {
-            lights: vec![SgLight {
-                colour: DVec3::new(1.0, 0.5, 0.25),
-                position_m: DVec3::new(0.1, 1.0, -2.0),
-                axis: DVec3::NEG_Y,
-                sharpness: 3.0,
-                decay: 2.0,
-            }],
-            ambient: Ambient::Constant([0.1, 0.2, 0.3]),
-        };
-        let file = LightsFile::of(&lighting);
-        let back = LightsFile::from_ron(Path::new("x"), &file.to_ron()).unwrap();
-        assert_eq!(back.lighting(), lighting);
-        assert!(!file.to_ron().contains("enabled"), "on is the default");
-        assert!(LightsFile::from_ron(Path::new("bad.ron"), "(nonsense").is_err());
-    }
-
-    #[test]
-    fn a_light_switched_off_is_kept_but_lights_nothing() {
-        let mut file = LightsFile::of(&Lighting {
-            lights: vec![SgLight {
-                colour: DVec3::ONE,
-                position_m: DVec3::Y,
-                axis: DVec3::ZERO,
-                sharpness: 0.0,
-                decay: 2.0,
-            }],
-            ambient: Ambient::Constant([0.1; 3]),
-        });
-        file.lights[0].enabled = false;
-        let text = file.to_ron();
-        assert!(text.contains("enabled: false"), "{text}");
-        let back = LightsFile::from_ron(Path::new("x"), &text).unwrap();
-        assert_eq!(back, file);
-        assert!(back.lighting().lights.is_empty());
     }
 }

@@ -95,17 +95,17 @@ impl SgLight {
     }
 
     /// A light of a lights file, on or off as it says.
-    pub fn from_record(record: &lighting::output::LightRecord) -> (SgLight, Transform) {
+    pub fn from_record(record: &lighting::LightRecord) -> (SgLight, Transform) {
         let (mut light, transform) = SgLight::from_model(&record.model());
         light.enabled = record.enabled;
         (light, transform)
     }
 
     /// This light at `transform`'s translation, as a lights file keeps it.
-    pub fn to_record(&self, transform: &Transform) -> lighting::output::LightRecord {
-        lighting::output::LightRecord {
+    pub fn to_record(&self, transform: &Transform) -> lighting::LightRecord {
+        lighting::LightRecord {
             enabled: self.enabled,
-            ..lighting::output::LightRecord::of(&self.to_model(transform))
+            ..lighting::LightRecord::of(&self.to_model(transform))
         }
     }
 

@@ -5,7 +5,7 @@
 
 use std::fs;
 use std::io::{BufReader, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use exr::prelude::{self as exrs, ReadChannels, ReadLayers, WritableImage};
 use image::{ImageReader, Limits};
@@ -300,29 +300,17 @@ pub enum Compression {
     Fast,
 }
 
-/// Writes through a temporary file in the destination's folder, then renames it into place.
+/// Writes through [`crate::atomic`]: `write` makes the file at the temporary path it is given.
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), PanoError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy())
-        .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = write(&tmp).and_then(|()| fs::rename(&tmp, path).map_err(|e| e.to_string()));
-    if let Err(reason) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(PanoError::Encode {
+    crate::atomic::write_with(path, |tmp| write(tmp).map_err(std::io::Error::other)).map_err(|e| {
+        PanoError::Encode {
             path: path.to_owned(),
-            reason,
-        });
-    }
-    Ok(())
+            reason: e.to_string(),
+        }
+    })
 }
 
 /// Writes `text` atomically.

@@ -28,6 +28,7 @@
 //! | [`nyu40`] | the NYU40 semantic label set |
 //! | [`s3d`] | Structured3D panorama import |
 
+pub mod atomic;
 pub mod bundle;
 pub mod colour;
 pub mod cube;

@@ -30,10 +30,9 @@
 //! )
 //! ```
 
-use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
-use lighting::output::LightsFile;
+use lighting::LightsFile;
 use serde::{Deserialize, Serialize};
 
 /// The newest format this crate reads and the one it writes.
@@ -372,94 +371,23 @@ fn relative_to(target: &Path, base: &Path) -> PathBuf {
     out
 }
 
-/// Writes `text` to `path` through a temporary file in the same folder, keeping the previous
-/// file as `path.bak`. The previous file stays in place until the new one replaces it, and the
-/// `.bak` is itself replaced whole: a process killed at any instant leaves both files either as
-/// they were or as they should be.
+/// Writes `text` to `path` atomically ([`pano::atomic`]), keeping the previous file as
+/// `path.bak`. The previous file stays in place until the new one replaces it, and the `.bak` is
+/// itself replaced whole: a process killed at any instant leaves both files either as they were
+/// or as they should be.
 pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), SceneError> {
-    let fail = |source| SceneError::Write {
+    pano::atomic::write_with(path, |tmp| {
+        std::fs::write(tmp, text)?;
+        match std::fs::read(path) {
+            Ok(previous) => pano::atomic::write(&bak_path(path), &previous),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(e) => Err(e),
+        }
+    })
+    .map_err(|source| SceneError::Write {
         path: path.to_owned(),
         source,
-    };
-    let tmp = temporary_beside(path).map_err(fail)?;
-    let written = (|| {
-        write_synced(&tmp, text.as_bytes())?;
-        match std::fs::read(path) {
-            Ok(previous) => replace_file(&bak_path(path), &previous)?,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(e),
-        }
-        std::fs::rename(&tmp, path)
-    })();
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    } else {
-        remove_stale_temporaries(path);
-    }
-    written.map_err(fail)
-}
-
-/// Replaces the file at `path` with `bytes` whole: they are written and synced to a temporary
-/// file in the same folder, which is then renamed over `path`. Whoever reads `path`, at any
-/// instant and even after the writer was killed, finds the old contents or the new ones.
-pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temporary_beside(path)?;
-    let written = write_synced(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    } else {
-        remove_stale_temporaries(path);
-    }
-    written
-}
-
-/// A write takes milliseconds: a temporary file of `path` older than this was left by a process
-/// killed while writing, and goes at the next write.
-const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(600);
-
-fn remove_stale_temporaries(path: &Path) {
-    let Some(name) = path
-        .file_name()
-        .map(|n| format!(".{}.", n.to_string_lossy()))
-    else {
-        return;
-    };
-    for entry in std::fs::read_dir(folder_of(path))
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        let file = entry.file_name().to_string_lossy().into_owned();
-        let stale = entry
-            .metadata()
-            .and_then(|m| m.modified())
-            .ok()
-            .and_then(|t| t.elapsed().ok())
-            .is_some_and(|age| age > STALE_AFTER);
-        if file.starts_with(&name) && file.ends_with(".tmp") && stale {
-            let _ = std::fs::remove_file(entry.path());
-        }
-    }
-}
-
-/// A name for a temporary file beside `path`, unique to this process and call.
-fn temporary_beside(path: &Path) -> std::io::Result<PathBuf> {
-    static COUNT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let name = path
-        .file_name()
-        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"))?;
-    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    Ok(folder_of(path).join(format!(
-        ".{}.{}-{n}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    )))
-}
-
-fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut f = std::fs::File::create(path)?;
-    f.write_all(bytes)?;
-    f.sync_all()
+    })
 }
 
 /// Where [`Scene::save`] keeps the previous version of `path`.

@@ -1,4 +1,8 @@
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 use super::*;
 
@@ -268,32 +272,4 @@ fn a_group_round_trips_and_is_versioned() {
     assert!(matches!(err, SceneError::Parse { line: 1, .. }), "{err}");
     let err = GroupFile::load(&dir.join("none.ron")).unwrap_err();
     assert!(err.to_string().contains("none.ron"), "{err}");
-}
-
-/// A temporary file that a killed save left goes at the next save once it is old; a fresh one
-/// (another process writing now) stays.
-#[test]
-fn temporary_files_left_by_a_killed_save_are_removed_later() {
-    let dir = std::env::temp_dir().join(format!("vispi-scene-stale-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("room.ron");
-    let old = dir.join(".room.ron.1234-0.tmp");
-    let fresh = dir.join(".room.ron.5678-0.tmp");
-    let other = dir.join(".hall.ron.1234-0.tmp");
-    for f in [&old, &fresh, &other] {
-        std::fs::write(f, "(version: 1, sou").unwrap();
-    }
-    let past = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
-    for f in [&old, &other] {
-        std::fs::File::options()
-            .write(true)
-            .open(f)
-            .unwrap()
-            .set_modified(past)
-            .unwrap();
-    }
-    replace_file(&path, SceneFile::new("bundle").to_ron().as_bytes()).unwrap();
-    assert!(!old.exists() && fresh.exists() && other.exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }

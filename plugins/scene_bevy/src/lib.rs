@@ -30,7 +30,7 @@ use std::sync::Arc;
 use bevy::prelude::*;
 use furniture_bevy::{FurnitureAsset, FurnitureBounds, FurnitureMissing};
 use inference_bevy::{InferenceFailed, RunInference};
-use lighting::output::LightsFile;
+use lighting::LightsFile;
 use lighting_bevy::{FitLights, FittedLight, LightsFitted, SgAmbient, SgLight};
 use pano::Bundle;
 use pano_bevy::{BundleEdit, BundleFailed, OpenBundle, SignalsReady};
@@ -214,7 +214,11 @@ pub fn piece_transform(piece: &Piece) -> Transform {
     }
 }
 
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[allow(
+    clippy::too_many_arguments,
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn open_scenes(
     mut commands: Commands,
     mut requests: MessageReader<OpenScene>,
@@ -359,7 +363,10 @@ fn light_from_signals(
 }
 
 /// Ticks off the stages; writes `SceneReady` when all are done, `SceneFailed` when one fails.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn follow(
     mut commands: Commands,
     opening: Option<ResMut<Opening>>,

@@ -6,7 +6,7 @@
 //! ten rooms of a 10-room set, and the split of room `i` (80 % train, 10 % val, 10 % test, by a
 //! hash of its seed) does not depend on the count either.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::Vec3;
 use pano::{Bundle, BundleDir, Plane};
@@ -142,34 +142,26 @@ impl Sample {
     }
 }
 
-/// Writes `bytes` to a sibling temporary file and renames it over `path`.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SynthError> {
-    let tmp = tmp_path(path);
-    std::fs::write(&tmp, bytes).map_err(|e| SynthError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| SynthError::io(path, e))
-}
-
-fn tmp_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_owned();
-    name.push(".tmp");
-    path.with_file_name(name)
+    pano::atomic::write(path, bytes).map_err(|e| SynthError::io(path, e))
 }
 
 /// Linear exposed radiance as a float32 RGB EXR.
 fn write_hdr(path: &Path, radiance: &Plane<Vec3>, exposure: f32) -> Result<(), SynthError> {
     let (w, h) = radiance.size();
-    let tmp = tmp_path(path);
-    // The exr crate picks the format from the extension, so the temporary keeps ".exr".
-    let tmp = tmp.with_extension("tmp.exr");
-    exr::prelude::write_rgb_file(&tmp, w as usize, h as usize, |x, y| {
-        let c = radiance.get(x as u32, y as u32) * exposure;
-        (c.x, c.y, c.z)
+    pano::atomic::write_with(path, |tmp| {
+        exr::prelude::write_rgb_file(tmp, w as usize, h as usize, |x, y| {
+            let c = radiance.get(x as u32, y as u32) * exposure;
+            (c.x, c.y, c.z)
+        })
     })
-    .map_err(|e| SynthError::Encode {
-        what: "an HDR EXR",
-        reason: e.to_string(),
-    })?;
-    std::fs::rename(&tmp, path).map_err(|e| SynthError::io(path, e))
+    .map_err(|e| match e {
+        exr::error::Error::Io(e) => SynthError::io(path, e),
+        e => SynthError::Encode {
+            what: "an HDR EXR",
+            reason: e.to_string(),
+        },
+    })
 }
 
 /// The seed of room `index` of the data set of `seed`.
@@ -271,7 +263,10 @@ pub fn write_dataset(
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)] // tests: a panic is how a failed check reports
+#[allow(
+    clippy::unwrap_used,
+    reason = "tests: a panic is how a failed check reports"
+)]
 mod tests {
     use super::*;
 

@@ -19,6 +19,9 @@
 //!     [--no-headline] [--large BIG_BUNDLE --small SMALL_BUNDLE] BUNDLE...
 //! ```
 //!
+//! `--out DIR --replot BENCH.md` draws the plot again from the sweep table of an earlier run
+//! (its `bench.md`, or the crate README's) without fitting anything.
+//!
 //! The reference is `plugins/lighting/reference/fit_reference.py`; it needs python3 with numpy and
 //! scipy. Both fits are forced to 1–4 lights (no early stop) so every cell is filled; a cell's
 //! seconds are cumulative over stages 1..L, since L lights need every stage before.
@@ -179,48 +182,124 @@ fn median_run(mut runs: Vec<Process>) -> Process {
     runs[runs.len() / 2]
 }
 
-fn plot(cells: &[Cell], path: &Path) {
-    // No text: plotters' fonts would need system libraries. Left panel RMSE, right SSIM, both
-    // against log10 seconds from 1e-3 to 1e3; blue = ours, red = reference; marker size = lights.
-    let (w, h) = (1200u32, 500u32);
-    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
-    let _ = root.fill(&WHITE);
-    let panels = root.split_evenly((1, 2));
-    let rmse_max = cells
-        .iter()
-        .flat_map(|c| [Some(c.ours.rmse), c.reference.map(|r| r.1.rmse)])
-        .flatten()
-        .fold(0.0f64, f64::max)
-        * 1.1;
-    for (pi, panel) in panels.iter().enumerate() {
-        let (pw, ph) = panel.dim_in_pixel();
-        let (x0, y0, x1, y1) = (40i32, 20i32, pw as i32 - 20, ph as i32 - 40);
-        let _ = panel.draw(&Rectangle::new([(x0, y0), (x1, y1)], BLACK.stroke_width(1)));
-        for decade in -3..=3 {
-            let x = x0 + ((decade + 3) as f64 / 6.0 * f64::from(x1 - x0)) as i32;
-            let _ = panel.draw(&PathElement::new(vec![(x, y1), (x, y1 + 8)], BLACK));
-        }
-        let map = |secs: f64, v: f64, vmax: f64| -> (i32, i32) {
-            let lx = (secs.max(1e-3).log10() + 3.0) / 6.0;
-            (
-                x0 + (lx * f64::from(x1 - x0)) as i32,
-                y1 - (v / vmax * f64::from(y1 - y0)) as i32,
-            )
-        };
-        for c in cells {
-            let (vmax, ours, reference) = if pi == 0 {
-                (rmse_max, c.ours.rmse, c.reference.map(|r| (r.0, r.1.rmse)))
-            } else {
-                (1.0, c.ours.ssim, c.reference.map(|r| (r.0, r.1.ssim)))
-            };
-            let size = 2 + c.lights as i32;
-            let _ = panel.draw(&Circle::new(map(c.ours_s, ours, vmax), size, BLUE.filled()));
-            if let Some((s, v)) = reference {
-                let _ = panel.draw(&Circle::new(map(s, v, vmax), size, RED.filled()));
-            }
-        }
+/// RMSE and SSIM against seconds, ours and the reference, one marker a cell (its size: the
+/// lights), in two panels with labelled axes and a legend; text in the Ubuntu font egui ships
+/// (`epaint_default_fonts`), so no system font is needed.
+fn plot(cells: &[Cell], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        epaint_default_fonts::UBUNTU_LIGHT,
+    )
+    .map_err(|_| "the Ubuntu font does not read")?;
+    let root = BitMapBackend::new(path, (1400, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (title, panels) = root.split_vertically(40);
+    title.titled(
+        "Light fit: error against time, per bundle, samples and lights (1–4, marker size)",
+        ("sans-serif", 22),
+    )?;
+    let values = |of: fn(&output::Metrics) -> f64| {
+        cells
+            .iter()
+            .flat_map(move |c| [Some(of(&c.ours)), c.reference.map(|r| of(&r.1))])
+            .flatten()
+            .filter(|v| v.is_finite())
+    };
+    let rmse_max = values(|m| m.rmse).fold(0.0f64, f64::max) * 1.1;
+    // SSIM between the nearest twentieths around the values, so that their spread shows.
+    let ssim_low = (values(|m| m.ssim).fold(1.0f64, f64::min) * 20.0).floor() / 20.0;
+    let ssim_high = (values(|m| m.ssim).fold(0.0f64, f64::max) * 20.0).ceil() / 20.0;
+    let (rmse, ssim) = panels.split_horizontally(700);
+    type Value = fn(&output::Metrics) -> f64;
+    for (panel, measure, range, value, legend) in [
+        (
+            rmse,
+            "panorama RMSE (sRGB, 0–1; lower is better)",
+            0.0..rmse_max,
+            (|m| m.rmse) as Value,
+            SeriesLabelPosition::UpperRight,
+        ),
+        (
+            ssim,
+            "panorama SSIM (higher is better)",
+            ssim_low..ssim_high.max(ssim_low + 0.05),
+            (|m| m.ssim) as Value,
+            SeriesLabelPosition::LowerRight,
+        ),
+    ] {
+        let mut chart = ChartBuilder::on(&panel)
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(64)
+            .build_cartesian_2d((1e-3f64..1e3f64).log_scale(), range.clone())?;
+        chart
+            .configure_mesh()
+            .x_desc("fit time, seconds (log scale)")
+            .y_desc(measure)
+            .x_label_formatter(&|s| format!("{s}"))
+            .y_label_formatter(&|v| format!("{v:.2}"))
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()?;
+        let size = |c: &Cell| 2 + c.lights as i32;
+        chart
+            .draw_series(cells.iter().map(|c| {
+                Circle::new((c.ours_s.max(1e-3), value(&c.ours)), size(c), BLUE.filled())
+            }))?
+            .label("VISPI (Rust)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLUE.filled()));
+        chart
+            .draw_series(cells.iter().filter_map(|c| {
+                let (s, m) = c.reference.as_ref()?;
+                Some(Circle::new((s.max(1e-3), value(m)), size(c), RED.filled()))
+            }))?
+            .label("reference (SciPy, capped refinement)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+        chart
+            .configure_series_labels()
+            .position(legend)
+            .label_font(("sans-serif", 15))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .draw()?;
     }
-    let _ = root.present();
+    root.present()?;
+    Ok(())
+}
+
+/// The sweep's cells as a run printed them (its table in `bench.md`, or the crate README's).
+fn sweep_of(md: &Path) -> Vec<Cell> {
+    let text = std::fs::read_to_string(md).unwrap_or_else(|e| panic!("{}: {e}", md.display()));
+    let cells: Vec<Cell> = text
+        .lines()
+        .filter_map(|line| {
+            let f: Vec<&str> = line
+                .trim()
+                .trim_matches('|')
+                .split('|')
+                .map(str::trim)
+                .collect();
+            let num = |i: usize| f.get(i)?.parse::<f64>().ok();
+            let metrics = |i: usize| {
+                Some(output::Metrics {
+                    rmse: num(i)?,
+                    ssim: num(i + 1)?,
+                })
+            };
+            (f.len() == 10).then_some(())?;
+            Some(Cell {
+                bundle: f[0].to_owned(),
+                samples: f[1].parse().ok()?,
+                lights: f[2].parse().ok()?,
+                ours_s: num(3)?,
+                ours: metrics(4)?,
+                reference: num(6).zip(metrics(7)),
+            })
+        })
+        .collect();
+    assert!(!cells.is_empty(), "{}: no sweep table", md.display());
+    cells
 }
 
 /// One bundle of the headline comparison: the bundle, our sample RMSE and panorama measures per
@@ -264,6 +343,14 @@ fn main() {
             "--large" => large = args.next().map(PathBuf::from),
             "--small" => small = args.next().map(PathBuf::from),
             "--no-headline" => headline = false,
+            "--replot" => {
+                let md = PathBuf::from(args.next().unwrap_or_default());
+                let png = out.join("bench.png");
+                std::fs::create_dir_all(&out).unwrap_or_else(|e| panic!("{}: {e}", out.display()));
+                plot(&sweep_of(&md), &png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+                println!("wrote {}", png.display());
+                return;
+            }
             _ => bundles.push(PathBuf::from(a)),
         }
     }
@@ -481,7 +568,7 @@ fn main() {
     say(format!("load average at the end: {}", load_average()));
     let md = out.join("bench.md");
     let png = out.join("bench.png");
-    plot(&cells, &png);
+    plot(&cells, &png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
     std::fs::write(&md, report).unwrap_or_else(|e| panic!("{}: {e}", md.display()));
     println!("wrote {} and {}", md.display(), png.display());
 }

@@ -2,7 +2,11 @@
 //! a known tilt undone, a partial sweep padded, bad input refused, and a bundle from lines
 //! alone that `vispi room` turns into a room.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

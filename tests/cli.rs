@@ -2,7 +2,11 @@
 //! codes and the messages users read. Bad input must give exit code 2 and a message that names the
 //! file and says what was expected and what was found — never a panic.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

@@ -3,7 +3,11 @@
 //! command a click in the asset browser sends), a screenshot is taken and checked; the mouse and
 //! the keyboard (xdotool) drag a piece by the gizmo, save and undo.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

@@ -1,7 +1,11 @@
 //! End-to-end runs of `vispi empty` (and `vispi infer --mask`'s checks): the files it rewrites,
 //! that nothing outside the mask changes, and the exit code and message for bad masks.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

@@ -1,7 +1,11 @@
 //! End-to-end runs of `vispi fit-lights`: the files it writes, the report's schema, and the exit
 //! code and message when a bundle lacks what the fit needs.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

@@ -1,5 +1,6 @@
 //! The project's own rules, checked like any other test: formatting, clippy with warnings as
-//! errors, and the layering rule that engine-free crates never pull in Bevy.
+//! errors, the API docs without warnings (broken or private links), the layering rule that engine-free crates never pull in Bevy, and no ring of modules
+//! importing each other inside any crate.
 
 #![allow(
     clippy::unwrap_used,
@@ -139,6 +140,25 @@ fn clippy_finds_nothing() {
         .arg(base.join("clippy"))
         .args(["--", "-D", "warnings"]));
     assert!(ok, "clippy:\n{text}");
+}
+
+#[test]
+fn docs_build_without_warnings() {
+    // Its own target folder, as clippy's, so it never waits for the build that runs this test.
+    let base = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace().join("target"));
+    let (ok, text) = run(cargo()
+        .env("RUSTDOCFLAGS", "-D warnings")
+        .args([
+            "doc",
+            "--workspace",
+            "--no-deps",
+            "--locked",
+            "--target-dir",
+        ])
+        .arg(base.join("doc")));
+    assert!(ok, "cargo doc:\n{text}");
 }
 
 /// No crate's modules import each other in a ring: a module may use its ancestors' and its

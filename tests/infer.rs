@@ -2,7 +2,11 @@
 //! infers on a synthetic room it never saw), the bundle it writes and that `fit-lights` and `room`
 //! accept, and bad input. Needs ONNX Runtime (README's setup).
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

@@ -3,7 +3,11 @@
 //! cube-to-equirect step), furniture and its shadows change the picture, and bad input is
 //! answered with exit code 2 and the file at fault.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

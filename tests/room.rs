@@ -1,7 +1,11 @@
 //! End-to-end runs of `vispi room`: the files it writes (a glTF binary read back with the `gltf`
 //! crate, the layout, the report's schema) and the exit code and message for bad input.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 mod common;
 

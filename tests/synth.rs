@@ -1,8 +1,11 @@
 //! End-to-end runs of `vispi synth`: the data set it writes, its determinism, and its answers to
 //! bad arguments (exit code 2 and a message saying what to type instead, never a panic).
 
-// Tests: a panic is how a failed check reports.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "tests: a panic is how a failed check reports"
+)]
 
 mod common;
 

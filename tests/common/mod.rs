@@ -1,7 +1,11 @@
 //! What the end-to-end tests share: running the `vispi` binary and scratch folders.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
-#![allow(dead_code)] // each test binary uses its own subset
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
+#![allow(dead_code, reason = "each test binary uses its own subset")]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

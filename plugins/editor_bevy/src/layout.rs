@@ -5,7 +5,7 @@
 //! depth, `RoomSource`) is what it starts from and what undoing the first correction returns to.
 //! Every correction is an [`EditorCommand::SetLayout`]: one undo entry per drag (edits of the
 //! same label merge, as colour picks do). When the document's layout differs from the room's,
-//! [`sync_layout`] asks room_bevy to rebuild the room ([`RebuildRoom`]): its layout and collision
+//! `sync_layout` asks room_bevy to rebuild the room ([`RebuildRoom`]): its layout and collision
 //! change in that frame, its mesh when the background rebuild is done.
 
 use bevy::gizmos::transform_gizmo::TransformGizmoState;

@@ -144,7 +144,10 @@ fn run_again(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn follow_pipeline(
     mut pipeline: ResMut<Pipeline>,
     mut thumbnails: ResMut<Thumbnails>,

@@ -7,7 +7,7 @@
 //! editor waits for background work — a bundle read, an inference, a fit, a room built, furniture
 //! loading, an object being selected, a scene opening, the room being emptied again, shaders
 //! compiling (a mesh is not drawn until its pipeline is ready) —
-//! [`keep_awake`] asks for the next frame, and the status bar says what is under way ([`Busy`]);
+//! `keep_awake` asks for the next frame, and the status bar says what is under way ([`Busy`]);
 //! the walk asks for frames while its keys move the walker. bevy_egui 0.42 tells egui the
 //! modifier keys every frame, which egui takes as input to answer at once: the window would
 //! never sleep, so [`drop_unchanged_modifiers`] keeps only the changes. A scripted screenshot

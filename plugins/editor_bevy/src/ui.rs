@@ -144,7 +144,10 @@ struct PanelState<'w> {
 
 /// What the panels read of the world.
 #[derive(SystemParam)]
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 struct PanelWorld<'w, 's> {
     document: Res<'w, EditorDocument>,
     selection: Res<'w, Selection>,
@@ -892,7 +895,10 @@ fn material_fields(
 
 /// The selected piece's name and exact transform. Dragging a field moves the piece live; the
 /// edit is made when the field is let go (one entry per drag, not per frame).
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn inspector(
     ui: &mut egui::Ui,
     doc: &editor::Document,

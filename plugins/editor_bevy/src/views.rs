@@ -162,7 +162,10 @@ const GIZMO_SCREEN_SCALE: f32 = 0.1;
 /// so no arrow could be grabbed. The overlay gets the main camera's projection here, and in a
 /// plan the size factor is set for the gizmo to take the share of the view it takes in the
 /// perspective views (at [`EYE_FOV_DEG`]).
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn match_gizmo_overlay(
     mut commands: Commands,
     mut overlays: Query<
@@ -249,7 +252,10 @@ fn frame_room(layouts: Query<&RoomLayout, Changed<RoomLayout>>, mut rig: ResMut<
     rig.walker = Vec3::new(0.0, layout.floor_y + EYE_HEIGHT_M, 0.0);
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn mouse_controls(
     mouse: Res<ButtonInput<MouseButton>>,
     motion: Res<AccumulatedMouseMotion>,
@@ -434,7 +440,11 @@ fn plan_pose(
 }
 
 /// Puts each camera where its view wants it and shares the window between them.
-#[allow(clippy::type_complexity, clippy::too_many_arguments)]
+#[allow(
+    clippy::type_complexity,
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn place_cameras(
     view: Res<ViewMode>,
     split: Res<SplitView>,
@@ -595,7 +605,10 @@ fn same_projection(a: &Projection, b: &Projection) -> bool {
 }
 
 /// The photograph behind every view (through the mesh's holes and past its edges).
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn skybox(
     mut commands: Commands,
     lights: Res<SgLightBuffer>,

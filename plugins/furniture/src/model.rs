@@ -83,7 +83,7 @@ impl Model {
     /// Reads a `.gltf` (with the buffers and images it refers to) or `.glb` file: its default
     /// scene, or its first one when none is marked default.
     ///
-    /// A file over [`MAX_FILE_BYTES`] is refused before it is read. The `gltf` crate panics on
+    /// A file over `MAX_FILE_BYTES` is refused before it is read. The `gltf` crate panics on
     /// some malformed files (found by fuzzing: an out-of-range index in its validation, an
     /// accessor of an unexpected type in its reader); such a panic is caught here and is an
     /// error like any other, so that an editor reading a user's file keeps running.

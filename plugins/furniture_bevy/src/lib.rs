@@ -210,7 +210,10 @@ fn collect_reads(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn dress(
     mut commands: Commands,
     pieces: Query<(Entity, &FurnitureAsset, Option<&Dressed>, Option<&Children>)>,

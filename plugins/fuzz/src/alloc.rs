@@ -35,7 +35,7 @@ impl Capped {
     }
 }
 
-#[allow(unsafe_code)]
+#[allow(unsafe_code, reason = "a global allocator is an unsafe trait")]
 // SAFETY: every method forwards to `System` with the caller's own arguments.
 unsafe impl GlobalAlloc for Capped {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {

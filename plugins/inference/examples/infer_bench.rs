@@ -7,7 +7,11 @@
 //! infers, and writes the bundle to a temporary folder (what `vispi infer` does); after one
 //! warm-up run it reports the median and the range of each stage over R runs (default 10).
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a benchmark stops at the first failure
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a benchmark stops at the first failure"
+)]
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -430,7 +430,7 @@ pub struct Rendered {
     /// could not be encoded; empty when no image was asked for.
     pub png: Result<Vec<u8>, String>,
     /// The bytes of `approx.exr` in pieces, to be written in order: the header and the offset
-    /// table, then one block a row ([`exr_file`]); empty when no image was asked for.
+    /// table, then one block a row (`exr_file`); empty when no image was asked for.
     pub exr: Vec<Vec<u8>>,
     /// Per lighting given, in order.
     pub metrics: Vec<Metrics>,
@@ -775,5 +775,105 @@ mod tests {
             (on_grid.ssim - direct.ssim).abs() < 0.02,
             "{on_grid:?} {direct:?}"
         );
+    }
+
+    /// The hand-written RLE writer against the `exr` crate's, on the model rendered at 4096×2048
+    /// (the box room fixture, this module's lighting): the same half planes written to a file by
+    /// each, median of 5 runs, with the file's size. A measurement, not a check; with the exr
+    /// crate's parallel compression (its `rayon` feature, off in the workspace):
+    ///
+    /// ```sh
+    /// cargo test --release -p lighting --features exr/rayon --lib exr_writers -- --ignored --nocapture
+    /// ```
+    #[test]
+    #[ignore = "a measurement: run with --ignored --nocapture"]
+    fn exr_writers_at_4096x2048() {
+        use exr::prelude::*;
+        use std::io::Write as _;
+        use std::time::Instant;
+        let (w, h) = (4096usize, 2048usize);
+        let bundle = pano::fixtures::BoxRoom::default().render(w as u32);
+        let rendered = render_and_measure(&bundle, &[&lighting()], Some(0));
+        let channels = read_halves(rendered.exr.concat());
+        let planes: Vec<Vec<f16>> = channels.into_iter().map(|(_, v)| v).collect();
+        let dir = std::env::temp_dir().join(format!("vispi-exr-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("approx.exr");
+        let median = |run: &dyn Fn()| {
+            let mut times: Vec<f64> = (0..5)
+                .map(|_| {
+                    let start = Instant::now();
+                    run();
+                    start.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            times.sort_by(f64::total_cmp);
+            (times[2], std::fs::metadata(&path).unwrap().len())
+        };
+        let hand = || {
+            let blocks: Vec<Vec<u8>> = (0..h)
+                .into_par_iter()
+                .map(|y| {
+                    let mut split = vec![0u8; 6 * w];
+                    let (low, high) = split.split_at_mut(3 * w);
+                    for (p, plane) in planes.iter().enumerate() {
+                        for x in 0..w {
+                            [low[p * w + x], high[p * w + x]] = plane[y * w + x].to_le_bytes();
+                        }
+                    }
+                    let mut block = Vec::new();
+                    exr_rle_block(y, &mut split, &mut block);
+                    block
+                })
+                .collect();
+            let mut out = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+            for piece in exr_file(w as u32, h as u32, blocks) {
+                out.write_all(&piece).unwrap();
+            }
+            out.flush().unwrap();
+        };
+        let image = |compression| {
+            let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = ["B", "G", "R"]
+                .iter()
+                .zip(&planes)
+                .map(|(name, plane)| AnyChannel::new(*name, FlatSamples::F16(plane.clone())))
+                .collect();
+            let encoding = Encoding {
+                compression,
+                blocks: Blocks::ScanLines,
+                line_order: LineOrder::Increasing,
+            };
+            Image::from_layer(Layer::new(
+                (w, h),
+                LayerAttributes::default(),
+                encoding,
+                AnyChannels::sort(list),
+            ))
+        };
+        println!("| writer | median ms | file MB |");
+        println!("|---|---|---|");
+        let row = |label: &str, (ms, bytes): (f64, u64)| {
+            println!("| {label} | {ms:.0} | {:.1} |", bytes as f64 / 1e6);
+        };
+        row("VISPI's RLE writer (rows in parallel)", median(&hand));
+        let rle = image(Compression::RLE);
+        row(
+            "exr crate, RLE, write()",
+            median(&|| rle.write().to_file(&path).unwrap()),
+        );
+        row(
+            "exr crate, RLE, write().non_parallel()",
+            median(&|| rle.write().non_parallel().to_file(&path).unwrap()),
+        );
+        let zip = image(Compression::ZIP16);
+        row(
+            "exr crate, ZIP16, write()",
+            median(&|| zip.write().to_file(&path).unwrap()),
+        );
+        // Both files hold the same halves.
+        rle.write().to_file(&path).unwrap();
+        let back = read_halves(std::fs::read(&path).unwrap());
+        assert!(back.iter().zip(&planes).all(|((_, a), b)| a == b));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

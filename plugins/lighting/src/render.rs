@@ -28,9 +28,10 @@
 //! f32's normal range, are not resolved. The 8-bit codes are exact for the f32 radiance
 //! ([`Srgb8Table`]).
 
-// The kernels index their lanes: `for i in 0..CHUNK` over several arrays at once is the form
-// that reads as the equations and that the compiler vectorises.
-#![allow(clippy::needless_range_loop)]
+#![allow(
+    clippy::needless_range_loop,
+    reason = "the kernels index their lanes: `for i in 0..CHUNK` over several arrays at once is the form that reads as the equations and that the compiler vectorises"
+)]
 
 use glam::{DVec3, Vec3};
 

@@ -68,7 +68,10 @@ pub fn specular(light: &Sg, normal: DVec3, view: DVec3, roughness: f64, f0: f64)
 /// incident radiance is `π·c·e·a·exp(λ(ω'·ω − 1))/(4π·E(2λ))` (the colour absorbs the 1/π of the
 /// Lambertian BRDF), an SG of amplitude `e·a/(4·E(2λ))` per unit colour, handed to [`specular`].
 /// The shader's `sg_light_specular` is the same function.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the shader function it mirrors takes the same arguments"
+)]
 pub fn light_specular(
     position_m: DVec3,
     emission: DVec3,
@@ -90,7 +93,11 @@ pub fn light_specular(
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#[allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 mod tests {
     use proptest::prelude::*;
 

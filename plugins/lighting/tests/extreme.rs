@@ -1,7 +1,11 @@
 //! Stiff and extreme rooms: each fit must finish without a panic, with finite lights and a finite
 //! reported error (or, where nothing can be fitted, an input error that says why).
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 use lighting::fit::{FitData, FitOptions, FitResult, fit};
 use lighting::model::{Ambient, Lighting, SgLight};

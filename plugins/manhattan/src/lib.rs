@@ -1,6 +1,6 @@
 //! Real photographs under the Manhattan assumption (issue 9): straight line segments on the
 //! sphere ([`lines`]), the room's three vanishing directions ([`frame`]), the photo turned upright
-//! with its walls on the axes ([`align`]), a room layout from the lines alone, scaled by the
+//! with its walls on the axes ([`align()`]), a room layout from the lines alone, scaled by the
 //! camera's height ([`layout`]), which of it and the network's fit a room gets ([`choose`]), and
 //! the measures layouts are compared by ([`metrics`]). The
 //! depth, normals and semantics a layout implies are `room::planar`'s.

@@ -18,8 +18,8 @@
 //! layout needs.
 //!
 //! Pixels outside the photographed area (the rows a phone's sweep misses, padded in
-//! [`crate::align`]) take no part: a gradient is only computed where all four pixels are known, so
-//! the border of the padding is not mistaken for a line.
+//! [`crate::align()`]) take no part: a gradient is only computed where all four pixels are known,
+//! so the border of the padding is not mistaken for a line.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 

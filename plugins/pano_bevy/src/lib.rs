@@ -52,7 +52,10 @@ pub struct OpenBundle {
 /// Work on a loaded bundle (of the folder given), off the frame and before anyone sees it: a
 /// scene's own removal mask applied, say. Its error fails the load ([`BundleFailed`]).
 #[derive(Clone)]
-#[allow(clippy::type_complexity)]
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 pub struct BundleEdit(
     pub Arc<dyn Fn(&std::path::Path, &mut Bundle) -> Result<(), PanoError> + Send + Sync>,
 );

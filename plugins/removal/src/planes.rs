@@ -150,7 +150,7 @@ const MIN_COSINE: f64 = 0.05;
 /// shadows lifted around it with `empty_room` ([`crate::shadow`], counted in the report). A mask
 /// of another size than the photo is taken at the nearest pixel. Where `labels` (the photo's
 /// NYU40 labels, any size of its aspect) show a door, a window or a lamp, the planes' canvases
-/// leave the photo out ([`NOT_THE_SURFACE`]).
+/// leave the photo out (`NOT_THE_SURFACE`).
 pub fn remove(
     photo: &Plane<[u8; 3]>,
     mask: &Plane<bool>,

@@ -11,7 +11,7 @@
 //! cargo run --release -p render --example staging -- BUNDLE... [--width 1024] [--out DIR] \
 //!     [--geometry auto|planar|depth]
 //! ```
-#![allow(clippy::print_stdout)] // a benchmark prints its table
+#![allow(clippy::print_stdout, reason = "a benchmark prints its table")]
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -243,7 +243,10 @@ fn start_builds(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn start_rebuilds(
     mut commands: Commands,
     mut rebuilds: MessageReader<RebuildRoom>,

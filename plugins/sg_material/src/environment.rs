@@ -87,7 +87,7 @@ pub fn panorama_cubemap(pano: &Plane<[u8; 3]>, size: u32) -> Image {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)] // a test fails by panicking
+#[allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 mod tests {
     use super::*;
 

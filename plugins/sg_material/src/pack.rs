@@ -134,7 +134,7 @@ const CONTACT_KEEP: f32 = 0.4;
 /// `bound` is the centre and the squared radius of a sphere holding the ellipsoid scaled by
 /// three, past which it has no effect. The grid lies on the floor plane over every such
 /// ellipsoid, and each of its cells lists the occluders whose ellipsoid reaches over it (seen
-/// from above, [`Footprint`]), so a pixel reads only the pieces near it (a copy of an occluder
+/// from above, `Footprint`), so a pixel reads only the pieces near it (a copy of an occluder
 /// per cell it reaches; the grid is coarser where that would take more than 64 copies per
 /// occluder); a pixel outside the grid has none.
 #[derive(Debug, Clone)]
@@ -381,7 +381,11 @@ fn gpu_occluder((world, centre, half): &(Affine3A, Vec3, Vec3)) -> Option<([Vec4
     ))
 }
 #[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#[allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 mod tests {
     use super::*;
 

@@ -2,7 +2,11 @@
 //! headless into a half-float image (Mesa's software Vulkan where there is no GPU), read back and
 //! compared pixel by pixel with the `lighting` crate's f64 model, evaluated on the CPU at each
 //! pixel centre's ray hit. Also checks that the room surface is drawn exactly as its photograph.
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 use bevy::app::PluginsState;
 use bevy::asset::RenderAssetUsages;

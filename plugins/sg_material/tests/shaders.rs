@@ -3,7 +3,11 @@
 //! GPU) and compared, case by case, with the `lighting` crate's f64 model at the edges of its
 //! domain: every sharpness from 0 to 1e9, a light at the surface point, far lights, opposite
 //! lobes, zero-length normals, every roughness.
-#![allow(clippy::unwrap_used, clippy::expect_used)] // a test fails by panicking
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "a test fails by panicking"
+)]
 
 use std::borrow::Cow;
 use std::collections::HashMap;

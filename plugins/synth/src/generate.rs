@@ -1166,7 +1166,10 @@ impl Builder {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)] // tests: a panic is how a failed check reports
+#[allow(
+    clippy::unwrap_used,
+    reason = "tests: a panic is how a failed check reports"
+)]
 mod tests {
     use super::*;
 

@@ -644,7 +644,10 @@ pub fn irradiance_at(room: &Room, point: Vec3, normal: Vec3, clutter: bool) -> V
 
 /// Radiance and shading of a path whose first hit is `hit` and whose direct irradiance there is
 /// `direct`: the sun's first bounce and `bounces` indirect bounces are added here.
-#[allow(clippy::too_many_arguments)] // one path's full state; a struct would only rename it
+#[allow(
+    clippy::too_many_arguments,
+    reason = "one path's full state; a struct would only rename it"
+)]
 fn finish_path(
     room: &Room,
     hit: &Hit,
@@ -789,8 +792,10 @@ pub fn render(room: &Room, config: &RenderConfig) -> Rendering {
                 shading: make(&|o| o.shading)?,
             })
         };
-        // The vectors have one entry per pixel by construction.
-        #[allow(clippy::expect_used)]
+        #[allow(
+            clippy::expect_used,
+            reason = "the vectors have one entry per pixel by construction"
+        )]
         build().expect("one value per pixel")
     };
     let full = signals(plane(&|p| p.0));
@@ -1010,7 +1015,10 @@ impl Rendering {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)] // tests: a panic is how a failed check reports
+#[allow(
+    clippy::unwrap_used,
+    reason = "tests: a panic is how a failed check reports"
+)]
 mod tests {
     use super::*;
 

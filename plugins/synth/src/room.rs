@@ -699,7 +699,10 @@ enum Seen<'a> {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)] // tests: a panic is how a failed check reports
+#[allow(
+    clippy::unwrap_used,
+    reason = "tests: a panic is how a failed check reports"
+)]
 mod tests {
     use super::*;
 

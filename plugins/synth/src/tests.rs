@@ -1,8 +1,10 @@
 //! The signals the renderer writes, checked against what the geometry and the lighting say
 //! they must be.
 
-// Tests: a panic is how a failed check reports.
-#![allow(clippy::unwrap_used)]
+#![allow(
+    clippy::unwrap_used,
+    reason = "tests: a panic is how a failed check reports"
+)]
 
 use glam::{DVec3, Vec3, Vec3A};
 use pano::{Equirect, nyu40};

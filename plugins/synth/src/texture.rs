@@ -198,7 +198,10 @@ fn fbm(p: Vec3A, seed: u32, octaves: u32) -> f32 {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)] // tests: a panic is how a failed check reports
+#[allow(
+    clippy::unwrap_used,
+    reason = "tests: a panic is how a failed check reports"
+)]
 mod tests {
     use super::*;
 

@@ -10,9 +10,9 @@
 //! with the walk view's body and collision ([`editor::walk`]).
 //!
 //! Without the `openxr` feature nothing here talks to a headset: a test (or another input)
-//! spawns the root and its children and writes the inputs. With it, [`openxr`] runs the session
-//! through bevy_mod_openxr, which spawns and tracks those entities, and turns the controllers'
-//! actions into [`WalkInput`]s.
+//! spawns the root and its children and writes the inputs. With it, the `openxr` module runs
+//! the session through bevy_mod_openxr, which spawns and tracks those entities, and turns the
+//! controllers' actions into [`WalkInput`]s.
 //!
 //! | | |
 //! |---|---|
@@ -145,7 +145,10 @@ fn head(eyes: &Query<&Transform, With<Eye>>) -> Option<(Vec3, Vec3)> {
 
 /// Moves the stage: the user's real step since the last frame first (kept out of what it walks
 /// into), then this frame's inputs.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
 fn walk(
     mut inputs: MessageReader<WalkInput>,
     time: Res<Time>,

@@ -62,7 +62,10 @@ pub fn check() -> Result<Runtime, XrRunError> {
     Ok(runtime)
 }
 
-#[allow(unsafe_code)]
+#[allow(
+    unsafe_code,
+    reason = "loading the OpenXR loader is unsafe in the openxr crate"
+)]
 fn load_loader() -> Result<(), XrRunError> {
     // SAFETY: this loads the OpenXR loader the session itself loads next (bevy_mod_openxr's
     // init makes the same call); nothing of it is used before it is dropped.

@@ -2,7 +2,8 @@
 //!
 //! **approx.exr** holds half floats (linear R, G, B, scan lines RLE-compressed, a block a row),
 //! written here directly in the OpenEXR file layout rather than through the `exr` crate, whose
-//! writer took 0.3 s for a 4096×2048 image: half precision (11 significant bits, relative error
+//! writer takes 1.7 times as long even with its parallel compression (180 against 106 ms at
+//! 4096×2048, `exr_writers_at_4096x2048`, crate README): half precision (11 significant bits, relative error
 //! ≤ 4.9e-4) is OpenEXR's native pixel type and finer than the 8-bit preview by a factor of eight
 //! at mid grey; the fitted model itself is no better than about 5 % (its RMSE). Each row is
 //! compressed by the thread that renders it ([`exr_rle_block`], called by

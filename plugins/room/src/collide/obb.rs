@@ -237,7 +237,7 @@ pub(crate) fn obb_penetration_along(a: &Obb, b: &Obb, dir: Vec3) -> Option<f32> 
 
 /// Random boxes near the origin, for the property tests of this module and of `sat`.
 #[cfg(test)]
-#[allow(clippy::unwrap_used)]
+#[allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 pub(crate) fn arb_obb() -> impl proptest::strategy::Strategy<Value = Obb> {
     use proptest::prelude::*;
     (

@@ -696,7 +696,10 @@ impl<'a> Quadtree<'a> {
     }
 
     /// `band` and `share` hold the rows from `y0`; `(x, y)` is band-relative.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the block search's full state; a struct would only rename it"
+    )]
     fn select_block(
         &self,
         t: f32,

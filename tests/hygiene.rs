@@ -122,12 +122,17 @@ fn code_is_formatted() {
     assert!(ok, "run `cargo fmt --all`:\n{text}");
 }
 
+/// A target folder of its own for a check that builds (`name` inside the usual one), so it never
+/// waits for the lock of the build that runs the tests.
+fn side_target(name: &str) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace().join("target"))
+        .join(name)
+}
+
 #[test]
 fn clippy_finds_nothing() {
-    // Its own target folder, so it never waits for the lock of the build that runs this test.
-    let base = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target"));
     let (ok, text) = run(cargo()
         .args([
             "clippy",
@@ -137,17 +142,13 @@ fn clippy_finds_nothing() {
             "pano/fixtures",
             "--target-dir",
         ])
-        .arg(base.join("clippy"))
+        .arg(side_target("clippy"))
         .args(["--", "-D", "warnings"]));
     assert!(ok, "clippy:\n{text}");
 }
 
 #[test]
 fn docs_build_without_warnings() {
-    // Its own target folder, as clippy's, so it never waits for the build that runs this test.
-    let base = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target"));
     let (ok, text) = run(cargo()
         .env("RUSTDOCFLAGS", "-D warnings")
         .args([
@@ -157,7 +158,7 @@ fn docs_build_without_warnings() {
             "--locked",
             "--target-dir",
         ])
-        .arg(base.join("doc")));
+        .arg(side_target("doc")));
     assert!(ok, "cargo doc:\n{text}");
 }
 

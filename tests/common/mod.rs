@@ -7,7 +7,7 @@
 )]
 #![allow(dead_code, reason = "each test binary uses its own subset")]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 /// One finished run of the binary.
@@ -54,32 +54,28 @@ pub fn assert_bad_input(run: &Run, fragments: &[&str]) {
     }
 }
 
-/// A scratch folder removed when the test ends, passed or failed.
-pub struct Scratch(PathBuf);
+/// A scratch folder (`tempfile`'s) removed when the test ends, passed or failed.
+pub struct Scratch(tempfile::TempDir);
 
 impl Scratch {
     pub fn new(name: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!("vispi-test-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("a scratch folder");
-        Scratch(dir)
+        Scratch(
+            tempfile::Builder::new()
+                .prefix(&format!("vispi-test-{name}-"))
+                .tempdir()
+                .expect("a scratch folder"),
+        )
     }
 
     /// A path inside the folder, as the string a command line takes.
     pub fn path(&self, rel: &str) -> String {
-        self.0.join(rel).to_string_lossy().into_owned()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+        self.0.path().join(rel).to_string_lossy().into_owned()
     }
 }
 
 impl std::ops::Deref for Scratch {
     type Target = Path;
     fn deref(&self) -> &Path {
-        &self.0
+        self.0.path()
     }
 }

@@ -23,15 +23,6 @@ fn app() -> App {
     app
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "vispi-furniture-bevy-{name}-{}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn run_until(app: &mut App, done: impl Fn(&mut App) -> bool) {
     let start = Instant::now();
     while !done(app) {
@@ -43,7 +34,8 @@ fn run_until(app: &mut App, done: impl Fn(&mut App) -> bool) {
 
 #[test]
 fn pieces_get_their_parts_share_a_file_and_keep_their_overrides() {
-    let dir = scratch("parts");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     let (_, chair) = furniture::catalogue().into_iter().next().unwrap();
     let path = dir.join("chair.glb");
     std::fs::write(&path, chair.to_glb("chair").unwrap()).unwrap();
@@ -131,12 +123,12 @@ fn pieces_get_their_parts_share_a_file_and_keep_their_overrides() {
         .collect();
     assert_eq!(failed.len(), 1);
     assert_eq!(failed[0].entity, gone);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn changing_the_file_replaces_the_parts() {
-    let dir = scratch("swap");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     let mut catalogue = furniture::catalogue().into_iter();
     let (_, chair) = catalogue.next().unwrap();
     let (_, rug) = catalogue.find(|(n, _)| *n == "rug").unwrap();
@@ -167,5 +159,4 @@ fn changing_the_file_replaces_the_parts() {
     app.update();
     let children = app.world().get::<Children>(piece).unwrap().len();
     assert_eq!(children, rug.parts.len(), "the chair's parts are gone");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

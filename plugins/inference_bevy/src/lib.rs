@@ -280,14 +280,6 @@ mod tests {
         }
     }
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("inference_bevy-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    }
-
     fn write_panorama(dir: &Path, w: u32, h: u32) -> PathBuf {
         let path = dir.join("photo.png");
         let rgb = Plane::from_fn(w, h, |x, y| [(x % 256) as u8, (y % 256) as u8, 128]);
@@ -297,7 +289,8 @@ mod tests {
 
     #[test]
     fn a_photograph_arrives_as_signals_ready_and_is_saved() {
-        let dir = scratch("ok");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         let panorama = write_panorama(&dir, 128, 64);
         let out = dir.join("bundle");
         let mut app = test_app("tiny.onnx");
@@ -333,12 +326,12 @@ mod tests {
                 .count(),
             0
         );
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn failures_are_reported_not_panicked() {
-        let dir = scratch("bad");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         // a model that breaks the contract
         let panorama = write_panorama(&dir, 128, 64);
         let mut app = test_app("unknown-output.onnx");
@@ -365,6 +358,5 @@ mod tests {
         let failed: InferenceFailed = wait_for(&mut app2);
         assert!(failed.error.to_string().contains("2:1"), "{}", failed.error);
         assert!(failed.error.is_bad_input());
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -92,13 +92,6 @@ fn remove_stale_temporaries(path: &Path) {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("vispi-atomic-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    }
-
     fn names(dir: &Path) -> Vec<String> {
         let mut names: Vec<String> = std::fs::read_dir(dir)
             .unwrap()
@@ -110,18 +103,19 @@ mod tests {
 
     #[test]
     fn a_write_replaces_the_file_and_leaves_nothing_beside_it() {
-        let dir = scratch("replace");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         let path = dir.join("scene.ron");
         write(&path, b"first").unwrap();
         write(&path, b"second").unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"second");
         assert_eq!(names(&dir), ["scene.ron"]);
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn a_failed_write_keeps_the_old_file_and_removes_its_temporary() {
-        let dir = scratch("fail");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         let path = dir.join("mask.png");
         write(&path, b"old").unwrap();
         let failed = write_with(&path, |tmp| {
@@ -137,12 +131,12 @@ mod tests {
             write(&missing, b"x").unwrap_err().kind(),
             io::ErrorKind::NotFound
         );
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn a_temporary_left_by_a_killed_writer_goes_at_the_next_write_once_stale() {
-        let dir = scratch("stale");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         let path = dir.join("lights.ron");
         let fresh = dir.join(".lights.ron.1-0.tmp");
         let stale = dir.join(".lights.ron.2-0.tmp");
@@ -164,6 +158,5 @@ mod tests {
             names(&dir),
             [".lights.ron.1-0.tmp", ".rgb.png.3-0.tmp", "lights.ron"]
         );
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -195,12 +195,6 @@ mod tests {
         }
     }
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("pano_bevy-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        dir
-    }
-
     #[test]
     fn plugin_loads_without_errors() {
         let mut app = app();
@@ -210,7 +204,8 @@ mod tests {
 
     #[test]
     fn an_opened_bundle_arrives_as_signals_ready() {
-        let dir = scratch("ok");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         let bundle = BoxRoom::default().render(32);
         bundle.save(&BundleDir::create(&dir).unwrap()).unwrap();
         let mut app = app();
@@ -219,12 +214,12 @@ mod tests {
         assert_eq!(ready.dir, dir);
         assert_eq!(ready.bundle.size(), Some((32, 16)));
         assert!(ready.bundle.depth_m.is_some() && ready.bundle.semantic.is_some());
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn a_missing_needed_signal_is_reported_not_panicked() {
-        let dir = scratch("missing");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         let mut bundle = BoxRoom::default().render(32);
         bundle.semantic = None;
         bundle.save(&BundleDir::create(&dir).unwrap()).unwrap();
@@ -241,12 +236,12 @@ mod tests {
             "{}",
             failed.error
         );
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn an_edit_works_on_the_bundle_before_it_is_announced_and_its_error_fails_the_load() {
-        let dir = scratch("edit");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().to_owned();
         BoxRoom::default()
             .render(32)
             .save(&BundleDir::create(&dir).unwrap())
@@ -287,6 +282,5 @@ mod tests {
             "{}",
             failed.error
         );
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

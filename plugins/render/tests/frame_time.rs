@@ -64,13 +64,6 @@ fn scene(dir: &Path, n: usize) -> PathBuf {
     path
 }
 
-/// A fresh folder for a measurement's scenes.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vispi-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn summary(label: &str, mut times: Vec<Duration>) {
     times.sort();
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
@@ -82,7 +75,8 @@ fn summary(label: &str, mut times: Vec<Duration>) {
 #[test]
 #[ignore = "a measurement: run with --ignored --nocapture"]
 fn frame_time_at_1280x720_with_50_pieces() {
-    let dir = scratch("frame-time");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     let mut app = render::headless_app();
     let adapter = app
         .world()
@@ -131,7 +125,6 @@ fn frame_time_at_1280x720_with_50_pieces() {
     summary("empty room, shadows, 1024² maps", frames(&mut app));
     app.insert_resource(render::SgQuality::FAST);
     summary("empty room, fast quality", frames(&mut app));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Where a frame's time goes, per render pass, from Bevy's render diagnostics (timestamp
@@ -147,7 +140,8 @@ fn frame_time_at_1280x720_with_50_pieces() {
 #[ignore = "a measurement: run with --ignored --nocapture"]
 fn frame_passes_at_1280x720() {
     use bevy::diagnostic::DiagnosticsStore;
-    let dir = scratch("frame-passes");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     let mut app = render::headless_app_with(|app| {
         app.add_plugins(bevy::render::diagnostic::RenderDiagnosticsPlugin);
     });
@@ -187,7 +181,6 @@ fn frame_passes_at_1280x720() {
             }
         }
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// What each shading term costs: the 50-piece room at 1280×720 (corner camera, 10 frames after
@@ -202,7 +195,8 @@ fn frame_passes_at_1280x720() {
 #[ignore = "a measurement: run with --ignored --nocapture"]
 fn frame_terms_at_1280x720() {
     use sg_material::SgMaterial;
-    let dir = scratch("frame-terms");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     let mut app = render::headless_app();
     render::open(&mut app, &scene(&dir, 50), Duration::from_secs(120)).unwrap();
     println!("| 50 pieces | median ms | p90 ms | fps |");
@@ -230,5 +224,4 @@ fn frame_terms_at_1280x720() {
         let times = render::frame_times(&mut app, View::Camera, 1280, 720, 10).unwrap();
         summary(label, times);
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }

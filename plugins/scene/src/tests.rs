@@ -6,13 +6,6 @@
 
 use super::*;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vispi-scene-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn chair() -> Piece {
     Piece {
         asset: PathBuf::from("assets/chair.glb"),
@@ -149,7 +142,8 @@ fn a_newer_version_is_refused_and_no_version_is_an_error() {
 
 #[test]
 fn missing_assets_are_marked_and_saved_unchanged() {
-    let dir = scratch("missing");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     std::fs::create_dir_all(dir.join("bundle")).unwrap();
     std::fs::create_dir_all(dir.join("assets")).unwrap();
     std::fs::write(dir.join("assets/table.glb"), b"glTF").unwrap();
@@ -170,7 +164,8 @@ fn missing_assets_are_marked_and_saved_unchanged() {
 
 #[test]
 fn saving_keeps_the_previous_version_and_a_failed_save_changes_nothing() {
-    let dir = scratch("atomic");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     let path = dir.join("room.ron");
     let first = SceneFile::new("a.jpg");
     Scene::at(&path, first.clone()).save().unwrap();
@@ -198,7 +193,8 @@ fn saving_keeps_the_previous_version_and_a_failed_save_changes_nothing() {
 
 #[test]
 fn save_as_rewrites_relative_paths_for_the_new_folder() {
-    let dir = scratch("rebase");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     for d in ["bundle", "assets", "scenes/mine"] {
         std::fs::create_dir_all(dir.join(d)).unwrap();
     }
@@ -248,7 +244,8 @@ fn a_path_is_stored_relative_to_the_scene_folder() {
 #[test]
 fn a_group_round_trips_and_is_versioned() {
     use crate::group::GroupFile;
-    let dir = scratch("group");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     let group = GroupFile::new(vec![Piece {
         asset: "sofa.glb".into(),
         name: Some("sofa".into()),

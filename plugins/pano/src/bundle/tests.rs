@@ -1,16 +1,10 @@
 use super::*;
 use crate::fixtures::BoxRoom;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vispi-bundle-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 #[test]
 fn every_signal_round_trips_bit_exactly() {
-    let dir = BundleDir::open(temp_dir("roundtrip")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = BundleDir::open(tmp.path()).unwrap();
     let mut bundle = BoxRoom::default().render(64);
     // Unknown depth of every kind survives the round trip as it was written.
     let depth = bundle.depth_m.as_mut().unwrap();
@@ -50,12 +44,12 @@ fn every_signal_round_trips_bit_exactly() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
-    let _ = std::fs::remove_dir_all(dir.root());
 }
 
 #[test]
 fn grey_shading_is_stored_as_one_channel() {
-    let dir = BundleDir::open(temp_dir("grey")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = BundleDir::open(tmp.path()).unwrap();
     let bundle = Bundle {
         shading: Some(Plane::filled(8, 4, Vec3::splat(0.5))),
         ..Bundle::default()
@@ -63,12 +57,12 @@ fn grey_shading_is_stored_as_one_channel() {
     bundle.save(&dir).unwrap();
     let y = image_io::read_exr_channels(&dir.path(Signal::Shading), &[&["Y"]]).unwrap();
     assert_eq!(y[0].data(), &[0.5; 32]);
-    let _ = std::fs::remove_dir_all(dir.root());
 }
 
 #[test]
 fn an_inconsistent_bundle_is_refused_before_anything_is_written() {
-    let dir = BundleDir::open(temp_dir("inconsistent")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = BundleDir::open(tmp.path()).unwrap();
     let bundle = Bundle {
         rgb: Some(Plane::filled(16, 8, [1, 2, 3])),
         mask: Some(Plane::filled(8, 4, 0)),
@@ -86,12 +80,12 @@ fn an_inconsistent_bundle_is_refused_before_anything_is_written() {
     };
     let err = not_equirect.save(&dir).unwrap_err().to_string();
     assert!(err.contains("10×6") && err.contains("12×6"), "{err}");
-    let _ = std::fs::remove_dir_all(dir.root());
 }
 
 #[test]
 fn load_names_the_missing_file_and_the_step() {
-    let dir = BundleDir::open(temp_dir("missing")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = BundleDir::open(tmp.path()).unwrap();
     Bundle {
         rgb: Some(Plane::filled(8, 4, [9; 3])),
         ..Bundle::default()
@@ -108,12 +102,12 @@ fn load_names_the_missing_file_and_the_step() {
     // What is only wanted may be absent.
     let b = Bundle::load(&dir, "x", &[Signal::Rgb], &[Signal::Mask]).unwrap();
     assert_eq!(b.signals(), vec![Signal::Rgb]);
-    let _ = std::fs::remove_dir_all(dir.root());
 }
 
 #[test]
 fn jpeg_panoramas_are_read_as_rgb() {
-    let root = temp_dir("jpeg");
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().to_owned();
     image::RgbImage::from_pixel(32, 16, image::Rgb([200, 100, 50]))
         .save(root.join("rgb.jpg"))
         .unwrap();
@@ -127,5 +121,4 @@ fn jpeg_panoramas_are_read_as_rgb() {
             .all(|(a, b)| a.abs_diff(b) <= 3),
         "{p:?}"
     );
-    let _ = std::fs::remove_dir_all(&root);
 }

@@ -5,13 +5,6 @@ use crate::fixtures::{BoxRoom, write_s3d};
 
 const W: u32 = 256;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vispi-s3d-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// Structured3D's own projection (`misc/panorama.py`, `xyz_2_coorxy`), written out from its
 /// formulas: `u = atan2(x, y)`, `v = −atan(z / √(x² + y²))`, pixel = (u/2π + ½)W, (v/π + ½)H.
 fn s3d_pixel(p: DVec3, w: u32, h: u32) -> (f64, f64) {
@@ -46,7 +39,8 @@ fn structured3d_pixels_are_ours_with_axes_renamed() {
 
 fn check_import(frame: NormalFrame, name: &str) {
     let room = BoxRoom::default();
-    let dir = temp_dir(name);
+    let tmp = tempfile::Builder::new().prefix(name).tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     write_s3d(&room, &dir, W, frame).unwrap();
     let import = import(&dir, Lighting::Raw).unwrap();
     let truth = room.render(W);
@@ -75,7 +69,6 @@ fn check_import(frame: NormalFrame, name: &str) {
     assert_eq!(b.rgb, truth.rgb);
     assert_eq!(b.empty, truth.empty);
     assert_eq!(b.albedo, truth.albedo);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -95,7 +88,8 @@ fn import_detects_a_world_frame_too() {
 
 #[test]
 fn normals_that_match_no_frame_are_refused() {
-    let dir = temp_dir("noise");
+    let tmp = tempfile::Builder::new().prefix("noise").tempdir().unwrap();
+    let dir = tmp.path().to_owned();
     write_s3d(&BoxRoom::default(), &dir, W, NormalFrame::DOCUMENTED).unwrap();
     // Overwrite the normals with a pattern unrelated to the geometry.
     let noise = image::RgbImage::from_fn(W, W / 2, |x, y| {
@@ -109,12 +103,15 @@ fn normals_that_match_no_frame_are_refused() {
         msg.contains("normal.png") && msg.contains("no axis order"),
         "{msg}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn semantic_colours_map_back_to_ids_and_strangers_are_refused() {
-    let dir = temp_dir("colours");
+    let tmp = tempfile::Builder::new()
+        .prefix("colours")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path().to_owned();
     let room = BoxRoom::default();
     write_s3d(&room, &dir, W, NormalFrame::DOCUMENTED).unwrap();
     let ids = room.render(W).semantic.unwrap();
@@ -131,12 +128,15 @@ fn semantic_colours_map_back_to_ids_and_strangers_are_refused() {
         .unwrap_err()
         .to_string();
     assert!(msg.contains("(5, 6)") && msg.contains("[1, 2, 3]"), "{msg}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn missing_parts_are_named() {
-    let dir = temp_dir("missing");
+    let tmp = tempfile::Builder::new()
+        .prefix("missing")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path().to_owned();
     let msg = import(&dir, Lighting::Raw).unwrap_err().to_string();
     assert!(msg.contains("full") && msg.contains("import-s3d"), "{msg}");
     write_s3d(&BoxRoom::default(), &dir, W, NormalFrame::DOCUMENTED).unwrap();
@@ -148,7 +148,6 @@ fn missing_parts_are_named() {
     );
     let msg = import(&dir, Lighting::Warm).unwrap_err().to_string();
     assert!(msg.contains("rgb_warmlight.png"), "{msg}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

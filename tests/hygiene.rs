@@ -203,21 +203,29 @@ fn no_crate_has_a_module_cycle() {
                 "f",
                 "pub struct F;\n#[cfg(test)]\nmod tests {\n    use crate::e::E;\n}",
             ),
+            // A test module declared behind another attribute: g::t ↔ h is no ring.
+            (
+                "g",
+                "#[cfg(test)]\n#[allow(unused, reason = \"a test\")]\nmod t;",
+            ),
+            ("g::t", "use crate::h::H;"),
+            ("h", "use crate::g::t::T;"),
         ]
         .iter()
-        .map(|(m, text)| (vec![m.to_string()], text.to_string()))
+        .map(|(m, text)| (m.split("::").map(str::to_owned).collect(), text.to_string()))
         .collect(),
     );
     assert_eq!(find_ring(&graph).unwrap().join(" → "), "a → b → c → a");
     assert!(graph[&vec!["f".to_string()]].is_empty());
+    assert!(!graph.contains_key(&vec!["g".to_string(), "t".to_string()]));
 }
 
 type Module = Vec<String>;
+/// Each module and the other modules it uses.
+type Graph = std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>>;
 
 /// Each module of the crate at `src` and the other modules it uses (test code left out).
-fn module_graph(
-    src: &Path,
-) -> std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>> {
+fn module_graph(src: &Path) -> Graph {
     let mut files = Vec::new();
     let mut dirs = vec![src.to_owned()];
     while let Some(dir) = dirs.pop() {
@@ -248,9 +256,7 @@ fn module_graph(
     graph_of(modules)
 }
 
-fn graph_of(
-    modules: Vec<(Module, String)>,
-) -> std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>> {
+fn graph_of(modules: Vec<(Module, String)>) -> Graph {
     // Modules declared `#[cfg(test)] mod name;` and everything under them are test code.
     let mut test_only = Vec::new();
     for (module, text) in &modules {
@@ -258,7 +264,12 @@ fn graph_of(
         let mut rest = code.as_str();
         while let Some(at) = rest.find("#[cfg(test)]") {
             rest = &rest[at + "#[cfg(test)]".len()..];
-            let declaration = rest.trim_start();
+            // Past any other attributes of the same item.
+            let mut declaration = rest.trim_start();
+            while let Some(attribute) = declaration.strip_prefix("#[") {
+                let end = attribute.find(']').map_or(attribute.len(), |e| e + 1);
+                declaration = attribute[end..].trim_start();
+            }
             let declaration = declaration
                 .strip_prefix("pub(crate) ")
                 .or_else(|| declaration.strip_prefix("pub "))
@@ -404,12 +415,10 @@ fn used_paths(code: &str) -> Vec<(usize, Vec<String>)> {
 }
 
 /// A ring of modules, the first repeated at its end, if there is one.
-fn find_ring(
-    graph: &std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>>,
-) -> Option<Vec<String>> {
+fn find_ring(graph: &Graph) -> Option<Vec<String>> {
     fn visit(
         m: &Module,
-        graph: &std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>>,
+        graph: &Graph,
         done: &mut std::collections::BTreeSet<Module>,
         stack: &mut Vec<Module>,
     ) -> Option<Vec<String>> {

@@ -257,10 +257,13 @@ fn module_graph(src: &Path) -> Graph {
 }
 
 fn graph_of(modules: Vec<(Module, String)>) -> Graph {
+    let modules: Vec<(Module, String)> = modules
+        .into_iter()
+        .map(|(module, text)| (module, code_of(&text)))
+        .collect();
     // Modules declared `#[cfg(test)] mod name;` and everything under them are test code.
     let mut test_only = Vec::new();
-    for (module, text) in &modules {
-        let code = code_of(text);
+    for (module, code) in &modules {
         let mut rest = code.as_str();
         while let Some(at) = rest.find("#[cfg(test)]") {
             rest = &rest[at + "#[cfg(test)]".len()..];
@@ -293,9 +296,8 @@ fn graph_of(modules: Vec<(Module, String)>) -> Graph {
     let related = |a: &Module, b: &Module| a.starts_with(b) || b.starts_with(a);
     modules
         .iter()
-        .map(|(module, text)| {
-            let code = code_of(text);
-            let uses = used_paths(&code)
+        .map(|(module, code)| {
+            let uses = used_paths(code)
                 .into_iter()
                 .filter_map(|(supers, path)| {
                     let mut full: Module = match supers {

@@ -43,8 +43,8 @@ pub fn write_with<E: From<io::Error>>(
     written
 }
 
-/// The folder `path` is in (`.` for a bare file name).
-fn folder_of(path: &Path) -> &Path {
+/// The folder `path` is in (`.` for a bare file name), where its temporary goes.
+pub fn folder_of(path: &Path) -> &Path {
     path.parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))

@@ -327,10 +327,7 @@ pub fn relative_path(path: &Path, folder: &Path) -> PathBuf {
 
 /// The folder a file at `path` lives in (`.` for a bare name).
 pub fn folder_of(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => PathBuf::from("."),
-    }
+    pano::atomic::folder_of(path).to_owned()
 }
 
 fn absolute(path: &Path) -> PathBuf {

@@ -1,6 +1,9 @@
 //! The open scene with its undo and redo stacks.
 
 use std::path::Path;
+use std::time::Instant;
+
+use lighting::LightsFile;
 
 use scene::{Scene, SceneError, SceneFile};
 
@@ -23,6 +26,11 @@ pub struct Document {
     redo: Vec<Edit>,
     /// The file as it was last read or written; `None` for a scene never saved.
     saved: Option<SceneFile>,
+    /// The lights the scene opened with where its file has none (a fit's); the file takes its
+    /// own copy at the first light edit.
+    lights_base: Option<LightsFile>,
+    /// The last edit that asked to be merged with the next of its name, and when.
+    pub(crate) merging: Option<(String, Instant)>,
 }
 
 impl Document {
@@ -34,6 +42,8 @@ impl Document {
             undo: Vec::new(),
             redo: Vec::new(),
             saved,
+            lights_base: None,
+            merging: None,
         }
     }
 
@@ -44,6 +54,8 @@ impl Document {
             undo: Vec::new(),
             redo: Vec::new(),
             saved: None,
+            lights_base: None,
+            merging: None,
         }
     }
 
@@ -53,6 +65,20 @@ impl Document {
 
     pub fn file(&self) -> &SceneFile {
         &self.scene.file
+    }
+
+    /// The lights shown: the file's own, else those the scene opened with.
+    pub fn lights(&self) -> Option<&LightsFile> {
+        self.scene
+            .file
+            .lights
+            .as_ref()
+            .or(self.lights_base.as_ref())
+    }
+
+    /// The lights shown while the file has none of its own (what the fit found on opening).
+    pub fn set_lights_base(&mut self, lights: LightsFile) {
+        self.lights_base = Some(lights);
     }
 
     /// Whether the file differs from what is on disk (always, for a scene never saved).
@@ -165,11 +191,27 @@ impl Document {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use scene::Piece;
 
-    fn piece(asset: &str, x: f32) -> Piece {
+    /// A scratch folder; `path` as the tests name it.
+    pub(crate) struct Dir {
+        pub path: std::path::PathBuf,
+        _dir: tempfile::TempDir,
+    }
+
+    impl Dir {
+        fn new() -> Dir {
+            let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("a scratch folder: {e}"));
+            Dir {
+                path: dir.path().to_path_buf(),
+                _dir: dir,
+            }
+        }
+    }
+
+    pub(crate) fn piece(asset: &str, x: f32) -> Piece {
         Piece {
             asset: asset.into(),
             name: None,
@@ -180,8 +222,8 @@ mod tests {
         }
     }
 
-    fn doc() -> (tempdir::Dir, Document) {
-        let dir = tempdir::Dir::new("document");
+    pub(crate) fn doc() -> (Dir, Document) {
+        let dir = Dir::new();
         std::fs::write(dir.path.join("chair.glb"), b"not read here").ok();
         let path = dir.path.join("room.ron");
         let mut file = SceneFile::new("bundle");
@@ -273,29 +315,5 @@ mod tests {
         assert!(doc.save_as(&target).is_err());
         assert!(doc.is_dirty());
         assert_eq!(doc.scene().path, dir.path.join("room.ron"));
-    }
-
-    /// A scratch folder removed on drop (the crate has no dev-dependencies).
-    mod tempdir {
-        pub struct Dir {
-            pub path: std::path::PathBuf,
-        }
-        impl Dir {
-            pub fn new(tag: &str) -> Dir {
-                let path = std::env::temp_dir().join(format!(
-                    "vispi-editor-{tag}-{}-{:?}",
-                    std::process::id(),
-                    std::thread::current().id()
-                ));
-                let _ = std::fs::remove_dir_all(&path);
-                std::fs::create_dir_all(&path).ok();
-                Dir { path }
-            }
-        }
-        impl Drop for Dir {
-            fn drop(&mut self) {
-                let _ = std::fs::remove_dir_all(&self.path);
-            }
-        }
     }
 }

@@ -9,6 +9,8 @@
 //!   entry is simpler and safer than inverse operations, and an undo restores exactly what was
 //!   there). A drag is one entry, made when the drag ends, not one per frame. The document knows
 //!   whether it differs from what was last saved, and saves atomically through `scene`.
+//! * [`command`]: the edits as values ([`Command`]); [`Document::apply`] holds the editing rules
+//!   (labels, what a duplicate is offset by, where a placed piece stands, which edits merge).
 //! * [`pose`]: a piece's transform as translation, rotation and scale, to and from the file's
 //!   Euler angles in degrees, and the snapping of the inspector's fields.
 //! * [`placement`]: what a drag may do in the room: [`placement::sweep`] moves a piece towards
@@ -29,6 +31,7 @@
 //! Conventions are VISPI's: metres, right-handed, +Y up; the file's angles are degrees, applied
 //! yaw first (Y, then X, then Z).
 
+pub mod command;
 mod document;
 pub mod group;
 pub mod layout;
@@ -39,6 +42,7 @@ pub mod recent;
 pub mod recovery;
 pub mod walk;
 
+pub use command::{Applied, Command, CommandError};
 pub use document::{Document, Edit};
 
 /// A 4 × 3 m room for tests: walls at x = ±2, z = ±1.5.

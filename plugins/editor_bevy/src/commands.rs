@@ -2,15 +2,15 @@
 
 use std::path::{Path, PathBuf};
 
+use bevy::ecs::system::SystemParam;
 use bevy::gizmos::transform_gizmo::TransformGizmoFocus;
 use bevy::prelude::*;
-use editor::Document;
 use editor::placement;
 use editor::pose::Pose;
+use editor::{Applied, Command, Document};
 use furniture_bevy::FurnitureBounds;
 use room::collide::Collider;
 use room_bevy::RoomCollision;
-use scene::Piece;
 use scene_bevy::{
     CurrentScene, OpenScene, SceneFailed, SceneLight, ScenePiece, SceneReady, spawn_piece,
 };
@@ -58,7 +58,7 @@ fn report_unreadable_furniture(
             .get(f.entity)
             .ok()
             .and_then(|p| document.doc.as_ref()?.file().furniture.get(p.index))
-            .map_or_else(|| "a piece".to_owned(), scene_bevy::piece_name);
+            .map_or_else(|| "a piece".to_owned(), scene::Piece::display_name);
         log.say(format!("{name} is not shown (kept in the scene): {reason}"));
     }
 }
@@ -137,13 +137,34 @@ fn adopt_opened_scene(
             doc.scene().resolve(mask).display()
         ));
     }
+    let mut doc = doc;
+    doc.set_lights_base(r.lights.clone());
     document.doc = Some(doc);
-    document.lights_base = Some(r.lights.clone());
     document.opening = false;
     document.touch();
     selection.0 = None;
 }
 
+/// What a command needs of the world to become an edit of the document.
+#[derive(SystemParam)]
+pub(crate) struct EditContext<'w, 's> {
+    settings: Res<'w, EditorSettings>,
+    room: Res<'w, RoomCollision>,
+    pieces: Query<
+        'w,
+        's,
+        (
+            Entity,
+            &'static Transform,
+            &'static FurnitureBounds,
+            &'static ScenePiece,
+        ),
+    >,
+    cameras: Query<'w, 's, &'static GlobalTransform, With<crate::basics::EditorCamera>>,
+}
+
+/// The editor's commands: opening, selection, history and saving here, every edit through
+/// [`editor::Document::apply`] (what it needs of the world resolved by [`EditContext::edit`]).
 #[allow(
     clippy::too_many_arguments,
     reason = "a Bevy system: its parameters are what it reads and writes"
@@ -155,327 +176,270 @@ fn apply_commands(
     mut also: ResMut<crate::AlsoSelected>,
     mut log: ResMut<EditorLog>,
     mut opens: MessageWriter<OpenScene>,
-    settings: Res<EditorSettings>,
-    room: Res<RoomCollision>,
-    pieces: Query<(Entity, &Transform, &FurnitureBounds, &ScenePiece)>,
-    cameras: Query<&GlobalTransform, With<crate::basics::EditorCamera>>,
+    world: EditContext,
     mut recent: Local<Option<Vec<std::path::PathBuf>>>,
     mut unsaved: ResMut<crate::autosave::UnsavedPrompt>,
 ) {
     for command in commands.read() {
         match command {
-            EditorCommand::Open(path)
-                if !unsaved.may_open(
-                    path,
-                    document
-                        .doc
-                        .as_ref()
-                        .is_some_and(Document::has_unsaved_work),
-                ) => {}
-            EditorCommand::Open(path) => match open_request(path) {
-                Ok(request) => {
-                    log.say(format!("opening {}", path.display()));
-                    opens.write(request);
+            EditorCommand::Open(path) => {
+                let unsaved_work = document
+                    .doc
+                    .as_ref()
+                    .is_some_and(Document::has_unsaved_work);
+                if !unsaved.may_open(path, unsaved_work) {
+                    continue;
                 }
-                Err(reason) => log.say(reason),
-            },
+                match open_request(path) {
+                    Ok(request) => {
+                        log.say(format!("opening {}", path.display()));
+                        opens.write(request);
+                    }
+                    Err(reason) => log.say(reason),
+                }
+            }
             EditorCommand::Select(index) => {
                 selection.0 = *index;
                 also.0.clear();
             }
-            EditorCommand::SelectAlso(index) => match selection.piece() {
-                None => {
-                    selection.0 = Some(Selected::Piece(*index));
-                    also.0.clear();
-                }
-                // The selected piece taken out: another of the selection takes its place.
-                Some(primary) if primary == *index => {
-                    selection.0 = also.0.pop_first().map(Selected::Piece);
-                }
-                Some(_) => {
-                    if !also.0.remove(index) {
-                        also.0.insert(*index);
-                    }
-                }
-            },
+            EditorCommand::SelectAlso(index) => select_also(&mut selection, &mut also, *index),
             // The autosave module's.
             EditorCommand::Quit | EditorCommand::Recover { .. } | EditorCommand::SetAutosave(_) => {
             }
             _ if document.doc.is_none() => log.say("the scene is still opening"),
-            EditorCommand::Undo => {
+            EditorCommand::Undo | EditorCommand::Redo => {
                 // The furniture list may change under the indices: one piece stays selected.
                 also.0.clear();
-                match document.doc.as_mut().and_then(Document::undo) {
-                    Some(label) => log.say(format!("undid {label}")),
-                    None => log.say("nothing to undo"),
-                }
-                document.touch();
-            }
-            EditorCommand::Redo => {
-                also.0.clear();
-                match document.doc.as_mut().and_then(Document::redo) {
-                    Some(label) => log.say(format!("redid {label}")),
-                    None => log.say("nothing to redo"),
+                let (done, said) = match command {
+                    EditorCommand::Undo => {
+                        (document.doc.as_mut().and_then(Document::undo), "undid")
+                    }
+                    _ => (document.doc.as_mut().and_then(Document::redo), "redid"),
+                };
+                match done {
+                    Some(label) => log.say(format!("{said} {label}")),
+                    None => log.say(format!("nothing to {}", &said[..said.len() - 2])),
                 }
                 document.touch();
             }
             EditorCommand::Save | EditorCommand::SaveAs(_) => {
-                let Some(doc) = document.doc.as_mut() else {
-                    continue;
-                };
-                let result = match command {
-                    EditorCommand::SaveAs(path) => doc.save_as(path),
-                    _ => doc.save(),
-                };
-                match result {
-                    Ok(()) => {
-                        let path = doc.scene().path.clone();
-                        log.say(format!("saved {}", path.display()));
-                        if let Some(reason) = remember(&mut recent, &path) {
-                            log.say(reason);
-                        }
-                    }
-                    Err(err) => log.say(format!("not saved: {err}")),
-                }
-                // The paths in the file may have been rewritten for a new folder.
-                document.touch();
-            }
-            EditorCommand::Delete => {
-                let deleted = match selection.0 {
-                    Some(Selected::Light(index)) => {
-                        document.edit_lights(&format!("Delete light {}", index + 1), false, |l| {
-                            if index < l.lights.len() {
-                                l.lights.remove(index);
-                            }
-                        })
-                    }
-                    Some(Selected::Piece(index)) => {
-                        let all = also.pieces(&selection);
-                        let label = edit_label("Delete", &document, index, all.len());
-                        document.edit(&label, |f| {
-                            for &i in all.iter().rev() {
-                                if i < f.furniture.len() {
-                                    f.furniture.remove(i);
-                                }
-                            }
-                        })
-                    }
-                    None => false,
-                };
-                if deleted {
-                    selection.0 = None;
-                    also.0.clear();
+                if let Some(said) = save(&mut document, command, &mut recent) {
+                    log.say(said);
                 }
             }
+            other => {
+                let edit = match world.edit(other, &selection, &also) {
+                    Ok(Some(edit)) => edit,
+                    Ok(None) => continue,
+                    Err(reason) => {
+                        log.say(reason);
+                        continue;
+                    }
+                };
+                match document.apply(edit) {
+                    Ok(Applied::AddedPieces(new)) => {
+                        selection.0 = new.first().map(|&i| Selected::Piece(i));
+                        also.0 = new.iter().skip(1).copied().collect();
+                    }
+                    Ok(Applied::AddedLight(index)) => selection.0 = Some(Selected::Light(index)),
+                    Ok(Applied::Removed) => {
+                        selection.0 = None;
+                        also.0.clear();
+                    }
+                    Ok(Applied::Changed | Applied::Unchanged) => {}
+                    Err(err) => log.say(err.to_string()),
+                }
+            }
+        }
+    }
+}
+
+/// Ctrl+click: `index` added to the selection, or taken out of it.
+fn select_also(selection: &mut Selection, also: &mut crate::AlsoSelected, index: usize) {
+    match selection.piece() {
+        None => {
+            selection.0 = Some(Selected::Piece(index));
+            also.0.clear();
+        }
+        // The selected piece taken out: another of the selection takes its place.
+        Some(primary) if primary == index => {
+            selection.0 = also.0.pop_first().map(Selected::Piece);
+        }
+        Some(_) => {
+            if !also.0.remove(&index) {
+                also.0.insert(index);
+            }
+        }
+    }
+}
+
+/// Saves (or saves as) and remembers the scene among the recent ones; what to tell the user.
+fn save(
+    document: &mut EditorDocument,
+    command: &EditorCommand,
+    recent: &mut Option<Vec<PathBuf>>,
+) -> Option<String> {
+    let doc = document.doc.as_mut()?;
+    let result = match command {
+        EditorCommand::SaveAs(path) => doc.save_as(path),
+        _ => doc.save(),
+    };
+    let path = doc.scene().path.clone();
+    // The paths in the file may have been rewritten for a new folder.
+    document.touch();
+    Some(match result {
+        Ok(()) => match remember(recent, &path) {
+            Some(reason) => format!("saved {}; {reason}", path.display()),
+            None => format!("saved {}", path.display()),
+        },
+        Err(err) => format!("not saved: {err}"),
+    })
+}
+
+impl EditContext<'_, '_> {
+    /// The edit `command` makes, with what it needs of the world filled in: the selected pieces,
+    /// where the camera looks, the models' sizes, the wall behind a piece. `None`: a command of
+    /// another module's, or nothing selected; `Err`: what to tell the user.
+    fn edit(
+        &self,
+        command: &EditorCommand,
+        selection: &Selection,
+        also: &crate::AlsoSelected,
+    ) -> Result<Option<Command>, String> {
+        let selected = || selection.piece().map(|_| also.pieces(selection));
+        Ok(Some(match command.clone() {
+            EditorCommand::Delete => match selection.0 {
+                Some(Selected::Light(index)) => Command::DeleteLight(index),
+                Some(Selected::Piece(_)) => Command::DeletePieces(also.pieces(selection)),
+                None => return Ok(None),
+            },
             EditorCommand::Duplicate => {
-                let Some(index) = selection.piece() else {
-                    continue;
+                let Some(pieces) = selected() else {
+                    return Ok(None);
                 };
-                let Some(file) = document.doc.as_ref().map(|d| d.file()) else {
-                    continue;
+                let width = |i: usize| {
+                    let bounds = self.pieces.iter().find(|p| p.3.index == i).map(|p| p.2);
+                    bounds.map(|b| b.max.x - b.min.x)
                 };
-                // Each beside its original, along its right; collision settles them afterwards.
-                let copies: Vec<Piece> = also
-                    .pieces(&selection)
-                    .into_iter()
-                    .filter_map(|i| {
-                        let mut copy = file.furniture.get(i)?.clone();
-                        let pose = Pose::of(&copy);
-                        let width = pieces
-                            .iter()
-                            .find(|p| p.3.index == i)
-                            .map_or(0.5, |p| (p.2.max.x - p.2.min.x) * pose.scale.x);
-                        Pose {
-                            translation: pose.translation
-                                + pose.rotation * Vec3::X * (width + 0.05),
-                            ..pose
-                        }
-                        .write_to(&mut copy);
-                        Some(copy)
-                    })
-                    .collect();
-                let label = edit_label("Duplicate", &document, index, copies.len());
-                let mut new = Vec::new();
-                document.edit(&label, |f| {
-                    for copy in copies {
-                        f.furniture.push(copy);
-                        new.push(f.furniture.len() - 1);
-                    }
-                });
-                selection.0 = new.first().map(|&i| Selected::Piece(i));
-                also.0 = new.iter().skip(1).copied().collect();
-                document.settle = new;
+                Command::Duplicate(pieces.into_iter().map(|i| (i, width(i))).collect())
             }
             EditorCommand::Place { asset, at_m } => {
-                let Some(doc) = document.doc.as_ref() else {
-                    continue;
-                };
-                let floor_y = room.0.as_ref().map_or(-1.6, |r| r.floor_y());
-                let camera = cameras.iter().next().copied().unwrap_or_default();
+                let floor_y = self.room.0.as_ref().map_or(-1.6, |r| r.floor_y());
+                let camera = self.camera();
                 let at = at_m.unwrap_or_else(|| in_front_of(&camera, floor_y));
                 // Facing the camera: the piece's front (+Z) towards it, about the vertical.
                 let to_camera = (camera.translation() - at) * Vec3::new(1.0, 0.0, 1.0);
-                let yaw = if to_camera.length_squared() > 1e-6 {
+                let yaw_rad = if to_camera.length_squared() > 1e-6 {
                     to_camera.x.atan2(to_camera.z)
                 } else {
                     0.0
                 };
-                let mut piece = Piece {
-                    asset: doc.scene().relative(asset),
-                    name: None,
-                    translation_m: [0.0; 3],
-                    rotation_deg: [0.0; 3],
-                    scale: [1.0; 3],
-                    material: None,
-                };
-                Pose {
-                    translation: Vec3::new(at.x, floor_y, at.z),
-                    rotation: Quat::from_rotation_y(yaw),
-                    scale: Vec3::ONE,
+                Command::Place {
+                    asset,
+                    at: Vec3::new(at.x, floor_y, at.z),
+                    yaw_rad,
                 }
-                .write_to(&mut piece);
-                let label = format!("Place {}", scene_bevy::piece_name(&piece));
-                let mut new_index = 0;
-                document.edit(&label, |f| {
-                    f.furniture.push(piece);
-                    new_index = f.furniture.len() - 1;
-                });
-                selection.0 = Some(Selected::Piece(new_index));
-                also.0.clear();
-                document.settle = vec![new_index];
             }
             EditorCommand::SetPose { index, pose, label } => {
-                let (index, pose) = (*index, *pose);
-                document.edit(label, |f| {
-                    if let Some(piece) = f.furniture.get_mut(index) {
-                        pose.write_to(piece);
-                    }
-                });
-                // A drag that ended where it began changes nothing, but the world must return.
-                document.touch();
+                Command::SetPose { index, pose, label }
             }
-            EditorCommand::SetPoses { poses, label } => {
-                document.edit(label, |f| {
-                    for (index, pose) in poses {
-                        if let Some(piece) = f.furniture.get_mut(*index) {
-                            pose.write_to(piece);
-                        }
-                    }
-                });
-                document.touch();
-            }
+            EditorCommand::SetPoses { poses, label } => Command::SetPoses { poses, label },
             EditorCommand::SnapToWall => {
                 let Some(index) = selection.piece() else {
-                    continue;
+                    return Ok(None);
                 };
-                let Some((entity, transform, bounds, _)) =
-                    pieces.iter().find(|p| p.3.index == index)
-                else {
-                    continue;
+                let Some(pose) = self.snapped_to_wall(index)? else {
+                    return Ok(None);
                 };
-                let Some(collider) = bounds.collider(transform) else {
-                    continue;
-                };
-                let snap = match room.snap_to_wall(&collider, settings.wall_snap_m) {
-                    Some(Ok(Some(snap))) => snap,
-                    Some(Ok(None)) => {
-                        log.say(format!("no wall within {} m", settings.wall_snap_m));
-                        continue;
-                    }
-                    Some(Err(err)) => {
-                        log.say(format!("cannot snap: {err}"));
-                        continue;
-                    }
-                    None => {
-                        log.say("there is no room to snap to yet");
-                        continue;
-                    }
-                };
-                let (translation, rotation) = snap.apply(transform.translation, transform.rotation);
-                let mut pose = Pose {
-                    translation,
-                    rotation,
-                    scale: transform.scale,
-                };
-                // The neighbouring wall or a piece may still overlap (at a corner).
-                let moved = Transform {
-                    translation,
-                    rotation,
-                    scale: transform.scale,
-                };
-                if let Some(c) = bounds.collider(&moved) {
-                    let others = other_colliders(pieces.iter().map(|p| (p.0, p.1, p.2)), entity);
-                    if let Some(Ok(fix)) = room.resolve(&c, &others) {
-                        pose.translation += fix.translation;
-                    }
-                }
-                let name = piece_label(&document, index);
-                document.edit(&format!("Snap {name} to wall"), |f| {
-                    if let Some(piece) = f.furniture.get_mut(index) {
-                        pose.write_to(piece);
-                    }
-                });
+                Command::SnapToWall { index, pose }
             }
-            // The lights' and groups' commands are their modules'.
-            EditorCommand::SetLight { .. }
-            | EditorCommand::AddLight
-            | EditorCommand::RefitLights { .. }
-            | EditorCommand::RunAgain
-            | EditorCommand::SaveGroup { .. }
-            | EditorCommand::PlaceGroup { .. } => {}
+            EditorCommand::Rename { index, name } => Command::Rename { index, name },
             EditorCommand::SetMaterial {
                 index,
                 material,
                 label,
                 merge,
-            } => {
-                let index = *index;
-                document.edit_merging(label, *merge, |f| {
-                    if let Some(piece) = f.furniture.get_mut(index) {
-                        piece.material = material.clone();
-                    }
-                });
-            }
+            } => Command::SetMaterial {
+                index,
+                material,
+                label,
+                merge,
+            },
             EditorCommand::SetLayout {
                 layout,
                 label,
                 merge,
-            } => {
-                document.edit_merging(label, *merge, |f| f.layout = layout.clone());
-            }
-            EditorCommand::SetGeometry(geometry) => {
-                let geometry = *geometry;
-                let label = format!("Draw the room as {}", geometry.label());
-                document.edit(&label, |f| f.geometry = geometry);
-            }
-            EditorCommand::SetMask { mask, replaces } => {
-                if let Some(m) = mask.as_ref().filter(|m| !m.is_file()) {
-                    log.say(format!("{}: no such mask file", m.display()));
-                    continue;
+            } => Command::SetLayout {
+                layout,
+                label,
+                merge,
+            },
+            EditorCommand::SetGeometry(geometry) => Command::SetGeometry(geometry),
+            EditorCommand::SetMask { mask, replaces } => Command::SetMask { mask, replaces },
+            EditorCommand::SetLight {
+                index,
+                light,
+                label,
+                merge,
+            } => Command::SetLight {
+                index,
+                light,
+                label,
+                merge,
+            },
+            EditorCommand::AddLight => {
+                // Under the ceiling above the camera.
+                let eye = self.camera().translation();
+                let y = self.room.0.as_ref().map_or(1.0, |r| r.ceiling_y() - 0.3);
+                Command::AddLight {
+                    at: Vec3::new(eye.x, y, eye.z),
                 }
-                let stored = document
-                    .doc
-                    .as_ref()
-                    .and_then(|d| mask.as_ref().map(|m| d.scene().relative(m)));
-                let replaces = *replaces && stored.is_some();
-                let label = match &stored {
-                    Some(m) => format!("Empty the room with {}", m.display()),
-                    None => "Empty the room with the network's mask".to_owned(),
-                };
-                document.edit(&label, |f| {
-                    f.mask = stored;
-                    f.mask_replaces = replaces;
-                });
             }
-            EditorCommand::Rename { index, name } => {
-                let (index, name) = (*index, name.trim().to_owned());
-                document.edit("Rename", |f| {
-                    if let Some(piece) = f.furniture.get_mut(index) {
-                        piece.name = (!name.is_empty()).then_some(name);
-                    }
-                });
+            // Other modules' (lights, groups, pipeline, autosave) or handled above.
+            _ => return Ok(None),
+        }))
+    }
+
+    fn camera(&self) -> GlobalTransform {
+        self.cameras.iter().next().copied().unwrap_or_default()
+    }
+
+    /// The pose of piece `index` with its back against the nearest wall within reach, clear of
+    /// the neighbouring wall and the other pieces; `None` when its size is not known yet.
+    fn snapped_to_wall(&self, index: usize) -> Result<Option<Pose>, String> {
+        let Some((entity, transform, bounds, _)) = self.pieces.iter().find(|p| p.3.index == index)
+        else {
+            return Ok(None);
+        };
+        let Some(collider) = bounds.collider(transform) else {
+            return Ok(None);
+        };
+        let reach = self.settings.wall_snap_m;
+        let snap = match self.room.snap_to_wall(&collider, reach) {
+            Some(Ok(Some(snap))) => snap,
+            Some(Ok(None)) => return Err(format!("no wall within {reach} m")),
+            Some(Err(err)) => return Err(format!("cannot snap: {err}")),
+            None => return Err("there is no room to snap to yet".into()),
+        };
+        let (translation, rotation) = snap.apply(transform.translation, transform.rotation);
+        let mut pose = Pose {
+            translation,
+            rotation,
+            scale: transform.scale,
+        };
+        // The neighbouring wall or a piece may still overlap (at a corner).
+        let moved = Transform {
+            translation,
+            rotation,
+            scale: transform.scale,
+        };
+        if let Some(c) = bounds.collider(&moved) {
+            let pieces = self.pieces.iter().map(|p| (p.0, p.1, p.2));
+            if let Some(Ok(fix)) = self.room.resolve(&c, &other_colliders(pieces, entity)) {
+                pose.translation += fix.translation;
             }
         }
+        Ok(Some(pose))
     }
 }
 
@@ -516,24 +480,6 @@ fn remember(recent: &mut Option<Vec<PathBuf>>, path: &Path) -> Option<String> {
         .map(|err| format!("cannot update {}: {err}", file.display()));
     *recent = Some(list);
     failed
-}
-
-/// The undo label of `verb` on `count` pieces, the selected one `index` among them: its name when
-/// it is alone.
-fn edit_label(verb: &str, document: &EditorDocument, index: usize, count: usize) -> String {
-    if count > 1 {
-        format!("{verb} {count} pieces")
-    } else {
-        format!("{verb} {}", piece_label(document, index))
-    }
-}
-
-fn piece_label(document: &EditorDocument, index: usize) -> String {
-    document
-        .doc
-        .as_ref()
-        .and_then(|d| d.file().furniture.get(index))
-        .map_or_else(|| "piece".into(), scene_bevy::piece_name)
 }
 
 /// Where the camera's view axis meets the floor, at most 3 m away (1.5 m ahead when it looks up).

@@ -161,7 +161,7 @@ fn constrain_drag(
         .doc
         .as_ref()
         .and_then(|d| d.file().furniture.get(piece.index))
-        .map_or_else(|| "piece".into(), scene_bevy::piece_name);
+        .map_or_else(|| "piece".into(), scene::Piece::display_name);
     let verb = match drag.mode {
         Some(TransformGizmoMode::Rotate) => "Rotate",
         Some(TransformGizmoMode::Scale) => "Scale",

@@ -52,7 +52,6 @@
 //! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`], `FitLights`, `OpenBundle`, `RunInference` and `AppExit` messages; the recovery file (a thread of its own); a 360° stereo export (a `vispi render` process of its own) |
 
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
 use editor::Document;
@@ -116,13 +115,8 @@ pub struct EditorDocument {
     /// of it (the second) to where they are clear, keeping their arrangement, before they are
     /// set down.
     settle_slide: Option<(Vec3, Vec3)>,
-    /// The lights the scene opened with (its bundle's or a fit's when the file has none): what
-    /// the first light edit starts from, and what undoing it returns to.
-    lights_base: Option<LightsFile>,
     /// Another scene is opening: the world is not the document's until it is adopted.
     opening: bool,
-    /// The label of the last mergeable edit, and when it came.
-    merging: Option<(String, Instant)>,
 }
 
 /// A file or folder that ships with VISPI (`assets/furniture`, `scenes/demo.ron`), wherever the
@@ -142,9 +136,6 @@ pub fn shipped(relative: &str) -> std::path::PathBuf {
         .map_or_else(|| relative.into(), |p| p.canonicalize().unwrap_or(p))
 }
 
-/// A colour picked by dragging is one edit while its changes come closer than this.
-pub const MERGE_WINDOW: Duration = Duration::from_millis(1500);
-
 impl EditorDocument {
     /// Applies `change` as one undoable edit; marks the world for sync when it changed anything.
     pub fn edit(&mut self, label: &str, change: impl FnOnce(&mut scene::SceneFile)) -> bool {
@@ -155,28 +146,22 @@ impl EditorDocument {
         changed
     }
 
-    /// [`EditorDocument::edit`], but with `merge` a run of edits of the same label, each within
-    /// [`MERGE_WINDOW`] of the one before, is one undo entry (a colour picked by dragging).
-    pub fn edit_merging(
+    /// Applies `command` through [`Document::apply`] and marks the world for sync (always: a
+    /// drag that ended where it began changes nothing, but the world must return); new pieces
+    /// are set down once their size is known.
+    pub fn apply(
         &mut self,
-        label: &str,
-        merge: bool,
-        change: impl FnOnce(&mut scene::SceneFile),
-    ) -> bool {
-        let on_top = self.doc.as_ref().and_then(|d| d.undo_labels().next()) == Some(label);
-        let recent = self
-            .merging
-            .as_ref()
-            .is_some_and(|(l, at)| l == label && at.elapsed() < MERGE_WINDOW);
-        self.merging = merge.then(|| (label.to_owned(), Instant::now()));
-        match self.doc.as_mut() {
-            Some(doc) if merge && on_top && recent => {
-                doc.amend(change);
-                self.revision += 1;
-                true
-            }
-            _ => self.edit(label, change),
+        command: editor::Command,
+    ) -> Result<editor::Applied, editor::CommandError> {
+        let Some(doc) = self.doc.as_mut() else {
+            return Ok(editor::Applied::Unchanged);
+        };
+        let applied = doc.apply(command);
+        self.revision += 1;
+        if let Ok(editor::Applied::AddedPieces(new)) = &applied {
+            self.settle.clone_from(new);
         }
+        applied
     }
 
     /// Marks the world for sync (after undo, redo, open).
@@ -186,22 +171,7 @@ impl EditorDocument {
 
     /// The scene's lights: the file's own, else those it opened with.
     pub fn lights(&self) -> Option<&LightsFile> {
-        let doc = self.doc.as_ref()?;
-        doc.file().lights.as_ref().or(self.lights_base.as_ref())
-    }
-
-    /// Changes the lights as one edit (merged as [`EditorDocument::edit_merging`] does); the
-    /// file takes its own copy of them at the first change.
-    pub fn edit_lights(
-        &mut self,
-        label: &str,
-        merge: bool,
-        change: impl FnOnce(&mut LightsFile),
-    ) -> bool {
-        let Some(base) = self.lights().cloned() else {
-            return false;
-        };
-        self.edit_merging(label, merge, |f| change(f.lights.get_or_insert(base)))
+        self.doc.as_ref()?.lights()
     }
 }
 

@@ -9,14 +9,13 @@ use bevy::gizmos::transform_gizmo::{
     TransformGizmoMode, TransformGizmoSettings, TransformGizmoState,
 };
 use bevy::prelude::*;
-use lighting::{LightRecord, LightsFile};
+use editor::Command;
+use lighting::LightsFile;
 use lighting_bevy::{FitLights, LightsFitted, SgAmbient, SgLight};
 use pano_bevy::SignalsReady;
-use room_bevy::RoomCollision;
 use scene_bevy::{SceneLight, spawn_lights};
 
-use crate::basics::EditorCamera;
-use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems, Selected, Selection};
+use crate::{EditorCommand, EditorDocument, EditorLog, EditorSystems, Selection};
 
 /// The radius of a light's marker, and of the sphere a click picks it by, m.
 pub const MARKER_M: f32 = 0.1;
@@ -26,7 +25,7 @@ pub(crate) fn plugin(app: &mut App) {
         .add_systems(
             Update,
             (
-                (apply_light_commands, collect_refit)
+                (refit_lights, collect_refit)
                     .chain()
                     .in_set(EditorSystems::Features),
                 sync_lights.in_set(EditorSystems::Sync),
@@ -42,94 +41,37 @@ pub struct Refit {
     pub pending: bool,
 }
 
-#[allow(
-    clippy::too_many_arguments,
-    reason = "a Bevy system: its parameters are what it reads and writes"
-)]
-fn apply_light_commands(
+/// A re-fit asked for in the lights panel goes to the fit with the photograph's signals.
+fn refit_lights(
     mut commands: MessageReader<EditorCommand>,
-    mut document: ResMut<EditorDocument>,
-    mut selection: ResMut<Selection>,
     mut log: ResMut<EditorLog>,
     mut refit: ResMut<Refit>,
     mut fits: MessageWriter<FitLights>,
     mut signals: MessageReader<SignalsReady>,
-    room: Res<RoomCollision>,
-    cameras: Query<&GlobalTransform, With<EditorCamera>>,
     mut bundle: Local<Option<Arc<pano::Bundle>>>,
 ) {
     if let Some(ready) = signals.read().last() {
         *bundle = Some(ready.bundle.clone());
     }
     for command in commands.read() {
-        match command {
-            EditorCommand::SetLight {
-                index,
-                light,
-                label,
-                merge,
-            } => {
-                let index = *index;
-                let set = |l: &mut LightsFile| {
-                    if let Some(slot) = l.lights.get_mut(index) {
-                        *slot = light.clone();
-                    }
-                };
-                document.edit_lights(label, *merge, set);
-                // A drag that ended where it began changes nothing, but the world must return.
-                document.touch();
-            }
-            EditorCommand::AddLight => {
-                let Some(lights) = document.lights() else {
-                    log.say("the scene is still opening");
-                    continue;
-                };
-                let eye = cameras
-                    .iter()
-                    .next()
-                    .map_or(Vec3::ZERO, GlobalTransform::translation);
-                let y = room.0.as_ref().map_or(1.0, |r| r.ceiling_y() - 0.3);
-                // As bright as the brightest light there, white; an isotropic lamp.
-                let brightest = lights
-                    .lights
-                    .iter()
-                    .map(|l| l.colour.iter().copied().fold(0.0, f64::max))
-                    .fold(0.0, f64::max);
-                let level = if brightest > 0.0 { brightest } else { 1.0 };
-                let record = LightRecord {
-                    colour: [level; 3],
-                    position_m: [f64::from(eye.x), f64::from(y), f64::from(eye.z)],
-                    axis: [0.0, -1.0, 0.0],
-                    sharpness: 0.0,
-                    decay: 2.0,
-                    enabled: true,
-                };
-                let index = lights.lights.len();
-                if document.edit_lights(&format!("Add light {}", index + 1), false, |l| {
-                    l.lights.push(record)
-                }) {
-                    selection.0 = Some(Selected::Light(index));
-                }
-            }
-            EditorCommand::RefitLights { max_lights } => {
-                let Some(bundle) = bundle.clone() else {
-                    log.say("the photograph's signals are not there yet");
-                    continue;
-                };
-                fits.write(FitLights {
-                    bundle,
-                    samples: 1024,
-                    seed: 0,
-                    options: lighting::FitOptions {
-                        max_lights: (*max_lights).max(1),
-                        ..default()
-                    },
-                });
-                refit.pending = true;
-                log.say(format!("fitting at most {max_lights} lights…"));
-            }
-            _ => {}
-        }
+        let EditorCommand::RefitLights { max_lights } = command else {
+            continue;
+        };
+        let Some(bundle) = bundle.clone() else {
+            log.say("the photograph's signals are not there yet");
+            continue;
+        };
+        fits.write(FitLights {
+            bundle,
+            samples: 1024,
+            seed: 0,
+            options: lighting::FitOptions {
+                max_lights: (*max_lights).max(1),
+                ..default()
+            },
+        });
+        refit.pending = true;
+        log.say(format!("fitting at most {max_lights} lights…"));
     }
 }
 
@@ -150,7 +92,8 @@ fn collect_refit(
             Ok(fit) => {
                 let lights = LightsFile::of(fit.chosen_lighting());
                 let n = lights.lights.len();
-                document.edit("Re-fit lights", |f| f.lights = Some(lights));
+                let label = "Re-fit lights".to_owned();
+                document.apply(Command::SetLights { lights, label }).ok();
                 if selection.light().is_some_and(|i| i >= n) {
                     selection.0 = None;
                 }

@@ -458,7 +458,7 @@ fn panels(
                         }
                         for (index, piece) in d.file().furniture.iter().enumerate() {
                             let missing = d.scene().missing.contains(&index);
-                            let name = scene_bevy::piece_name(piece);
+                            let name = piece.display_name();
                             let text = if missing {
                                 format!("⚠ {name} (file missing)")
                             } else {
@@ -887,7 +887,7 @@ fn material_fields(
         commands.write(EditorCommand::SetMaterial {
             index,
             material,
-            label: format!("Material of {}", scene_bevy::piece_name(piece)),
+            label: format!("Material of {}", piece.display_name()),
             merge: true,
         });
     }
@@ -912,11 +912,11 @@ fn inspector(
     commands: &mut MessageWriter<EditorCommand>,
 ) {
     let piece = &doc.file().furniture[index];
-    let mut name = scene_bevy::piece_name(piece);
+    let mut name = piece.display_name();
     ui.horizontal(|ui| {
         ui.label("Name");
         let r = ui.text_edit_singleline(&mut name);
-        if r.lost_focus() && name != scene_bevy::piece_name(piece) {
+        if r.lost_focus() && name != piece.display_name() {
             commands.write(EditorCommand::Rename {
                 index,
                 name: name.clone(),
@@ -980,7 +980,7 @@ fn inspector(
         commands.write(EditorCommand::SetPose {
             index,
             pose,
-            label: format!("Edit {}", scene_bevy::piece_name(piece)),
+            label: format!("Edit {}", piece.display_name()),
         });
     }
 }
@@ -1134,7 +1134,7 @@ fn group_window(
         if group.save {
             let pieces = doc.map(|d| d.file().furniture.as_slice()).unwrap_or(&[]);
             for (piece, picked) in pieces.iter().zip(group.picked.iter_mut()) {
-                ui.checkbox(picked, scene_bevy::piece_name(piece));
+                ui.checkbox(picked, piece.display_name());
             }
             ui.label("Positions are kept from the wall nearest to the pieces, and the floor.");
         } else {

@@ -91,6 +91,17 @@ pub struct Piece {
     pub material: Option<MaterialOverride>,
 }
 
+impl Piece {
+    /// The name a piece shows: its own, else its asset's file name without extension.
+    pub fn display_name(&self) -> String {
+        self.name.clone().unwrap_or_else(|| {
+            self.asset
+                .file_stem()
+                .map_or_else(|| "piece".into(), |s| s.to_string_lossy().into_owned())
+        })
+    }
+}
+
 /// What replaces the asset's own material, field by field.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

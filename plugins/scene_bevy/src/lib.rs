@@ -283,24 +283,9 @@ pub fn spawn_piece(commands: &mut Commands, scene: &Scene, index: usize) -> Opti
         },
         piece_transform(piece),
         ScenePiece { index },
-        Name::new(piece_name(piece)),
+        Name::new(piece.display_name()),
     ));
     Some(entity.id())
-}
-
-/// The name a piece shows: its own, else its asset's file name without extension.
-pub fn piece_name(piece: &Piece) -> String {
-    piece
-        .name
-        .clone()
-        .unwrap_or_else(|| asset_name(&piece.asset))
-}
-
-fn asset_name(asset: &Path) -> String {
-    asset
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "piece".into())
 }
 
 /// Spawns the lights of `lights` (those switched off too, as disabled `SgLight`s) and sets the

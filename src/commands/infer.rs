@@ -227,18 +227,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         model.provider
     );
     print_prepared(&prepared);
-    match &agreement {
-        Some(a) => println!(
-            "planes   network depth within {:.0} % of the layout's planes on {:.1} % of the \
-             pixels (those now follow the planes); median difference {:.1} %, {:.1} % where \
-             they disagree",
-            100.0 * manhattan::combine::AGREE_SHARE,
-            100.0 * a.agree_share,
-            100.0 * a.median_relative_difference,
-            100.0 * a.median_disagreement
-        ),
-        None => println!("planes   none: the network's depth is kept as it is"),
-    }
+    print_planes(agreement.as_ref());
     let names: Vec<&str> = signals.iter().map(|s| s.file_name()).collect();
     println!("wrote    {}: {}", out.display(), names.join(", "));
     if let Some(share) = clutter {
@@ -249,6 +238,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     print_times(&times, total);
     Ok(())
+}
+
+/// How far the network's depth agreed with the layout's planes.
+fn print_planes(agreement: Option<&manhattan::combine::Agreement>) {
+    match agreement {
+        Some(a) => println!(
+            "planes   network depth within {:.0} % of the layout's planes on {:.1} % of the \
+         pixels (those now follow the planes); median difference {:.1} %, {:.1} % where \
+         they disagree",
+            100.0 * manhattan::combine::AGREE_SHARE,
+            100.0 * a.agree_share,
+            100.0 * a.median_relative_difference,
+            100.0 * a.median_disagreement
+        ),
+        None => println!("planes   none: the network's depth is kept as it is"),
+    }
 }
 
 /// `vispi infer --geometric`: the bundle of the layout's planes, no model.

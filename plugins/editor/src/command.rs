@@ -111,6 +111,15 @@ pub enum CommandError {
     NoLights,
 }
 
+/// `Changed` or `Unchanged`.
+fn changed(changed: bool) -> Applied {
+    if changed {
+        Applied::Changed
+    } else {
+        Applied::Unchanged
+    }
+}
+
 impl Document {
     /// Applies `command` as one named edit (merged into the last one where it asks to be and
     /// came within [`MERGE_WINDOW`]).
@@ -120,13 +129,6 @@ impl Document {
 
     /// [`Document::apply`] at a given time (what decides merging).
     pub fn apply_at(&mut self, command: Command, now: Instant) -> Result<Applied, CommandError> {
-        let changed = |c: bool| {
-            if c {
-                Applied::Changed
-            } else {
-                Applied::Unchanged
-            }
-        };
         Ok(match command {
             Command::DeletePieces(mut pieces) => {
                 pieces.sort_unstable();
@@ -139,19 +141,6 @@ impl Document {
                         }
                     }
                 });
-                if removed {
-                    Applied::Removed
-                } else {
-                    Applied::Unchanged
-                }
-            }
-            Command::DeleteLight(index) => {
-                let label = format!("Delete light {}", index + 1);
-                let removed = self.edit_lights(&label, false, now, |l| {
-                    if index < l.lights.len() {
-                        l.lights.remove(index);
-                    }
-                })?;
                 if removed {
                     Applied::Removed
                 } else {
@@ -258,6 +247,29 @@ impl Document {
                     f.mask_replaces = replaces;
                 }))
             }
+            Command::DeleteLight(_)
+            | Command::SetLight { .. }
+            | Command::AddLight { .. }
+            | Command::SetLights { .. } => self.apply_to_lights(command, now)?,
+        })
+    }
+
+    /// The commands on lights.
+    fn apply_to_lights(&mut self, command: Command, now: Instant) -> Result<Applied, CommandError> {
+        Ok(match command {
+            Command::DeleteLight(index) => {
+                let label = format!("Delete light {}", index + 1);
+                let removed = self.edit_lights(&label, false, now, |l| {
+                    if index < l.lights.len() {
+                        l.lights.remove(index);
+                    }
+                })?;
+                if removed {
+                    Applied::Removed
+                } else {
+                    Applied::Unchanged
+                }
+            }
             Command::SetLight {
                 index,
                 light,
@@ -292,6 +304,7 @@ impl Document {
             Command::SetLights { lights, label } => {
                 changed(self.edit(label, |f| f.lights = Some(lights)))
             }
+            _ => Applied::Unchanged,
         })
     }
 

@@ -3,10 +3,12 @@
 //! The editor is the other plugins put together, plus what a designer does with them. The scene
 //! file is the truth ([`EditorDocument`], the `editor` crate's `Document`, with undo and redo);
 //! the world is drawn from it. Input and panels never change the world directly: they write
-//! [`EditorCommand`] messages, [`EditorSystems::Apply`] turns each into one named edit of the
-//! document, and [`EditorSystems::Sync`] makes the pieces in the world match the file again
-//! (their poses, and the set of pieces when one came or went). What the gizmo moves during a drag
-//! is the world only; the drag becomes one edit when the button is released.
+//! [`EditorCommand`] messages, [`EditorSystems::Apply`] resolves each against the world (the
+//! selection, the camera, the models' sizes) into an `editor::Command`, which
+//! `Document::apply` makes one named edit of the document (the editing rules live there, engine
+//! free and unit-tested), and [`EditorSystems::Sync`] makes the pieces in the world match the
+//! file again (their poses, and the set of pieces when one came or went). What the gizmo moves
+//! during a drag is the world only; the drag becomes one edit when the button is released.
 //!
 //! * **Opening** (`scene_bevy`): a scene file, or a new scene of a panorama (inference, light
 //!   fitting and the room run off the frame, each stage shown as it finishes) or of a bundle.
@@ -47,7 +49,7 @@
 //! | | |
 //! |---|---|
 //! | schedule | `Update`; the drag constraint in `PostUpdate` after the gizmo |
-//! | sets | [`EditorSystems::Handles`] → [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Features`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] → [`EditorSystems::Dragged`] in `PostUpdate` |
+//! | sets | [`ui::EditorUiSystems::Panels`] → [`ui::EditorUiSystems::Windows`] in `EguiPrimaryContextPass`; [`EditorSystems::Handles`] → [`EditorSystems::Input`] → [`EditorSystems::Apply`] → [`EditorSystems::Features`] → [`EditorSystems::Sync`]; [`EditorSystems::Drag`] → [`EditorSystems::Dragged`] in `PostUpdate` |
 //! | reads | `SceneReady` / `SceneFailed`, `SignalsReady`, `InferenceDone` / `InferenceFailed`, `BundleFailed`, `RoomBuilt`, `LightsFitted`, `CurrentScene`, `RoomCollision`, `RoomLayout`, `FurnitureBounds`, `FurnitureFailed`, `TransformGizmoState`, `WindowCloseRequested`, keyboard and mouse |
 //! | writes | [`EditorDocument`], [`Selection`], `CurrentScene`, `SgAmbient`, piece and light entities and their `Transform`s, `TransformGizmoFocus`, `OpenScene`; [`EditorCommand`], `FitLights`, `OpenBundle`, `RunInference` and `AppExit` messages; the recovery file (a thread of its own); a 360° stereo export (a `vispi render` process of its own) |
 

@@ -1,6 +1,13 @@
 //! The panels (egui): file and edit menus, pipeline, asset browser, outliner, inspector, lights,
 //! views, history, status. They read the world and the document and write [`EditorCommand`]s;
 //! the only state they change directly is their own (view, split, snapping settings).
+//!
+//! Each panel is a system of its own with its own `SystemParam` (`menu_bar_ui`, `status_bar_ui`,
+//! `left_panel_ui`, `right_panel_ui`), chained in [`EditorUiSystems::Panels`]: egui lays panels out
+//! in the order they are shown, so each takes its side of what the ones before left (the
+//! `FreeArea` resource) and the 3D view gets the rest. The windows over them (opening, prompts,
+//! the plans' dimensions, an asset being dragged, autosave, export) follow in
+//! [`EditorUiSystems::Windows`]. A panel's sections are plain functions of that panel's parameters.
 
 use std::path::{Path, PathBuf};
 
@@ -24,6 +31,15 @@ use crate::pipeline::{Pipeline, Thumbnails};
 use crate::views::wall_labels;
 use crate::{EditorCommand, EditorDocument, EditorLog, EditorSettings, Selected, Selection};
 
+/// The panels' systems, in `EguiPrimaryContextPass`: the panels one after the other (each lays
+/// itself out in what the ones before left, the 3D view gets the rest), then the windows over
+/// them. A feature's own window joins [`EditorUiSystems::Windows`].
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EditorUiSystems {
+    Panels,
+    Windows,
+}
+
 /// Adds the panels (needs `EguiPlugin`).
 #[derive(Debug, Default)]
 pub struct EditorUiPlugin;
@@ -33,9 +49,34 @@ impl Plugin for EditorUiPlugin {
         app.init_resource::<Browser>()
             .init_resource::<Prompt>()
             .init_resource::<LightPanel>()
+            .init_resource::<FreeArea>()
+            .configure_sets(
+                EguiPrimaryContextPass,
+                (EditorUiSystems::Panels, EditorUiSystems::Windows).chain(),
+            )
             .add_systems(
                 EguiPrimaryContextPass,
-                (panels, crate::autosave::windows, crate::export::export_ui).chain(),
+                (
+                    (
+                        menu_bar_ui,
+                        status_bar_ui,
+                        left_panel_ui,
+                        right_panel_ui,
+                        claim_view_area,
+                    )
+                        .chain()
+                        .in_set(EditorUiSystems::Panels),
+                    (
+                        opening_ui,
+                        prompts_ui,
+                        plan_labels_ui,
+                        asset_drop_ui,
+                        crate::autosave::windows,
+                        crate::export::export_ui,
+                    )
+                        .chain()
+                        .in_set(EditorUiSystems::Windows),
+                ),
             );
     }
 }
@@ -124,38 +165,389 @@ enum PromptKind {
     SaveAs,
 }
 
-/// What the panels change besides the document: view, snapping, their own state.
+/// The part of the window the panels shown so far have left, handed from one panel system to
+/// the next (egui lays panels out in the order they are shown); what is left at the end is the
+/// 3D view.
+#[derive(Resource, Debug, Clone, Copy)]
+struct FreeArea(egui::Rect);
+
+impl Default for FreeArea {
+    fn default() -> Self {
+        FreeArea(egui::Rect::NOTHING)
+    }
+}
+
+/// A root `Ui` over what is left of the window, for one panel system.
+fn free_ui(ctx: &egui::Context, free: &FreeArea, id: &'static str) -> egui::Ui {
+    egui::Ui::new(
+        ctx.clone(),
+        id.into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(free.0),
+    )
+}
+
+/// The scene's title: its path, `•` when it has unsaved changes.
+fn title(doc: Option<&editor::Document>) -> String {
+    doc.map_or_else(
+        || "opening…".to_owned(),
+        |d| {
+            let dirty = if d.is_dirty() { " •" } else { "" };
+            format!("{}{dirty}", d.scene().path.display())
+        },
+    )
+}
+
+/// What the menu bar reads and changes.
 #[derive(SystemParam)]
-struct PanelState<'w> {
-    settings: ResMut<'w, EditorSettings>,
-    gizmo: ResMut<'w, TransformGizmoSettings>,
+struct MenuBar<'w> {
+    document: Res<'w, EditorDocument>,
+    selection: Res<'w, Selection>,
+    also: Res<'w, crate::AlsoSelected>,
+    autosave: Res<'w, crate::autosave::Autosaving>,
+    prompt: ResMut<'w, Prompt>,
+    export: ResMut<'w, crate::export::StereoExport>,
     view: ResMut<'w, ViewMode>,
     split: ResMut<'w, SplitView>,
     stereo: ResMut<'w, StereoView>,
-    browser: ResMut<'w, Browser>,
-    prompt: ResMut<'w, Prompt>,
-    light_panel: ResMut<'w, LightPanel>,
-    thumbnails: ResMut<'w, Thumbnails>,
-    painter: ResMut<'w, crate::paint::MaskPainter>,
     quality: ResMut<'w, crate::quality::ViewQuality>,
-    export: ResMut<'w, crate::export::StereoExport>,
-    area: Option<ResMut<'w, ViewArea>>,
+    commands: MessageWriter<'w, EditorCommand>,
 }
 
-/// What the panels read of the world.
+/// The menu bar (File, Edit, View), first of the panels: it starts the frame's layout.
+fn menu_bar_ui(mut contexts: EguiContexts, mut free: ResMut<FreeArea>, mut m: MenuBar) -> Result {
+    let ctx = contexts.ctx_mut()?.clone();
+    free.0 = ctx.viewport_rect();
+    let mut root = free_ui(&ctx, &free, "vispi-menu");
+    egui::Panel::top("menu").show(&mut root, |ui| {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| file_menu(ui, &mut m));
+            ui.menu_button("Edit", |ui| edit_menu(ui, &mut m));
+            ui.menu_button("View", |ui| view_menu(ui, &mut m));
+            ui.separator();
+            ui.label(title(m.document.doc.as_ref()));
+        });
+    });
+    free.0 = root.available_rect_before_wrap();
+    Ok(())
+}
+
+fn file_menu(ui: &mut egui::Ui, m: &mut MenuBar) {
+    let doc = m.document.doc.as_ref();
+    if ui.button("Open…").clicked() {
+        m.prompt.open = Some((PromptKind::Open, String::new()));
+    }
+    if ui
+        .add_enabled(doc.is_some(), egui::Button::new("Save  Ctrl+S"))
+        .clicked()
+    {
+        m.commands.write(EditorCommand::Save);
+    }
+    if ui
+        .add_enabled(doc.is_some(), egui::Button::new("Save as…"))
+        .clicked()
+    {
+        let current = doc
+            .map(|d| d.scene().path.display().to_string())
+            .unwrap_or_default();
+        m.prompt.open = Some((PromptKind::SaveAs, current));
+    }
+    let can_export = doc.is_some() && m.export.program.is_some() && !m.export.is_running();
+    if ui
+        .add_enabled(can_export, egui::Button::new("Export 360° stereo…"))
+        .on_disabled_hover_text(
+            "no scene is open, an export is under way, or this editor was not started as \
+             `vispi edit`",
+        )
+        .clicked()
+        && let Some(d) = doc
+    {
+        m.export.open_form(&d.scene().path);
+    }
+    ui.menu_button("Autosave", |ui| {
+        let every = m.autosave.every_s();
+        let choices = [
+            (30, "every 30 s"),
+            (60, "every minute"),
+            (300, "every 5 minutes"),
+            (0, "off"),
+        ];
+        for (s, label) in choices {
+            if ui.radio(every == s, label).clicked() && every != s {
+                m.commands.write(EditorCommand::SetAutosave(s));
+            }
+        }
+    });
+    ui.separator();
+    ui.label("Recent");
+    let file = editor::recent::default_path();
+    let recent = m
+        .prompt
+        .recent
+        .get_or_insert_with(|| {
+            file.as_deref()
+                .map(editor::recent::read)
+                .unwrap_or_default()
+        })
+        .clone();
+    for path in recent {
+        if ui.button(path.display().to_string()).clicked() {
+            m.commands.write(EditorCommand::Open(path));
+        }
+    }
+    ui.separator();
+    if ui.button("Quit  Ctrl+Q").clicked() {
+        m.commands.write(EditorCommand::Quit);
+    }
+}
+
+fn edit_menu(ui: &mut egui::Ui, m: &mut MenuBar) {
+    let doc = m.document.doc.as_ref();
+    let undo = doc.and_then(|d| d.undo_labels().next().map(str::to_owned));
+    let redo = doc.and_then(|d| d.redo_labels().next().map(str::to_owned));
+    let label = |verb: &str, what: &Option<String>, keys: &str| match what {
+        Some(w) => format!("{verb} {w}  {keys}"),
+        None => format!("{verb}  {keys}"),
+    };
+    let items = [
+        (
+            undo.is_some(),
+            label("Undo", &undo, "Ctrl+Z"),
+            EditorCommand::Undo,
+        ),
+        (
+            redo.is_some(),
+            label("Redo", &redo, "Ctrl+Shift+Z"),
+            EditorCommand::Redo,
+        ),
+    ];
+    for (enabled, text, command) in items {
+        if ui.add_enabled(enabled, egui::Button::new(text)).clicked() {
+            m.commands.write(command);
+        }
+    }
+    ui.separator();
+    let some = m.selection.piece().is_some();
+    let items = [
+        (some, "Duplicate  Ctrl+D", EditorCommand::Duplicate),
+        (
+            m.selection.0.is_some(),
+            "Delete  Del",
+            EditorCommand::Delete,
+        ),
+        (some, "Back to wall  B", EditorCommand::SnapToWall),
+    ];
+    for (enabled, text, command) in items {
+        if ui.add_enabled(enabled, egui::Button::new(text)).clicked() {
+            m.commands.write(command);
+        }
+    }
+    ui.separator();
+    let Some(d) = doc else {
+        return;
+    };
+    let path = d.scene().folder().join("group.ron").display().to_string();
+    if ui.button("Save pieces as a group…").clicked() {
+        let chosen = m.also.pieces(&m.selection);
+        let picked = (0..d.file().furniture.len())
+            .map(|i| chosen.contains(&i))
+            .collect();
+        m.prompt.group = Some(GroupPrompt {
+            save: true,
+            picked,
+            path: path.clone(),
+            wall: None,
+        });
+    }
+    if ui.button("Place a group…").clicked() {
+        m.prompt.group = Some(GroupPrompt {
+            save: false,
+            picked: Vec::new(),
+            path,
+            wall: None,
+        });
+    }
+}
+
+fn view_menu(ui: &mut egui::Ui, m: &mut MenuBar) {
+    for mode in ViewMode::ALL {
+        ui.radio_value(&mut *m.view, mode, mode.label());
+    }
+    ui.separator();
+    ui.add_enabled(
+        !m.stereo.0,
+        egui::Checkbox::new(&mut m.split.0, "Split: top plan beside the view"),
+    );
+    ui.checkbox(&mut m.stereo.0, "Stereo: two eyes side by side");
+    ui.separator();
+    ui.label("Quality");
+    for q in editor::prefs::Quality::ALL {
+        let hover = match q {
+            editor::prefs::Quality::Full => "every shading term, always",
+            editor::prefs::Quality::Adaptive => {
+                "no shadows or reflections while the view or a piece moves; everything once it \
+                 rests"
+            }
+            editor::prefs::Quality::Fast => "no shadows or reflections",
+        };
+        if ui
+            .radio(m.quality.choice == q, q.label())
+            .on_hover_text(hover)
+            .clicked()
+        {
+            m.quality.choice = q;
+        }
+    }
+}
+
+/// The status bar: work under way, the last message, autosave.
+fn status_bar_ui(
+    mut contexts: EguiContexts,
+    mut free: ResMut<FreeArea>,
+    busy: Res<crate::redraw::Busy>,
+    log: Res<EditorLog>,
+    autosave: Res<crate::autosave::Autosaving>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?.clone();
+    let mut root = free_ui(&ctx, &free, "vispi-status");
+    egui::Panel::bottom("status").show(&mut root, |ui| {
+        ui.horizontal(|ui| {
+            if let Some(what) = &busy.0 {
+                ui.spinner();
+                ui.strong(what);
+                ui.separator();
+            }
+            ui.label(log.last());
+            if let Some(status) = autosave.status() {
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    ui.weak(status);
+                });
+            }
+        });
+    });
+    free.0 = root.available_rect_before_wrap();
+    Ok(())
+}
+
+/// What the left panel (outliner and assets) reads and changes.
+#[derive(SystemParam)]
+struct LeftPanel<'w> {
+    document: Res<'w, EditorDocument>,
+    selection: Res<'w, Selection>,
+    also: Res<'w, crate::AlsoSelected>,
+    browser: ResMut<'w, Browser>,
+    commands: MessageWriter<'w, EditorCommand>,
+}
+
+/// The left panel: the outliner, and the asset browser to place from.
+fn left_panel_ui(
+    mut contexts: EguiContexts,
+    mut free: ResMut<FreeArea>,
+    mut p: LeftPanel,
+) -> Result {
+    let ctx = contexts.ctx_mut()?.clone();
+    if !p.browser.scanned {
+        p.browser.scan();
+    }
+    let mut root = free_ui(&ctx, &free, "vispi-left");
+    egui::Panel::left("left")
+        .resizable(true)
+        .default_size(220.0)
+        .show(&mut root, |ui| {
+            egui::ScrollArea::vertical()
+                .id_salt("left-scroll")
+                .show(ui, |ui| {
+                    ui.heading("Outliner");
+                    outliner(ui, &mut p);
+                    ui.separator();
+                    ui.heading("Assets");
+                    assets(ui, &mut p);
+                });
+        });
+    free.0 = root.available_rect_before_wrap();
+    Ok(())
+}
+
+fn outliner(ui: &mut egui::Ui, p: &mut LeftPanel) {
+    let Some(d) = p.document.doc.as_ref() else {
+        return;
+    };
+    if d.file().furniture.is_empty() {
+        ui.label("No furniture yet: pick an asset below.");
+    }
+    for (index, piece) in d.file().furniture.iter().enumerate() {
+        let name = piece.display_name();
+        let text = if d.scene().missing.contains(&index) {
+            format!("⚠ {name} (file missing)")
+        } else {
+            name
+        };
+        let selected = p.selection.piece() == Some(index) || p.also.0.contains(&index);
+        let r = ui
+            .selectable_label(selected, text)
+            .on_hover_text("Ctrl+click: add to the selection, or take out");
+        if r.clicked() {
+            p.commands.write(if ui.input(|i| i.modifiers.command) {
+                EditorCommand::SelectAlso(index)
+            } else {
+                EditorCommand::Select(Some(Selected::Piece(index)))
+            });
+        }
+    }
+}
+
+fn assets(ui: &mut egui::Ui, p: &mut LeftPanel) {
+    ui.label("Click to place in front of the camera, or drag onto the floor.");
+    for file in p.browser.files.clone() {
+        let name = file
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let r = ui.add(egui::Button::new(name).sense(egui::Sense::click_and_drag()));
+        if r.clicked() {
+            p.commands.write(EditorCommand::Place {
+                asset: file.clone(),
+                at_m: None,
+            });
+        }
+        if r.drag_started() {
+            p.browser.dragging = Some(file);
+        }
+    }
+    ui.horizontal(|ui| {
+        ui.text_edit_singleline(&mut p.browser.new_folder);
+        if ui.button("Add folder").clicked() && !p.browser.new_folder.trim().is_empty() {
+            let folder = PathBuf::from(p.browser.new_folder.trim());
+            p.browser.folders.push(folder);
+            p.browser.new_folder.clear();
+            p.browser.scan();
+        }
+    });
+}
+
+/// What the right panel (inspector, gizmo, view, lights, layout, pipeline, removal, history)
+/// reads and changes.
 #[derive(SystemParam)]
 #[allow(
     clippy::type_complexity,
     reason = "a Bevy system: its parameters are what it reads and writes"
 )]
-struct PanelWorld<'w, 's> {
+struct RightPanel<'w, 's> {
     document: Res<'w, EditorDocument>,
     selection: Res<'w, Selection>,
     also: Res<'w, crate::AlsoSelected>,
-    log: Res<'w, EditorLog>,
     pipeline: Res<'w, Pipeline>,
-    busy: Res<'w, crate::redraw::Busy>,
-    autosave: Res<'w, crate::autosave::Autosaving>,
+    room_source: Option<Res<'w, room_bevy::RoomSource>>,
+    settings: ResMut<'w, EditorSettings>,
+    gizmo: ResMut<'w, TransformGizmoSettings>,
+    view: ResMut<'w, ViewMode>,
+    split: ResMut<'w, SplitView>,
+    stereo: ResMut<'w, StereoView>,
+    light_panel: ResMut<'w, LightPanel>,
+    thumbnails: ResMut<'w, Thumbnails>,
+    painter: ResMut<'w, crate::paint::MaskPainter>,
+    commands: MessageWriter<'w, EditorCommand>,
     pieces: Query<
         'w,
         's,
@@ -176,345 +568,20 @@ struct PanelWorld<'w, 's> {
         ),
         Without<ScenePiece>,
     >,
-    layouts: Query<'w, 's, &'static RoomLayout>,
-    cameras: Query<
-        'w,
-        's,
-        (&'static Camera, &'static GlobalTransform, Has<PlanCamera>),
-        Or<(With<EditorCamera>, With<PlanCamera>)>,
-    >,
-    window: Single<'w, 's, &'static Window, With<PrimaryWindow>>,
-    mouse: Res<'w, ButtonInput<MouseButton>>,
-    room_source: Option<Res<'w, room_bevy::RoomSource>>,
     geometry: Query<'w, 's, &'static room_bevy::RoomGeometry>,
 }
 
-fn panels(
+/// The right panel, one section after the other.
+fn right_panel_ui(
+    mut contexts: EguiContexts,
+    mut free: ResMut<FreeArea>,
     mut layout_wall: Local<usize>,
     mut removal_form: Local<(String, bool)>,
-    mut contexts: EguiContexts,
-    mut commands: MessageWriter<EditorCommand>,
-    mut bevy_commands: Commands,
-    state: PanelState,
-    world: PanelWorld,
+    mut p: RightPanel,
 ) -> Result {
-    let PanelState {
-        mut settings,
-        mut gizmo,
-        mut view,
-        mut split,
-        mut stereo,
-        mut browser,
-        mut prompt,
-        mut light_panel,
-        mut thumbnails,
-        mut painter,
-        mut quality,
-        mut export,
-        area: mut area_res,
-    } = state;
-    let PanelWorld {
-        document,
-        selection,
-        also,
-        log,
-        pipeline,
-        busy,
-        autosave,
-        mut pieces,
-        mut lights,
-        layouts,
-        cameras,
-        window,
-        mouse,
-        room_source,
-        geometry,
-    } = world;
     let ctx = contexts.ctx_mut()?.clone();
-    thumbnails.upload(&ctx);
-    if !browser.scanned {
-        browser.scan();
-    }
-    let mut root = egui::Ui::new(
-        ctx.clone(),
-        "vispi-editor".into(),
-        egui::UiBuilder::new()
-            .layer_id(egui::LayerId::background())
-            .max_rect(ctx.viewport_rect()),
-    );
-    let doc = document.doc.as_ref();
-    let title = doc.map_or_else(
-        || "opening…".to_owned(),
-        |d| {
-            let dirty = if d.is_dirty() { " •" } else { "" };
-            format!("{}{dirty}", d.scene().path.display())
-        },
-    );
-
-    // Menu bar.
-    egui::Panel::top("menu").show(&mut root, |ui| {
-        egui::MenuBar::new().ui(ui, |ui| {
-            ui.menu_button("File", |ui| {
-                if ui.button("Open…").clicked() {
-                    prompt.open = Some((PromptKind::Open, String::new()));
-                }
-                if ui
-                    .add_enabled(doc.is_some(), egui::Button::new("Save  Ctrl+S"))
-                    .clicked()
-                {
-                    commands.write(EditorCommand::Save);
-                }
-                if ui
-                    .add_enabled(doc.is_some(), egui::Button::new("Save as…"))
-                    .clicked()
-                {
-                    let current = doc
-                        .map(|d| d.scene().path.display().to_string())
-                        .unwrap_or_default();
-                    prompt.open = Some((PromptKind::SaveAs, current));
-                }
-                let can_export = doc.is_some() && export.program.is_some() && !export.is_running();
-                if ui
-                    .add_enabled(can_export, egui::Button::new("Export 360° stereo…"))
-                    .on_disabled_hover_text(
-                        "no scene is open, an export is under way, or this editor was not \
-                         started as `vispi edit`",
-                    )
-                    .clicked()
-                    && let Some(d) = doc
-                {
-                    export.open_form(&d.scene().path);
-                }
-                ui.menu_button("Autosave", |ui| {
-                    let every = autosave.every_s();
-                    let choices = [
-                        (30, "every 30 s"),
-                        (60, "every minute"),
-                        (300, "every 5 minutes"),
-                        (0, "off"),
-                    ];
-                    for (s, label) in choices {
-                        if ui.radio(every == s, label).clicked() && every != s {
-                            commands.write(EditorCommand::SetAutosave(s));
-                        }
-                    }
-                });
-                ui.separator();
-                ui.label("Recent");
-                let file = editor::recent::default_path();
-                let recent = prompt
-                    .recent
-                    .get_or_insert_with(|| {
-                        file.as_deref()
-                            .map(editor::recent::read)
-                            .unwrap_or_default()
-                    })
-                    .clone();
-                for path in recent {
-                    if ui.button(path.display().to_string()).clicked() {
-                        commands.write(EditorCommand::Open(path));
-                    }
-                }
-                ui.separator();
-                if ui.button("Quit  Ctrl+Q").clicked() {
-                    commands.write(EditorCommand::Quit);
-                }
-            });
-            ui.menu_button("Edit", |ui| {
-                let undo = doc.and_then(|d| d.undo_labels().next().map(str::to_owned));
-                let redo = doc.and_then(|d| d.redo_labels().next().map(str::to_owned));
-                let label = |verb: &str, what: &Option<String>, keys: &str| match what {
-                    Some(w) => format!("{verb} {w}  {keys}"),
-                    None => format!("{verb}  {keys}"),
-                };
-                if ui
-                    .add_enabled(
-                        undo.is_some(),
-                        egui::Button::new(label("Undo", &undo, "Ctrl+Z")),
-                    )
-                    .clicked()
-                {
-                    commands.write(EditorCommand::Undo);
-                }
-                if ui
-                    .add_enabled(
-                        redo.is_some(),
-                        egui::Button::new(label("Redo", &redo, "Ctrl+Shift+Z")),
-                    )
-                    .clicked()
-                {
-                    commands.write(EditorCommand::Redo);
-                }
-                ui.separator();
-                let some = selection.piece().is_some();
-                if ui
-                    .add_enabled(some, egui::Button::new("Duplicate  Ctrl+D"))
-                    .clicked()
-                {
-                    commands.write(EditorCommand::Duplicate);
-                }
-                if ui
-                    .add_enabled(selection.0.is_some(), egui::Button::new("Delete  Del"))
-                    .clicked()
-                {
-                    commands.write(EditorCommand::Delete);
-                }
-                if ui
-                    .add_enabled(some, egui::Button::new("Back to wall  B"))
-                    .clicked()
-                {
-                    commands.write(EditorCommand::SnapToWall);
-                }
-                ui.separator();
-                if let Some(d) = doc {
-                    let path = d.scene().folder().join("group.ron");
-                    let path = path.display().to_string();
-                    if ui.button("Save pieces as a group…").clicked() {
-                        let chosen = also.pieces(&selection);
-                        let picked = (0..d.file().furniture.len())
-                            .map(|i| chosen.contains(&i))
-                            .collect();
-                        prompt.group = Some(GroupPrompt {
-                            save: true,
-                            picked,
-                            path: path.clone(),
-                            wall: None,
-                        });
-                    }
-                    if ui.button("Place a group…").clicked() {
-                        prompt.group = Some(GroupPrompt {
-                            save: false,
-                            picked: Vec::new(),
-                            path,
-                            wall: None,
-                        });
-                    }
-                }
-            });
-            ui.menu_button("View", |ui| {
-                for mode in ViewMode::ALL {
-                    ui.radio_value(&mut *view, mode, mode.label());
-                }
-                ui.separator();
-                ui.add_enabled(
-                    !stereo.0,
-                    egui::Checkbox::new(&mut split.0, "Split: top plan beside the view"),
-                );
-                ui.checkbox(&mut stereo.0, "Stereo: two eyes side by side");
-                ui.separator();
-                ui.label("Quality");
-                for q in editor::prefs::Quality::ALL {
-                    let hover = match q {
-                        editor::prefs::Quality::Full => "every shading term, always",
-                        editor::prefs::Quality::Adaptive => {
-                            "no shadows or reflections while the view or a piece moves; \
-                             everything once it rests"
-                        }
-                        editor::prefs::Quality::Fast => "no shadows or reflections",
-                    };
-                    if ui
-                        .radio(quality.choice == q, q.label())
-                        .on_hover_text(hover)
-                        .clicked()
-                    {
-                        quality.choice = q;
-                    }
-                }
-            });
-            ui.separator();
-            ui.label(title.clone());
-        });
-    });
-
-    // Status bar.
-    egui::Panel::bottom("status").show(&mut root, |ui| {
-        ui.horizontal(|ui| {
-            if let Some(what) = &busy.0 {
-                ui.spinner();
-                ui.strong(what);
-                ui.separator();
-            }
-            ui.label(log.last());
-            if let Some(status) = autosave.status() {
-                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                    ui.weak(status);
-                });
-            }
-        });
-    });
-
-    // Left: outliner and assets.
-    egui::Panel::left("left")
-        .resizable(true)
-        .default_size(220.0)
-        .show(&mut root, |ui| {
-            egui::ScrollArea::vertical()
-                .id_salt("left-scroll")
-                .show(ui, |ui| {
-                    ui.heading("Outliner");
-                    if let Some(d) = doc {
-                        if d.file().furniture.is_empty() {
-                            ui.label("No furniture yet: pick an asset below.");
-                        }
-                        for (index, piece) in d.file().furniture.iter().enumerate() {
-                            let missing = d.scene().missing.contains(&index);
-                            let name = piece.display_name();
-                            let text = if missing {
-                                format!("⚠ {name} (file missing)")
-                            } else {
-                                name
-                            };
-                            let selected =
-                                selection.piece() == Some(index) || also.0.contains(&index);
-                            let r = ui
-                                .selectable_label(selected, text)
-                                .on_hover_text("Ctrl+click: add to the selection, or take out");
-                            if r.clicked() {
-                                if ui.input(|i| i.modifiers.command) {
-                                    commands.write(EditorCommand::SelectAlso(index));
-                                } else {
-                                    commands
-                                        .write(EditorCommand::Select(Some(Selected::Piece(index))));
-                                }
-                            }
-                        }
-                    }
-                    ui.separator();
-                    ui.heading("Assets");
-                    ui.label("Click to place in front of the camera, or drag onto the floor.");
-                    let files = browser.files.clone();
-                    for file in files {
-                        let name = file
-                            .file_stem()
-                            .map(|s| s.to_string_lossy().into_owned())
-                            .unwrap_or_default();
-                        let r =
-                            ui.add(egui::Button::new(name).sense(egui::Sense::click_and_drag()));
-                        if r.clicked() {
-                            commands.write(EditorCommand::Place {
-                                asset: file.clone(),
-                                at_m: None,
-                            });
-                        }
-                        if r.drag_started() {
-                            browser.dragging = Some(file.clone());
-                        }
-                    }
-                    ui.horizontal(|ui| {
-                        ui.text_edit_singleline(&mut browser.new_folder);
-                        if ui.button("Add folder").clicked()
-                            && !browser.new_folder.trim().is_empty()
-                        {
-                            let folder = PathBuf::from(browser.new_folder.trim());
-                            browser.folders.push(folder);
-                            browser.new_folder.clear();
-                            browser.scan();
-                        }
-                    });
-                });
-        });
-
-    // Right: inspector, lights, views, pipeline, history.
+    p.thumbnails.upload(&ctx);
+    let mut root = free_ui(&ctx, &free, "vispi-right");
     egui::Panel::right("right")
         .resizable(true)
         .default_size(280.0)
@@ -523,273 +590,340 @@ fn panels(
                 .id_salt("right-scroll")
                 .show(ui, |ui| {
                     ui.heading("Inspector");
-                    match (doc, selection.0) {
-                        (Some(d), Some(Selected::Piece(index)))
-                            if index < d.file().furniture.len() =>
-                        {
-                            if !also.0.is_empty() {
-                                ui.strong(format!(
-                                    "{} pieces selected: Delete, Ctrl+D and the gizmo act on \
-                                     all; the fields on this one",
-                                    also.0.len() + 1
-                                ));
-                            }
-                            inspector(ui, d, index, &mut pieces, &mut commands);
-                        }
-                        (_, Some(Selected::Light(index))) => {
-                            ui.label(format!("Light {} (see Lights below).", index + 1));
-                        }
-                        _ => {
-                            ui.label("Select a piece (click it, or pick it in the outliner).");
-                        }
-                    }
+                    inspector_section(ui, &mut p);
                     ui.separator();
                     ui.heading("Gizmo");
-                    ui.horizontal(|ui| {
-                        ui.selectable_value(
-                            &mut gizmo.mode,
-                            TransformGizmoMode::Translate,
-                            "Move G",
-                        );
-                        ui.selectable_value(
-                            &mut gizmo.mode,
-                            TransformGizmoMode::Rotate,
-                            "Rotate R",
-                        );
-                        ui.selectable_value(&mut gizmo.mode, TransformGizmoMode::Scale, "Scale S");
-                    });
-                    ui.horizontal(|ui| {
-                        ui.selectable_value(&mut gizmo.space, TransformGizmoSpace::World, "World");
-                        ui.selectable_value(
-                            &mut gizmo.space,
-                            TransformGizmoSpace::Local,
-                            "Local  L",
-                        );
-                    });
-                    let mut s = settings.clone();
-                    snap_row(ui, "Grid", &mut s.grid_m, 0.1, " m");
-                    snap_row(ui, "Angle", &mut s.angle_deg, 15.0, "°");
-                    snap_row(ui, "Scale", &mut s.scale_step, 0.1, "");
-                    ui.checkbox(&mut s.collide, "Collide with room and furniture");
-                    ui.checkbox(&mut s.drop, "Drop onto the floor on release");
-                    if s != *settings {
-                        *settings = s;
-                    }
+                    gizmo_section(ui, &mut p);
                     ui.separator();
                     ui.heading("View");
-                    ui.horizontal_wrapped(|ui| {
-                        for mode in ViewMode::ALL {
-                            ui.selectable_value(&mut *view, mode, mode.label());
-                        }
-                    });
-                    ui.add_enabled(
-                        !stereo.0,
-                        egui::Checkbox::new(&mut split.0, "Split with the top plan"),
-                    )
-                    .on_disabled_hover_text("the stereo pair takes both halves");
-                    ui.checkbox(&mut stereo.0, "Stereo (two eyes, 64 mm apart)")
-                        .on_hover_text(
-                            "centre, orbit and walk for a headset's side-by-side mode: left eye \
-                             left; picking and the gizmo stay in the left half",
-                        );
+                    view_section(ui, &mut p);
                     ui.separator();
                     ui.heading("Lights");
                     lights_panel(
                         ui,
-                        &document,
-                        &selection,
-                        &mut lights,
-                        &mut light_panel,
-                        &mut commands,
+                        &p.document,
+                        &p.selection,
+                        &mut p.lights,
+                        &mut p.light_panel,
+                        &mut p.commands,
                     );
                     ui.separator();
                     ui.heading("Layout");
+                    let doc = p.document.doc.as_ref();
                     geometry_panel(
                         ui,
                         doc.map(|d| d.file().geometry),
-                        geometry.iter().next().map(|g| &g.0),
-                        &mut commands,
+                        p.geometry.iter().next().map(|g| &g.0),
+                        &mut p.commands,
                     );
+                    let source = p.room_source.as_deref();
                     layout_panel(
                         ui,
-                        crate::layout::current_layout(&document, room_source.as_deref()),
-                        document
-                            .doc
-                            .as_ref()
-                            .is_some_and(|d| d.file().layout.is_some()),
-                        room_source
-                            .as_deref()
-                            .is_some_and(|s| s.automatic != s.fitted.layout),
+                        crate::layout::current_layout(&p.document, source),
+                        doc.is_some_and(|d| d.file().layout.is_some()),
+                        source.is_some_and(|s| s.automatic != s.fitted.layout),
                         &mut layout_wall,
-                        &mut commands,
+                        &mut p.commands,
                     );
                     ui.separator();
                     ui.heading("Pipeline");
-                    for (stage, when) in &pipeline.stages {
-                        ui.label(format!("{when}  {stage}"));
-                    }
-                    if let Some(running) = &pipeline.running {
-                        ui.horizontal(|ui| {
-                            ui.spinner();
-                            ui.label(running);
-                        });
-                    }
-                    let again = match pipeline.source {
-                        Some(scene_bevy::SignalSource::Bundle(..)) => "Read the signals again",
-                        _ => "Infer the photograph again",
-                    };
-                    if ui
-                        .add_enabled(
-                            doc.is_some() && pipeline.running.is_none(),
-                            egui::Button::new(again),
-                        )
-                        .on_hover_text(
-                            "after the photograph or the bundle changed on disk: the room is \
-                             rebuilt from the new signals; lights and furniture stay",
-                        )
-                        .clicked()
-                    {
-                        commands.write(EditorCommand::RunAgain);
-                    }
-                    if ui
-                        .add_enabled(doc.is_some(), egui::Button::new("Fit the lights again"))
-                        .on_hover_text("at most as many lights as the Lights panel says; one edit")
-                        .clicked()
-                    {
-                        commands.write(EditorCommand::RefitLights {
-                            max_lights: light_panel.max_lights,
-                        });
-                    }
-                    thumbnails.show(ui);
+                    pipeline_section(ui, &mut p);
                     ui.separator();
+                    let doc = p.document.doc.as_ref();
                     removal_panel(
                         ui,
                         doc.map(|d| d.file()),
                         &mut removal_form,
-                        &mut painter,
-                        &mut commands,
+                        &mut p.painter,
+                        &mut p.commands,
                     );
                     ui.separator();
                     ui.heading("History");
-                    if let Some(d) = doc {
-                        for label in d.redo_labels().collect::<Vec<_>>().into_iter().rev() {
-                            ui.weak(format!("  {label}"));
-                        }
-                        for (i, label) in d.undo_labels().enumerate() {
-                            if i == 0 {
-                                ui.strong(format!("▶ {label}"));
-                            } else {
-                                ui.label(format!("  {label}"));
-                            }
-                        }
-                    }
+                    history_section(ui, p.document.doc.as_ref());
                 });
         });
+    free.0 = root.available_rect_before_wrap();
+    Ok(())
+}
 
-    // What is left is the 3D view.
-    let rect = root.available_rect_before_wrap();
-    let area = ViewArea {
+fn inspector_section(ui: &mut egui::Ui, p: &mut RightPanel) {
+    match (p.document.doc.as_ref(), p.selection.0) {
+        (Some(d), Some(Selected::Piece(index))) if index < d.file().furniture.len() => {
+            if !p.also.0.is_empty() {
+                ui.strong(format!(
+                    "{} pieces selected: Delete, Ctrl+D and the gizmo act on all; the fields on \
+                     this one",
+                    p.also.0.len() + 1
+                ));
+            }
+            inspector(ui, d, index, &mut p.pieces, &mut p.commands);
+        }
+        (_, Some(Selected::Light(index))) => {
+            ui.label(format!("Light {} (see Lights below).", index + 1));
+        }
+        _ => {
+            ui.label("Select a piece (click it, or pick it in the outliner).");
+        }
+    }
+}
+
+fn gizmo_section(ui: &mut egui::Ui, p: &mut RightPanel) {
+    let gizmo = &mut *p.gizmo;
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut gizmo.mode, TransformGizmoMode::Translate, "Move G");
+        ui.selectable_value(&mut gizmo.mode, TransformGizmoMode::Rotate, "Rotate R");
+        ui.selectable_value(&mut gizmo.mode, TransformGizmoMode::Scale, "Scale S");
+    });
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut gizmo.space, TransformGizmoSpace::World, "World");
+        ui.selectable_value(&mut gizmo.space, TransformGizmoSpace::Local, "Local  L");
+    });
+    let mut s = p.settings.clone();
+    snap_row(ui, "Grid", &mut s.grid_m, 0.1, " m");
+    snap_row(ui, "Angle", &mut s.angle_deg, 15.0, "°");
+    snap_row(ui, "Scale", &mut s.scale_step, 0.1, "");
+    ui.checkbox(&mut s.collide, "Collide with room and furniture");
+    ui.checkbox(&mut s.drop, "Drop onto the floor on release");
+    if s != *p.settings {
+        *p.settings = s;
+    }
+}
+
+fn view_section(ui: &mut egui::Ui, p: &mut RightPanel) {
+    ui.horizontal_wrapped(|ui| {
+        for mode in ViewMode::ALL {
+            ui.selectable_value(&mut *p.view, mode, mode.label());
+        }
+    });
+    ui.add_enabled(
+        !p.stereo.0,
+        egui::Checkbox::new(&mut p.split.0, "Split with the top plan"),
+    )
+    .on_disabled_hover_text("the stereo pair takes both halves");
+    ui.checkbox(&mut p.stereo.0, "Stereo (two eyes, 64 mm apart)")
+        .on_hover_text(
+            "centre, orbit and walk for a headset's side-by-side mode: left eye left; picking \
+             and the gizmo stay in the left half",
+        );
+}
+
+fn pipeline_section(ui: &mut egui::Ui, p: &mut RightPanel) {
+    for (stage, when) in &p.pipeline.stages {
+        ui.label(format!("{when}  {stage}"));
+    }
+    if let Some(running) = &p.pipeline.running {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(running);
+        });
+    }
+    let again = match p.pipeline.source {
+        Some(scene_bevy::SignalSource::Bundle(..)) => "Read the signals again",
+        _ => "Infer the photograph again",
+    };
+    let open = p.document.doc.is_some();
+    if ui
+        .add_enabled(
+            open && p.pipeline.running.is_none(),
+            egui::Button::new(again),
+        )
+        .on_hover_text(
+            "after the photograph or the bundle changed on disk: the room is rebuilt from the \
+             new signals; lights and furniture stay",
+        )
+        .clicked()
+    {
+        p.commands.write(EditorCommand::RunAgain);
+    }
+    if ui
+        .add_enabled(open, egui::Button::new("Fit the lights again"))
+        .on_hover_text("at most as many lights as the Lights panel says; one edit")
+        .clicked()
+    {
+        p.commands.write(EditorCommand::RefitLights {
+            max_lights: p.light_panel.max_lights,
+        });
+    }
+    p.thumbnails.show(ui);
+}
+
+/// The edits redo would re-apply (faint), then the ones undo reverts, the last marked.
+fn history_section(ui: &mut egui::Ui, doc: Option<&editor::Document>) {
+    let Some(d) = doc else {
+        return;
+    };
+    for label in d.redo_labels().collect::<Vec<_>>().into_iter().rev() {
+        ui.weak(format!("  {label}"));
+    }
+    for (i, label) in d.undo_labels().enumerate() {
+        if i == 0 {
+            ui.strong(format!("▶ {label}"));
+        } else {
+            ui.label(format!("  {label}"));
+        }
+    }
+}
+
+/// What the panels left is the 3D view.
+fn claim_view_area(free: Res<FreeArea>, area: Option<ResMut<ViewArea>>, mut commands: Commands) {
+    let rect = free.0;
+    let left = ViewArea {
         min: Vec2::new(rect.min.x, rect.min.y),
         max: Vec2::new(rect.max.x, rect.max.y),
     };
-    match area_res.as_mut() {
-        Some(a) if **a == area => {}
-        Some(a) => **a = area,
-        None => bevy_commands.insert_resource(area),
+    match area {
+        Some(a) if *a == left => {}
+        Some(mut a) => *a = left,
+        None => commands.insert_resource(left),
     }
+}
 
-    // While opening: what is happening.
-    if doc.is_none() {
-        egui::Window::new("Opening")
-            .collapsible(false)
-            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
-            .show(&ctx, |ui| {
-                for (stage, when) in &pipeline.stages {
-                    ui.label(format!("{when}  {stage}"));
-                }
-                ui.label(format!("{:.1} s", pipeline.started.elapsed().as_secs_f32()));
-                ui.label(log.last());
-                ui.spinner();
-            });
+/// While the first scene opens: the stages so far, and for how long.
+fn opening_ui(
+    mut contexts: EguiContexts,
+    document: Res<EditorDocument>,
+    pipeline: Res<Pipeline>,
+    log: Res<EditorLog>,
+) -> Result {
+    if document.doc.is_some() {
+        return Ok(());
     }
+    egui::Window::new("Opening")
+        .collapsible(false)
+        .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+        .show(contexts.ctx_mut()?, |ui| {
+            for (stage, when) in &pipeline.stages {
+                ui.label(format!("{when}  {stage}"));
+            }
+            ui.label(format!("{:.1} s", pipeline.started.elapsed().as_secs_f32()));
+            ui.label(log.last());
+            ui.spinner();
+        });
+    Ok(())
+}
 
-    // The path prompt.
+/// The path typed for Open or Save as, and the group window.
+fn prompts_ui(
+    mut contexts: EguiContexts,
+    mut prompt: ResMut<Prompt>,
+    document: Res<EditorDocument>,
+    layouts: Query<&RoomLayout>,
+    mut commands: MessageWriter<EditorCommand>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
     if let Some((kind, mut text)) = prompt.open.take() {
         let mut keep = true;
         let title = match kind {
             PromptKind::Open => "Open a scene (.ron), a panorama or a bundle folder",
             PromptKind::SaveAs => "Save the scene as",
         };
-        egui::Window::new(title)
-            .collapsible(false)
-            .show(&ctx, |ui| {
-                let field = ui.text_edit_singleline(&mut text);
-                let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-                ui.horizontal(|ui| {
-                    if (ui.button("OK").clicked() || enter) && !text.trim().is_empty() {
-                        let path = PathBuf::from(text.trim());
-                        commands.write(match kind {
-                            PromptKind::Open => EditorCommand::Open(path),
-                            PromptKind::SaveAs => EditorCommand::SaveAs(path),
-                        });
-                        keep = false;
-                    }
-                    if ui.button("Cancel").clicked() {
-                        keep = false;
-                    }
-                });
+        egui::Window::new(title).collapsible(false).show(ctx, |ui| {
+            let field = ui.text_edit_singleline(&mut text);
+            let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            ui.horizontal(|ui| {
+                if (ui.button("OK").clicked() || enter) && !text.trim().is_empty() {
+                    let path = PathBuf::from(text.trim());
+                    commands.write(match kind {
+                        PromptKind::Open => EditorCommand::Open(path),
+                        PromptKind::SaveAs => EditorCommand::SaveAs(path),
+                    });
+                    keep = false;
+                }
+                if ui.button("Cancel").clicked() {
+                    keep = false;
+                }
             });
+        });
         if keep {
             prompt.open = Some((kind, text));
         } else {
             prompt.recent = None;
         }
     }
-
     if let Some(mut group) = prompt.group.take() {
         let layout = layouts.iter().next().map(|l| &l.0);
-        if !group_window(&ctx, &mut group, doc, layout, &mut commands) {
+        if !group_window(
+            ctx,
+            &mut group,
+            document.doc.as_ref(),
+            layout,
+            &mut commands,
+        ) {
             prompt.group = Some(group);
         }
     }
+    Ok(())
+}
 
-    // Wall lengths in the plans.
-    let plan_visible = view.is_plan() || split.0;
-    if plan_visible && let Some(layout) = layouts.iter().next() {
-        let painter = ctx.layer_painter(egui::LayerId::new(egui::Order::Background, "dims".into()));
-        for (camera, transform, is_plan) in &cameras {
-            let shows_plan = if is_plan { split.0 } else { view.is_plan() };
-            if !shows_plan || !camera.is_active {
-                continue;
-            }
-            let Some(rect) = camera.logical_viewport_rect() else {
-                continue;
-            };
-            for (at, text) in wall_labels(&layout.0) {
-                // In window coordinates (Bevy adds the viewport's corner).
-                if let Ok(p) = camera.world_to_viewport(transform, at)
-                    && rect.contains(p)
-                {
-                    painter.text(
-                        egui::pos2(p.x, p.y),
-                        egui::Align2::CENTER_CENTER,
-                        text,
-                        egui::FontId::proportional(14.0),
-                        egui::Color32::from_rgb(255, 220, 60),
-                    );
-                }
+/// Wall lengths written over the plan views.
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
+fn plan_labels_ui(
+    mut contexts: EguiContexts,
+    view: Res<ViewMode>,
+    split: Res<SplitView>,
+    layouts: Query<&RoomLayout>,
+    cameras: Query<
+        (&Camera, &GlobalTransform, Has<PlanCamera>),
+        Or<(With<EditorCamera>, With<PlanCamera>)>,
+    >,
+) -> Result {
+    let Some(layout) = layouts.iter().next().filter(|_| view.is_plan() || split.0) else {
+        return Ok(());
+    };
+    let ctx = contexts.ctx_mut()?;
+    let painter = ctx.layer_painter(egui::LayerId::new(egui::Order::Background, "dims".into()));
+    for (camera, transform, is_plan) in &cameras {
+        let shows_plan = if is_plan { split.0 } else { view.is_plan() };
+        if !shows_plan || !camera.is_active {
+            continue;
+        }
+        let Some(rect) = camera.logical_viewport_rect() else {
+            continue;
+        };
+        for (at, text) in wall_labels(&layout.0) {
+            // In window coordinates (Bevy adds the viewport's corner).
+            if let Ok(p) = camera.world_to_viewport(transform, at)
+                && rect.contains(p)
+            {
+                painter.text(
+                    egui::pos2(p.x, p.y),
+                    egui::Align2::CENTER_CENTER,
+                    text,
+                    egui::FontId::proportional(14.0),
+                    egui::Color32::from_rgb(255, 220, 60),
+                );
             }
         }
     }
+    Ok(())
+}
 
-    // An asset dragged out of the browser lands on the floor under the pointer.
-    if browser.dragging.is_some() && !mouse.pressed(MouseButton::Left) {
+/// An asset dragged out of the browser follows the pointer and lands on the floor under it.
+#[allow(
+    clippy::type_complexity,
+    reason = "a Bevy system: its parameters are what it reads and writes"
+)]
+fn asset_drop_ui(
+    mut contexts: EguiContexts,
+    mut browser: ResMut<Browser>,
+    mouse: Res<ButtonInput<MouseButton>>,
+    window: Single<&Window, With<PrimaryWindow>>,
+    layouts: Query<&RoomLayout>,
+    cameras: Query<(&Camera, &GlobalTransform), Or<(With<EditorCamera>, With<PlanCamera>)>>,
+    mut commands: MessageWriter<EditorCommand>,
+) -> Result {
+    if browser.dragging.is_none() {
+        return Ok(());
+    }
+    let ctx = contexts.ctx_mut()?.clone();
+    if !mouse.pressed(MouseButton::Left) {
         let asset = browser.dragging.take();
-        let over_panel = ctx.is_pointer_over_egui();
-        if let (Some(asset), false) = (asset, over_panel) {
+        if let (Some(asset), false) = (asset, ctx.is_pointer_over_egui()) {
             let floor_y = layouts.iter().next().map_or(-1.6, |l| l.0.floor_y);
-            let rays = cameras.iter().map(|(c, t, _)| (c, t));
-            let at = cursor_ray(&window, rays).and_then(|ray| {
+            let at = cursor_ray(&window, cameras.iter()).and_then(|ray| {
                 let t = (floor_y - ray.origin.y) / ray.direction.y;
                 (t.is_finite() && t > 0.0).then(|| ray.origin + ray.direction * t)
             });

@@ -320,6 +320,10 @@ const HEADLINE_SAMPLES: usize = 1024;
 /// Runs of `vispi fit-lights` per timing (median taken).
 const PROCESS_RUNS: usize = 7;
 
+#[expect(
+    clippy::too_many_lines,
+    reason = "a benchmark script: the runs, the table and the plot in the order they are made"
+)]
 fn main() {
     let mut args = std::env::args().skip(1);
     let mut bundles: Vec<PathBuf> = Vec::new();

@@ -98,6 +98,10 @@ fn blob(rng: &mut Lcg, n: usize, half: Vec3) -> Vec<Vec3> {
         .collect()
 }
 
+#[expect(
+    clippy::too_many_lines,
+    reason = "a benchmark script: each case run, timed and printed in the order of the README's table"
+)]
 fn main() -> Result<(), Box<dyn Error>> {
     let mut rng = Lcg(0x5eed);
     const PAIRS: usize = 1024;

@@ -284,6 +284,10 @@ fn clear_of_shadow_edges(p: DVec3, n: DVec3, light: DVec3) -> bool {
 }
 
 #[test]
+#[expect(
+    clippy::too_many_lines,
+    reason = "one scene, then each term checked against the model in turn, as the README's table lists them"
+)]
 fn the_gpu_draws_what_the_cpu_model_computes() {
     let mut app = app();
     app.insert_resource(SgAmbient(ambient()));

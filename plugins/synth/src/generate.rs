@@ -554,6 +554,10 @@ impl Builder {
         }
     }
 
+    #[expect(
+        clippy::too_many_lines,
+        reason = "one lamp kind after the other, each a few lines of its own constants"
+    )]
     fn lamps(&mut self, room: &mut Room, daytime: bool) {
         let warm = Vec3::new(1.0, 0.82, 0.6);
         let neutral = Vec3::new(1.0, 0.95, 0.88);
@@ -880,6 +884,10 @@ impl Builder {
     }
 
     /// A parametric model of `kind` and where it goes.
+    #[expect(
+        clippy::too_many_lines,
+        reason = "one arm per furniture kind, each its own dimensions; split, they would be thirteen one-call functions"
+    )]
     fn model(&mut self, kind: ObjectKind, room_height: f32) -> (Model, Placement) {
         use ObjectKind::*;
         let rng = &mut self.rng;

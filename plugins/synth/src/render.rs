@@ -244,6 +244,10 @@ struct Direct {
 /// luminance and its contribution divided by that probability (unbiased, one ray instead of
 /// many; used at bounce vertices, whose noise the camera sees only through a reflection). The
 /// sun always gets its own ray. `vertex` selects the sampler dimensions.
+#[expect(
+    clippy::too_many_lines,
+    reason = "the inner loop of the path tracer's direct term: one pass over the lights, kept whole so its branches read together"
+)]
 fn direct_irradiance(
     room: &Room,
     p: Vec3A,

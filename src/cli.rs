@@ -80,38 +80,86 @@ impl Cli {
     }
 }
 
-/// 2 when the error is the input's fault (missing, malformed or inconsistent files), else 1.
+/// Every error type a command can fail with, each asked by the one rule, [`pano::Blame`].
+const BLAMED: [Blamer; 11] = [
+    blame::<pano::PanoError>,
+    blame::<inference::InferenceError>,
+    blame::<synth::SynthError>,
+    blame::<lighting::LightingError>,
+    blame::<manhattan::ManhattanError>,
+    blame::<removal::RemovalError>,
+    blame::<room::RoomError>,
+    blame::<render::RenderError>,
+    blame::<editor_bevy::app::EditError>,
+    blame::<commands::render::BadOutput>,
+    blame::<commands::edit::XrUnavailable>,
+];
+
+/// Whether `cause` is an `E` that blames the input; `None`: not an `E`.
+type Blamer = fn(&(dyn std::error::Error + 'static)) -> Option<bool>;
+
+fn blame<E: pano::Blame>(cause: &(dyn std::error::Error + 'static)) -> Option<bool> {
+    cause.downcast_ref::<E>().map(E::is_bad_input)
+}
+
+/// 2 when a cause in the chain blames the input (missing, malformed or inconsistent files),
+/// else 1.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
-    let bad_input = err.chain().any(|cause| {
-        cause
-            .downcast_ref::<pano::PanoError>()
-            .is_some_and(pano::PanoError::is_bad_input)
-            || cause
-                .downcast_ref::<inference::InferenceError>()
-                .is_some_and(inference::InferenceError::is_bad_input)
-            || cause
-                .downcast_ref::<synth::SynthError>()
-                .is_some_and(synth::SynthError::is_bad_input)
-            || cause
-                .downcast_ref::<lighting::LightingError>()
-                .is_some_and(lighting::LightingError::is_bad_input)
-            || cause
-                .downcast_ref::<manhattan::ManhattanError>()
-                .is_some_and(manhattan::ManhattanError::is_bad_input)
-            || cause
-                .downcast_ref::<removal::RemovalError>()
-                .is_some_and(removal::RemovalError::is_bad_input)
-            || cause
-                .downcast_ref::<room::RoomError>()
-                .is_some_and(room::RoomError::is_bad_input)
-            || cause
-                .downcast_ref::<render::RenderError>()
-                .is_some_and(render::RenderError::is_bad_input)
-            || cause.is::<commands::render::BadOutput>()
-            || cause.is::<commands::edit::XrUnavailable>()
-            || cause
-                .downcast_ref::<editor_bevy::app::EditError>()
-                .is_some_and(editor_bevy::app::EditError::is_bad_input)
-    });
+    let bad_input = err
+        .chain()
+        .any(|cause| BLAMED.iter().any(|blamer| blamer(cause) == Some(true)));
     if bad_input { 2 } else { 1 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every `impl … Blame for T` in the workspace has `T` in [`BLAMED`]: an error type left out
+    /// would exit with 1 for the user's own mistakes.
+    #[test]
+    fn every_error_type_that_blames_is_asked() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let this = std::fs::read_to_string(root.join("src/cli.rs")).unwrap_or_default();
+        let listed = &this[..this.find("type Blamer").unwrap_or(0)];
+        let mut found = Vec::new();
+        let mut folders = vec![root.join("src"), root.join("plugins")];
+        while let Some(folder) = folders.pop() {
+            for entry in std::fs::read_dir(&folder).into_iter().flatten().flatten() {
+                let path = entry.path();
+                if path.is_dir() {
+                    folders.push(path);
+                } else if path.extension().is_some_and(|e| e == "rs") {
+                    let text = std::fs::read_to_string(&path).unwrap_or_default();
+                    for line in text.lines() {
+                        let Some(rest) = line.split("Blame for ").nth(1) else {
+                            continue;
+                        };
+                        if line.starts_with("impl ") {
+                            let ty = rest.trim_end_matches(" {").to_owned();
+                            found.push((ty, path.clone()));
+                        }
+                    }
+                }
+            }
+        }
+        assert!(found.len() >= 11, "the search found {found:?}");
+        for (ty, path) in found {
+            assert!(
+                listed.contains(&format!("::{ty}>")),
+                "{ty} ({}) blames but is not in BLAMED",
+                path.display()
+            );
+        }
+    }
+
+    #[test]
+    fn the_input_blamed_anywhere_in_the_chain_exits_with_2() {
+        let missing = pano::PanoError::io("room.png", std::io::ErrorKind::NotFound.into());
+        let err = anyhow::Error::new(missing).context("rendering scene.ron");
+        assert_eq!(exit_code(&err), 2);
+        let disk = pano::PanoError::io("out.png", std::io::ErrorKind::StorageFull.into());
+        assert_eq!(exit_code(&anyhow::Error::new(disk).context("writing")), 1);
+        assert_eq!(exit_code(&anyhow::anyhow!("something else")), 1);
+    }
 }

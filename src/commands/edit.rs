@@ -97,6 +97,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 #[error("{0}")]
 pub struct XrUnavailable(String);
 
+impl pano::Blame for XrUnavailable {
+    fn is_bad_input(&self) -> bool {
+        true
+    }
+}
+
 #[cfg(feature = "xr")]
 fn walk_in_headset(scene: &std::path::Path) -> Result<(), XrUnavailable> {
     xr_bevy::openxr::run(scene).map_err(|e| XrUnavailable(e.to_string()))

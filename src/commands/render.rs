@@ -233,6 +233,12 @@ impl ProgressBar {
 #[error("cannot write {}: expected a .png or .exr file name", .0.display())]
 pub struct BadOutput(pub PathBuf);
 
+impl pano::Blame for BadOutput {
+    fn is_bad_input(&self) -> bool {
+        true
+    }
+}
+
 /// A render error with the scene's path, kept as the cause so the exit code sees it.
 fn tagged(err: RenderError, scene: &Path) -> anyhow::Error {
     anyhow::Error::new(err).context(format!("rendering {}", scene.display()))

@@ -66,9 +66,9 @@ pub enum EditError {
     Exit(u8),
 }
 
-impl EditError {
+impl pano::Blame for EditError {
     /// Whether the user's input is at fault (exit code 2).
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         matches!(
             self,
             EditError::Open(_) | EditError::ScreenshotPath { .. } | EditError::Scene(_)

@@ -40,10 +40,10 @@ pub enum InferenceError {
     Photo { path: PathBuf, reason: String },
 }
 
-impl InferenceError {
+impl pano::Blame for InferenceError {
     /// Whether the user fixes it (installing the runtime, pointing at a valid model), as opposed
     /// to a failure inside a model that loaded.
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         match self {
             InferenceError::Run { .. } => false,
             InferenceError::Panorama(e) => e.is_bad_input(),

@@ -2,6 +2,7 @@
 //! PyTorch, the contract's refusals, outputs a model lacks, pre- and post-processing.
 //! These tests need ONNX Runtime (README's setup installs it) and fail, saying so, without it.
 
+use pano::Blame as _;
 use std::path::{Path, PathBuf};
 
 use inference::contract::Head;

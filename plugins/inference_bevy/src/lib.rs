@@ -242,6 +242,7 @@ mod tests {
     use pano::{Plane, Signal};
 
     use super::*;
+    use pano::Blame as _;
 
     fn fixture(name: &str) -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 
 /// What can go wrong fitting lights or writing their results. Input errors name what is missing
-/// or unusable; the binary exits with 2 for those ([`LightingError::is_bad_input`]).
+/// or unusable; the binary exits with 2 for those (`pano::Blame`).
 #[derive(Debug, thiserror::Error)]
 pub enum LightingError {
     #[error(transparent)]
@@ -22,9 +22,9 @@ pub enum LightingError {
     Write { path: PathBuf, reason: String },
 }
 
-impl LightingError {
+impl pano::Blame for LightingError {
     /// Whether the error is the input's fault (exit code 2) rather than the machine's.
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         match self {
             LightingError::Bundle(e) => e.is_bad_input(),
             LightingError::MissingSignal { .. }

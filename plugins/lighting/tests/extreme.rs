@@ -10,6 +10,7 @@
 use lighting::fit::{FitData, FitOptions, FitResult, fit};
 use lighting::model::{Ambient, Lighting, SgLight};
 use lighting::output;
+use pano::Blame as _;
 use pano::fixtures::BoxRoom;
 use pano::glam::DVec3;
 use pano::{Bundle, Plane, nyu40};

@@ -42,9 +42,9 @@ pub enum ManhattanError {
     BadCameraHeight { value: f64 },
 }
 
-impl ManhattanError {
+impl pano::Blame for ManhattanError {
     /// Every failure here is the input's: a photo that is not a panorama or shows no room.
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         true
     }
 }

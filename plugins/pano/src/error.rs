@@ -1,5 +1,13 @@
 use std::path::PathBuf;
 
+/// Whose fault an error is: the user's input (a file that is missing, malformed or
+/// inconsistent; `vispi` exits with 2) or the machine's and the program's (1). Every VISPI error
+/// type answers it, so the command line classifies with one rule.
+pub trait Blame: std::error::Error + Send + Sync + 'static {
+    /// Whether the user's input is at fault.
+    fn is_bad_input(&self) -> bool;
+}
+
 /// Everything that can go wrong reading, checking or writing panoramas and bundles. Each variant
 /// names the file and says what was expected and what was found, so the message alone tells the
 /// user what to fix.
@@ -73,20 +81,22 @@ pub enum PanoError {
 }
 
 impl PanoError {
-    /// Whether the error is the input's fault (a file the user gave is missing, malformed or
-    /// inconsistent) rather than the machine's (a disk that refuses a write). Command-line tools exit
-    /// with code 2 for the former.
-    pub fn is_bad_input(&self) -> bool {
-        !matches!(self, PanoError::Encode { .. })
-            && !matches!(self, PanoError::Io { error, .. }
-                if error.kind() != std::io::ErrorKind::NotFound
-                    && error.kind() != std::io::ErrorKind::InvalidData)
-    }
-
     pub fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         PanoError::Io {
             path: path.into(),
             error,
         }
+    }
+}
+
+impl Blame for PanoError {
+    /// Whether the error is the input's fault (a file the user gave is missing, malformed or
+    /// inconsistent) rather than the machine's (a disk that refuses a write). Command-line tools exit
+    /// with code 2 for the former.
+    fn is_bad_input(&self) -> bool {
+        !matches!(self, PanoError::Encode { .. })
+            && !matches!(self, PanoError::Io { error, .. }
+                if error.kind() != std::io::ErrorKind::NotFound
+                    && error.kind() != std::io::ErrorKind::InvalidData)
     }
 }

@@ -47,6 +47,6 @@ pub mod sample;
 
 pub use bundle::{Bundle, BundleDir, Signal};
 pub use equirect::Equirect;
-pub use error::PanoError;
+pub use error::{Blame, PanoError};
 pub use glam;
 pub use plane::Plane;

@@ -36,9 +36,9 @@ pub enum RemovalError {
     MaskFull { path: PathBuf },
 }
 
-impl RemovalError {
+impl pano::Blame for RemovalError {
     /// Whether the error is the input's fault (every variant: a mask or a bundle file).
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         match self {
             RemovalError::Pano(e) => e.is_bad_input(),
             RemovalError::Layout(e) => e.is_bad_input(),

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use bevy::app::PluginsState;
+use bevy::app::{PluginGroupBuilder, PluginsState};
 use bevy::camera::primitives::MeshAabb;
 use bevy::camera::{Exposure, Hdr, RenderTarget, ScalingMode};
 use bevy::core_pipeline::tonemapping::Tonemapping;
@@ -79,9 +79,9 @@ pub enum RenderError {
     },
 }
 
-impl RenderError {
+impl pano::Blame for RenderError {
     /// Whether the input is at fault (a bad scene file, a missing source, a bad size).
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         match self {
             RenderError::Scene(e) => matches!(
                 **e,
@@ -97,21 +97,21 @@ impl RenderError {
 }
 
 /// Every VISPI plugin: bundles, inference, light fitting, the room, the SG material,
-/// furniture and scenes. Needs Bevy's rendering plugins (`DefaultPlugins`) first.
-#[derive(Debug, Default)]
+/// furniture and scenes. Needs Bevy's rendering plugins (`DefaultPlugins`) first. A group, so an
+/// app can leave one out or replace it (`VispiPlugins.build().disable::<InferencePlugin>()`).
+#[derive(Debug, Default, Clone, Copy)]
 pub struct VispiPlugins;
 
-impl Plugin for VispiPlugins {
-    fn build(&self, app: &mut App) {
-        app.add_plugins((
-            pano_bevy::BundlePlugin,
-            inference_bevy::InferencePlugin,
-            lighting_bevy::LightingPlugin,
-            room_bevy::RoomPlugin,
-            sg_material::SgMaterialPlugin,
-            furniture_bevy::FurniturePlugin,
-            scene_bevy::ScenePlugin,
-        ));
+impl PluginGroup for VispiPlugins {
+    fn build(self) -> PluginGroupBuilder {
+        PluginGroupBuilder::start::<Self>()
+            .add(pano_bevy::BundlePlugin)
+            .add(inference_bevy::InferencePlugin)
+            .add(lighting_bevy::LightingPlugin)
+            .add(room_bevy::RoomPlugin)
+            .add(sg_material::SgMaterialPlugin)
+            .add(furniture_bevy::FurniturePlugin)
+            .add(scene_bevy::ScenePlugin)
     }
 }
 

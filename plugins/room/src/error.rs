@@ -82,10 +82,10 @@ pub enum RoomError {
     GltfContent { reason: String },
 }
 
-impl RoomError {
+impl pano::Blame for RoomError {
     /// Whether the user can fix this by changing the input (exit code 2), as opposed to a failure
     /// of the machine (disk full, permissions).
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         match self {
             RoomError::Pano(e) => e.is_bad_input(),
             RoomError::Gltf { .. } | RoomError::Encode { .. } => false,

@@ -269,6 +269,7 @@ pub fn write_dataset(
 )]
 mod tests {
     use super::*;
+    use pano::Blame as _;
 
     #[test]
     fn sizes_parse_as_height_by_width() {

@@ -30,22 +30,24 @@ pub enum SynthError {
 }
 
 impl SynthError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        SynthError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+impl pano::Blame for SynthError {
     /// Whether the error is the user's input (a size, a count, an output path that is a file)
     /// rather than the machine's; command-line tools exit with 2 for these.
-    pub fn is_bad_input(&self) -> bool {
+    fn is_bad_input(&self) -> bool {
         match self {
             SynthError::BadSize { .. }
             | SynthError::BadArgument { .. }
             | SynthError::BadTruth { .. } => true,
             SynthError::Pano(e) => e.is_bad_input(),
             SynthError::Io { .. } | SynthError::Encode { .. } => false,
-        }
-    }
-
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        SynthError::Io {
-            path: path.into(),
-            source,
         }
     }
 }

@@ -1,4 +1,5 @@
 use super::*;
+use crate::Blame as _;
 use crate::fixtures::BoxRoom;
 
 #[test]

@@ -1,3 +1,4 @@
+use pano::Blame as _;
 use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};

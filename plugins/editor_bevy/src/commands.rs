@@ -340,10 +340,7 @@ impl EditContext<'_, '_> {
                     yaw_rad,
                 }
             }
-            EditorCommand::SetPose { index, pose, label } => {
-                Command::SetPose { index, pose, label }
-            }
-            EditorCommand::SetPoses { poses, label } => Command::SetPoses { poses, label },
+            EditorCommand::Edit(edit) => edit,
             EditorCommand::SnapToWall => {
                 let Some(index) = selection.piece() else {
                     return Ok(None);
@@ -353,40 +350,6 @@ impl EditContext<'_, '_> {
                 };
                 Command::SnapToWall { index, pose }
             }
-            EditorCommand::Rename { index, name } => Command::Rename { index, name },
-            EditorCommand::SetMaterial {
-                index,
-                material,
-                label,
-                merge,
-            } => Command::SetMaterial {
-                index,
-                material,
-                label,
-                merge,
-            },
-            EditorCommand::SetLayout {
-                layout,
-                label,
-                merge,
-            } => Command::SetLayout {
-                layout,
-                label,
-                merge,
-            },
-            EditorCommand::SetGeometry(geometry) => Command::SetGeometry(geometry),
-            EditorCommand::SetMask { mask, replaces } => Command::SetMask { mask, replaces },
-            EditorCommand::SetLight {
-                index,
-                light,
-                label,
-                merge,
-            } => Command::SetLight {
-                index,
-                light,
-                label,
-                merge,
-            },
             EditorCommand::AddLight => {
                 // Under the ceiling above the camera.
                 let eye = self.camera().translation();

@@ -7,12 +7,12 @@
 //! turns and scaling, the pose pushed out of whatever it now overlaps), then brings the piece's
 //! and its parts' `GlobalTransform`s up to date itself, since propagation has already run. When
 //! the button is released the piece drops onto its support and the whole drag becomes one
-//! [`EditorCommand::SetPose`].
+//! [`editor::Command::SetPose`].
 //!
 //! The other selected pieces ([`crate::AlsoSelected`]) follow the dragged one rigidly: moved by
 //! its move, turned about its centre by its turn (a scale is its own). The dragged piece
 //! collides with everything but them; on release each of them is pushed out of the room's walls
-//! and the furniture left behind, and the drag is one [`EditorCommand::SetPoses`].
+//! and the furniture left behind, and the drag is one [`editor::Command::SetPoses`].
 
 use bevy::gizmos::transform_gizmo::{
     TransformGizmoMode, TransformGizmoSettings, TransformGizmoState, TransformGizmoSystems,
@@ -173,11 +173,11 @@ fn constrain_drag(
         scale: t.scale,
     };
     if drag.followers.is_empty() {
-        commands.write(EditorCommand::SetPose {
+        commands.write(EditorCommand::Edit(editor::Command::SetPose {
             index: piece.index,
             pose: pose(&end),
             label: format!("{verb} {name}"),
-        });
+        }));
         return;
     }
     // The followers where the dragged piece's end takes them, each pushed out of the walls and
@@ -195,10 +195,10 @@ fn constrain_drag(
         }
         poses.push((*index, pose(&t)));
     }
-    commands.write(EditorCommand::SetPoses {
+    commands.write(EditorCommand::Edit(editor::Command::SetPoses {
         label: format!("{verb} {} pieces", poses.len()),
         poses,
-    });
+    }));
 }
 
 /// The pieces a drag moves and collides with.

@@ -3,7 +3,7 @@
 //!
 //! The scene file keeps no layout until the first correction; the room's own (fitted to its
 //! depth, `RoomSource`) is what it starts from and what undoing the first correction returns to.
-//! Every correction is an [`EditorCommand::SetLayout`]: one undo entry per drag (edits of the
+//! Every correction is an [`editor::Command::SetLayout`]: one undo entry per drag (edits of the
 //! same label merge, as colour picks do). When the document's layout differs from the room's,
 //! `sync_layout` asks room_bevy to rebuild the room ([`RebuildRoom`]): its layout and collision
 //! change in that frame, its mesh when the background rebuild is done.
@@ -155,11 +155,11 @@ fn drive_layout_drag(
             LayoutHandle::Corner(i) => format!("Move corner {}", i + 1),
             LayoutHandle::Wall(i) => format!("Move wall {}", i + 1),
         };
-        commands.write(EditorCommand::SetLayout {
+        commands.write(EditorCommand::Edit(editor::Command::SetLayout {
             layout: Some(layout),
             label,
             merge: true,
-        });
+        }));
     }
 }
 

@@ -57,9 +57,7 @@ use std::path::PathBuf;
 
 use bevy::prelude::*;
 use editor::Document;
-use editor::pose::Pose;
-use lighting::{LightRecord, LightsFile};
-use scene::MaterialOverride;
+use lighting::LightsFile;
 
 pub mod app;
 pub mod autosave;
@@ -282,32 +280,8 @@ pub enum EditorCommand {
         asset: PathBuf,
         at_m: Option<Vec3>,
     },
-    /// Set piece `index` to `pose` as one edit named `label`.
-    SetPose {
-        index: usize,
-        pose: Pose,
-        label: String,
-    },
-    /// Set several pieces' poses as one edit named `label` (a drag of a selection).
-    SetPoses {
-        poses: Vec<(usize, Pose)>,
-        label: String,
-    },
     /// Turn the selected piece's back to the nearest wall.
     SnapToWall,
-    /// Rename piece `index`.
-    Rename {
-        index: usize,
-        name: String,
-    },
-    /// Set light `index` to `light` as one edit named `label`; with `merge`, a run of such
-    /// commands with the same label (a colour picked by dragging) is one edit.
-    SetLight {
-        index: usize,
-        light: LightRecord,
-        label: String,
-        merge: bool,
-    },
     /// Add a light under the ceiling above the camera.
     AddLight,
     /// Run the first stage again: infer the photograph again, or read the bundle again from disk;
@@ -316,14 +290,6 @@ pub enum EditorCommand {
     /// Fit the lights to the photograph again, with at most this many lights; one edit.
     RefitLights {
         max_lights: usize,
-    },
-    /// Replace piece `index`'s material override (`None`: the asset's own material); `merge` as
-    /// for [`EditorCommand::SetLight`].
-    SetMaterial {
-        index: usize,
-        material: Option<MaterialOverride>,
-        label: String,
-        merge: bool,
     },
     /// Save these pieces as a furniture group file, anchored on the wall behind them.
     SaveGroup {
@@ -336,24 +302,12 @@ pub enum EditorCommand {
         path: PathBuf,
         wall: Option<usize>,
     },
-    /// Correct the room's layout (`None`: back to the one fitted to its depth); `merge` as for
-    /// [`EditorCommand::SetLight`], so a handle's drag is one edit.
-    SetLayout {
-        layout: Option<room::Layout>,
-        label: String,
-        merge: bool,
-    },
-    /// Draw the room as its layout's planes, its depth mesh, or either as the layout allows;
-    /// one edit.
-    SetGeometry(room::Geometry),
-    /// Empty the room with the user's mask file at `mask` (a path as typed: absolute or from
-    /// the working folder; stored relative to the scene), added to the network's or replacing
-    /// it, or (`None`) with the network's alone; one edit. The signals are read again with it
-    /// (and again when it is undone).
-    SetMask {
-        mask: Option<std::path::PathBuf>,
-        replaces: bool,
-    },
+    /// An edit that needs nothing of the world: applied as it is by `Document::apply` (a pose
+    /// the gizmo or a field set, a rename, a material, a light's fields, the layout, the room's
+    /// geometry, the mask). `merge`, where a command has it: a run of edits with the same label,
+    /// each within `editor::command::MERGE_WINDOW` of the one before (a colour picked by
+    /// dragging, a handle's drag), is one undo entry.
+    Edit(editor::Command),
 }
 
 /// What the editor told the user, the newest last (the status bar shows it).

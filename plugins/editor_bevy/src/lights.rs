@@ -224,10 +224,10 @@ fn finish_light_drag(
         TransformGizmoMode::Rotate => "Turn",
         _ => "Move",
     };
-    commands.write(EditorCommand::SetLight {
+    commands.write(EditorCommand::Edit(editor::Command::SetLight {
         index: index.index,
         light: record,
         label: format!("{verb} light {}", index.index + 1),
         merge: false,
-    });
+    }));
 }

@@ -10,7 +10,7 @@
 //! can be stepped back. **Apply** saves the drawing beside the scene as
 //! `NAME.mask-HASH.png` (named by its pixels: a drawing is never overwritten, so undoing
 //! returns to a file that is still there) and sets it as the scene's only mask, one edit
-//! ([`EditorCommand::SetMask`]); the pipeline then empties the room with it off the frame, and
+//! ([`editor::Command::SetMask`]); the pipeline then empties the room with it off the frame, and
 //! the room is re-textured when it is done. Preparing the drawing and selecting run on Bevy's
 //! `AsyncComputeTaskPool`, polled once a frame.
 
@@ -398,10 +398,10 @@ fn painter_window(
                     match save_beside(&d.draft, &doc.scene().path) {
                         Ok(path) => {
                             log.say(format!("mask drawn: {}", path.display()));
-                            commands.write(EditorCommand::SetMask {
+                            commands.write(EditorCommand::Edit(editor::Command::SetMask {
                                 mask: Some(path),
                                 replaces: true,
-                            });
+                            }));
                         }
                         Err(reason) => log.say(format!("the mask was not saved: {reason}")),
                     }

@@ -337,11 +337,11 @@ fn duplicate_lands_beside_and_snap_to_wall_turns_the_back_to_it() {
     pose.rotation = Quat::from_rotation_y(40f32.to_radians());
     command(
         &mut app,
-        EditorCommand::SetPose {
+        EditorCommand::Edit(editor::Command::SetPose {
             index: 4,
             pose,
             label: "Turn".into(),
-        },
+        }),
     );
     command(&mut app, EditorCommand::Select(Some(Selected::Piece(4))));
     command(&mut app, EditorCommand::SnapToWall);
@@ -483,12 +483,12 @@ fn lights_move_switch_off_undo_save_reopen_add_delete_and_refit() {
     };
     command(
         &mut app,
-        EditorCommand::SetLight {
+        EditorCommand::Edit(editor::Command::SetLight {
             index: 0,
             light: off,
             label: "Switch off light 1".into(),
             merge: false,
-        },
+        }),
     );
     assert!(!world_lights(&mut app)[0].enabled);
 
@@ -498,12 +498,12 @@ fn lights_move_switch_off_undo_save_reopen_add_delete_and_refit() {
         c.colour = [0.2 * f64::from(step), 0.5, 0.5];
         command(
             &mut app,
-            EditorCommand::SetLight {
+            EditorCommand::Edit(editor::Command::SetLight {
                 index: 0,
                 light: c,
                 label: "Colour of light 1".into(),
                 merge: true,
-            },
+            }),
         );
     }
     let labels: Vec<_> = doc(&app).undo_labels().take(3).map(str::to_owned).collect();
@@ -667,7 +667,7 @@ fn a_material_dragged_in_the_picker_is_one_edit_and_reaches_the_piece() {
     for red in [0.5, 0.7, 0.9] {
         command(
             &mut app,
-            EditorCommand::SetMaterial {
+            EditorCommand::Edit(editor::Command::SetMaterial {
                 index: 3,
                 material: Some(scene::MaterialOverride {
                     base_colour: Some([red, 0.1, 0.1, 1.0]),
@@ -675,7 +675,7 @@ fn a_material_dragged_in_the_picker_is_one_edit_and_reaches_the_piece() {
                 }),
                 label: "Material of sofa".into(),
                 merge: true,
-            },
+            }),
         );
     }
     let labels: Vec<_> = doc(&app).undo_labels().collect();
@@ -748,11 +748,11 @@ fn a_wall_moved_out_moves_the_room_mesh_and_collision_and_reopens() {
             .unwrap_or_else(|| panic!("not a room"));
         command(
             &mut app,
-            EditorCommand::SetLayout {
+            EditorCommand::Edit(editor::Command::SetLayout {
                 layout: Some(moved),
                 label: format!("Move wall {}", wall + 1),
                 merge: true,
-            },
+            }),
         );
     }
     app.update();
@@ -821,7 +821,10 @@ fn the_room_switches_between_its_planes_and_its_depth_mesh() {
     let (used, planar_triangles) = room_geometry(&mut app);
     assert_eq!(used, room::Geometry::Planar);
     assert!(planar_triangles <= 48, "{planar_triangles}");
-    command(&mut app, EditorCommand::SetGeometry(room::Geometry::Depth));
+    command(
+        &mut app,
+        EditorCommand::Edit(editor::Command::SetGeometry(room::Geometry::Depth)),
+    );
     run_until(&mut app, "the depth mesh", |app| {
         room_geometry(app).0 == room::Geometry::Depth
     });
@@ -1149,18 +1152,18 @@ fn the_removal_mask_set_in_the_editor_empties_the_room_and_undo_takes_it_back() 
     assert_eq!(marked(&app), Some(0));
     command(
         &mut app,
-        EditorCommand::SetMask {
+        EditorCommand::Edit(editor::Command::SetMask {
             mask: Some(folder.join("nowhere.png")),
             replaces: false,
-        },
+        }),
     );
     assert!(doc(&app).file().mask.is_none(), "a missing file is not set");
     command(
         &mut app,
-        EditorCommand::SetMask {
+        EditorCommand::Edit(editor::Command::SetMask {
             mask: Some(file.clone()),
             replaces: false,
-        },
+        }),
     );
     assert_eq!(doc(&app).file().mask, Some(PathBuf::from("user-mask.png")));
     run_until(&mut app, "the room emptied with the mask", |app| {

@@ -1018,12 +1018,12 @@ fn material_fields(
     changed |= optional_row(ui, "F0", &mut m.f0, 0.04, 0.0..=1.0, "");
     let material = (m != scene::MaterialOverride::default()).then_some(m);
     if changed && material != piece.material {
-        commands.write(EditorCommand::SetMaterial {
+        commands.write(EditorCommand::Edit(editor::Command::SetMaterial {
             index,
             material,
             label: format!("Material of {}", piece.display_name()),
             merge: true,
-        });
+        }));
     }
 }
 
@@ -1051,10 +1051,10 @@ fn inspector(
         ui.label("Name");
         let r = ui.text_edit_singleline(&mut name);
         if r.lost_focus() && name != piece.display_name() {
-            commands.write(EditorCommand::Rename {
+            commands.write(EditorCommand::Edit(editor::Command::Rename {
                 index,
                 name: name.clone(),
-            });
+            }));
         }
     });
     ui.label(format!("Asset: {}", piece.asset.display()));
@@ -1111,11 +1111,11 @@ fn inspector(
     material_fields(ui, index, piece, commands);
     let in_file = Pose::of(piece);
     if commit && pose != in_file {
-        commands.write(EditorCommand::SetPose {
+        commands.write(EditorCommand::Edit(editor::Command::SetPose {
             index,
             pose,
             label: format!("Edit {}", piece.display_name()),
-        });
+        }));
     }
 }
 
@@ -1241,12 +1241,12 @@ fn lights_panel(
     if let Some((label, merge)) = commit
         && SgLight::from_record(&edited) != SgLight::from_record(in_file)
     {
-        commands.write(EditorCommand::SetLight {
+        commands.write(EditorCommand::Edit(editor::Command::SetLight {
             index,
             light: edited,
             label,
             merge,
-        });
+        }));
     }
 }
 
@@ -1357,19 +1357,19 @@ fn removal_panel(
             .on_hover_text("the room is filled again behind what the mask marks; one edit")
             .clicked()
         {
-            commands.write(EditorCommand::SetMask {
+            commands.write(EditorCommand::Edit(editor::Command::SetMask {
                 mask: Some(PathBuf::from(path.trim())),
                 replaces: *replaces,
-            });
+            }));
         }
         if ui
             .add_enabled(file.mask.is_some(), egui::Button::new("Network's only"))
             .clicked()
         {
-            commands.write(EditorCommand::SetMask {
+            commands.write(EditorCommand::Edit(editor::Command::SetMask {
                 mask: None,
                 replaces: false,
-            });
+            }));
         }
     });
 }
@@ -1417,7 +1417,7 @@ fn geometry_panel(
                 .clicked()
                 && asked != g
             {
-                commands.write(EditorCommand::SetGeometry(g));
+                commands.write(EditorCommand::Edit(editor::Command::SetGeometry(g)));
             }
         }
     });
@@ -1441,11 +1441,11 @@ fn layout_panel(
     };
     let mut send = |l: Option<room::Layout>, label: &str| {
         if let Some(l) = l {
-            commands.write(EditorCommand::SetLayout {
+            commands.write(EditorCommand::Edit(editor::Command::SetLayout {
                 layout: Some(l),
                 label: label.into(),
                 merge: true,
-            });
+            }));
         }
     };
     ui.label(format!(
@@ -1549,10 +1549,10 @@ fn layout_panel(
             });
         });
     if corrected && ui.button("Back to the layout as found").clicked() {
-        commands.write(EditorCommand::SetLayout {
+        commands.write(EditorCommand::Edit(editor::Command::SetLayout {
             layout: None,
             label: "Reset the layout".into(),
             merge: false,
-        });
+        }));
     }
 }

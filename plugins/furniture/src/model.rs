@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Affine2, Mat2, Mat3, Mat4, Vec2, Vec3};
-use room::glb::{GLTF_TRIANGLES, GlbBuilder};
-use serde_json::{Value, json};
+use gltf::json;
+use pano::glb::GlbBuilder;
 
 /// Why a model could not be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -284,44 +284,35 @@ impl Model {
             return Err("writing textured models is not supported".into());
         }
         let mut glb = GlbBuilder::default();
-        let mut primitives = Vec::new();
-        for part in &self.parts {
-            let mut attributes = json!({
-                "POSITION": glb.vec3(&part.positions, true),
-                "NORMAL": glb.vec3(&part.normals, false),
-            });
-            if !part.uvs.is_empty() {
-                attributes["TEXCOORD_0"] = json!(glb.vec2(&part.uvs));
-            }
-            primitives.push(json!({
-                "attributes": attributes,
-                "indices": glb.indices(&part.indices),
-                "material": part.surface,
-                "mode": GLTF_TRIANGLES,
-            }));
-        }
-        let materials: Vec<Value> = self
+        let materials: Vec<_> = self
             .surfaces
             .iter()
             .map(|s| {
-                json!({
-                    "name": s.name,
-                    "pbrMetallicRoughness": {
-                        "baseColorFactor": s.base_colour,
-                        "metallicFactor": s.metallic,
-                        "roughnessFactor": s.roughness,
+                glb.root.push(json::Material {
+                    name: Some(s.name.clone()),
+                    pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                        base_color_factor: json::material::PbrBaseColorFactor(s.base_colour),
+                        metallic_factor: json::material::StrengthFactor(s.metallic),
+                        roughness_factor: json::material::StrengthFactor(s.roughness),
+                        ..Default::default()
                     },
+                    ..Default::default()
                 })
             })
             .collect();
-        glb.finish(json!({
-            "asset": { "version": "2.0", "generator": "VISPI furniture catalogue" },
-            "scene": 0,
-            "scenes": [{ "nodes": [0] }],
-            "nodes": [{ "mesh": 0, "name": name }],
-            "meshes": [{ "name": name, "primitives": primitives }],
-            "materials": materials,
-        }))
+        let mut primitives = Vec::new();
+        for part in &self.parts {
+            let positions = glb.vec3(&part.positions, true);
+            let normals = glb.vec3(&part.normals, false);
+            let uvs = (!part.uvs.is_empty()).then(|| glb.vec2(&part.uvs));
+            let indices = glb.indices(&part.indices);
+            let material = materials.get(part.surface).copied();
+            primitives.push(GlbBuilder::triangles(
+                positions, normals, uvs, indices, material,
+            ));
+        }
+        glb.single_mesh(name, primitives);
+        glb.finish("VISPI furniture catalogue")
     }
 }
 

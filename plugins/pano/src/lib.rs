@@ -27,6 +27,9 @@
 //! | [`preview`] | small pictures of the signals a person can read |
 //! | [`nyu40`] | the NYU40 semantic label set |
 //! | [`s3d`] | Structured3D panorama import |
+//! | [`atomic`] | the one atomic file writer (temporary file, sync, rename) every save goes through |
+//! | [`glb`] | glTF binaries through the `gltf` crate's JSON types (the room, the catalogue) |
+//! | [`Blame`] | whether an error is the input's fault (exit code 2) |
 
 pub mod atomic;
 pub mod bundle;
@@ -36,6 +39,7 @@ pub mod equirect;
 mod error;
 #[cfg(any(test, feature = "fixtures"))]
 pub mod fixtures;
+pub mod glb;
 pub mod image_io;
 pub mod nyu40;
 pub mod ods;

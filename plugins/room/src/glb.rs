@@ -14,27 +14,13 @@
 
 use std::path::Path;
 
+use gltf::json;
+use gltf::json::validation::Checked::Valid;
 use pano::Plane;
-use serde_json::{Value, json};
+use pano::glb::GlbBuilder;
 
 use crate::error::RoomError;
 use crate::mesh::RoomMesh;
-
-/// glTF enums (glTF 2.0 §5): component types, buffer targets, sampler filters and wraps.
-const FLOAT: u32 = 5126;
-const UNSIGNED_INT: u32 = 5125;
-const ARRAY_BUFFER: u32 = 34962;
-const ELEMENT_ARRAY_BUFFER: u32 = 34963;
-const LINEAR: u32 = 9729;
-const REPEAT: u32 = 10497;
-const CLAMP_TO_EDGE: u32 = 33071;
-/// Primitive mode TRIANGLES.
-const TRIANGLES: u32 = 4;
-
-const GLB_MAGIC: &[u8; 4] = b"glTF";
-const GLB_VERSION: u32 = 2;
-const CHUNK_JSON: &[u8; 4] = b"JSON";
-const CHUNK_BIN: &[u8; 4] = b"BIN\0";
 
 /// Writes `mesh` textured with `texture` (sRGB) to `path` as a glTF binary, atomically.
 pub fn write_glb(path: &Path, mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<(), RoomError> {
@@ -82,147 +68,52 @@ pub fn glb_bytes(mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, R
     let uvs = glb.vec2(&mesh.uvs);
     let indices = glb.indices(&mesh.indices);
     let image_view = glb.view(&png, None);
-    let document = json!({
-        "asset": { "version": "2.0", "generator": "VISPI room mesher" },
-        "extensionsUsed": ["KHR_materials_unlit"],
-        "scene": 0,
-        "scenes": [{ "nodes": [0] }],
-        "nodes": [{ "mesh": 0, "name": "room" }],
-        "meshes": [{
-            "name": "room",
-            "primitives": [{
-                "attributes": { "POSITION": positions, "NORMAL": normals, "TEXCOORD_0": uvs },
-                "indices": indices,
-                "material": 0,
-                "mode": TRIANGLES,
-            }],
-        }],
-        "materials": [{
-            "name": "empty room",
-            "pbrMetallicRoughness": {
-                "baseColorTexture": { "index": 0 },
-                "metallicFactor": 0.0,
-                "roughnessFactor": 1.0,
-            },
-            "extensions": { "KHR_materials_unlit": {} },
-        }],
-        "textures": [{ "sampler": 0, "source": 0 }],
-        "samplers": [{
-            "magFilter": LINEAR,
-            "minFilter": LINEAR,
-            "wrapS": REPEAT,
-            "wrapT": CLAMP_TO_EDGE,
-        }],
-        "images": [{ "bufferView": image_view, "mimeType": "image/png", "name": "empty" }],
+    let root = &mut glb.root;
+    root.extensions_used.push("KHR_materials_unlit".into());
+    let image = root.push(json::Image {
+        buffer_view: Some(image_view),
+        mime_type: Some(json::image::MimeType("image/png".into())),
+        name: Some("empty".into()),
+        uri: None,
+        extensions: None,
+        extras: Default::default(),
     });
-    glb.finish(document).map_err(bad)
-}
-
-/// Builds a glTF binary: attribute and index blocks go into the BIN chunk, each with its buffer
-/// view and accessor; [`GlbBuilder::finish`] adds those to the caller's JSON document (which
-/// holds everything else: scenes, nodes, meshes, materials) and frames both chunks.
-#[derive(Debug, Default)]
-pub struct GlbBuilder {
-    bin: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-}
-
-/// Primitive mode TRIANGLES, for callers' primitives.
-pub const GLTF_TRIANGLES: u32 = TRIANGLES;
-
-impl GlbBuilder {
-    /// Appends raw bytes (an image, say) as a buffer view; returns the view's index.
-    pub fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        pad_to_4(&mut self.bin, 0);
-        let mut view =
-            json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
-        if let Some(target) = target {
-            view["target"] = json!(target);
-        }
-        self.bin.extend_from_slice(bytes);
-        self.views.push(view);
-        self.views.len() - 1
-    }
-
-    fn accessor(&mut self, bytes: &[u8], target: u32, mut accessor: Value) -> usize {
-        accessor["bufferView"] = json!(self.view(bytes, Some(target)));
-        self.accessors.push(accessor);
-        self.accessors.len() - 1
-    }
-
-    /// A VEC3 float attribute; `with_bounds` records its min and max (POSITION requires them).
-    /// Returns the accessor's index.
-    pub fn vec3(&mut self, xs: &[[f32; 3]], with_bounds: bool) -> usize {
-        let bytes: Vec<u8> = xs.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
-        let mut accessor = json!({ "componentType": FLOAT, "count": xs.len(), "type": "VEC3" });
-        if with_bounds {
-            let (min, max) = bounds(xs);
-            accessor["min"] = json!(min);
-            accessor["max"] = json!(max);
-        }
-        self.accessor(&bytes, ARRAY_BUFFER, accessor)
-    }
-
-    /// A VEC2 float attribute (texture coordinates); returns the accessor's index.
-    pub fn vec2(&mut self, xs: &[[f32; 2]]) -> usize {
-        let bytes: Vec<u8> = xs.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
-        let accessor = json!({ "componentType": FLOAT, "count": xs.len(), "type": "VEC2" });
-        self.accessor(&bytes, ARRAY_BUFFER, accessor)
-    }
-
-    /// Triangle indices (u32); returns the accessor's index.
-    pub fn indices(&mut self, xs: &[u32]) -> usize {
-        let bytes: Vec<u8> = xs.iter().flat_map(|i| i.to_le_bytes()).collect();
-        let accessor =
-            json!({ "componentType": UNSIGNED_INT, "count": xs.len(), "type": "SCALAR" });
-        self.accessor(&bytes, ELEMENT_ARRAY_BUFFER, accessor)
-    }
-
-    /// The file: `document` with the buffer views, accessors and buffer added, framed as a
-    /// glTF binary. Fails past glTF's 4 GiB.
-    pub fn finish(mut self, mut document: Value) -> Result<Vec<u8>, String> {
-        pad_to_4(&mut self.bin, 0);
-        document["bufferViews"] = Value::Array(self.views);
-        document["accessors"] = Value::Array(self.accessors);
-        document["buffers"] = json!([{ "byteLength": self.bin.len() }]);
-        let mut json_bytes =
-            serde_json::to_vec(&document).map_err(|e| format!("cannot write the JSON: {e}"))?;
-        pad_to_4(&mut json_bytes, b' ');
-        let total = 12 + 8 + json_bytes.len() + 8 + self.bin.len();
-        let total = u32::try_from(total)
-            .map_err(|_| format!("{total} bytes is more than glTF's 4 GiB limit"))?;
-        let mut out = Vec::with_capacity(total as usize);
-        out.extend_from_slice(GLB_MAGIC);
-        out.extend(GLB_VERSION.to_le_bytes());
-        out.extend(total.to_le_bytes());
-        for (kind, chunk) in [(CHUNK_JSON, &json_bytes), (CHUNK_BIN, &self.bin)] {
-            // Both lengths are below `total`, which fits in u32.
-            out.extend((chunk.len() as u32).to_le_bytes());
-            out.extend_from_slice(kind);
-            out.extend_from_slice(chunk);
-        }
-        Ok(out)
-    }
-}
-
-fn pad_to_4(bytes: &mut Vec<u8>, with: u8) {
-    while !bytes.len().is_multiple_of(4) {
-        bytes.push(with);
-    }
-}
-
-/// Per-axis minimum and maximum of the positions, as glTF requires for POSITION.
-fn bounds(positions: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
-    positions.iter().fold(
-        ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
-        |(lo, hi), p| {
-            (
-                std::array::from_fn(|k| lo[k].min(p[k])),
-                std::array::from_fn(|k| hi[k].max(p[k])),
-            )
+    let sampler = root.push(json::texture::Sampler {
+        mag_filter: Some(Valid(json::texture::MagFilter::Linear)),
+        min_filter: Some(Valid(json::texture::MinFilter::Linear)),
+        wrap_s: Valid(json::texture::WrappingMode::Repeat),
+        wrap_t: Valid(json::texture::WrappingMode::ClampToEdge),
+        ..Default::default()
+    });
+    let texture = root.push(json::Texture {
+        name: None,
+        sampler: Some(sampler),
+        source: image,
+        extensions: None,
+        extras: Default::default(),
+    });
+    let material = root.push(json::Material {
+        name: Some("empty room".into()),
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_texture: Some(json::texture::Info {
+                index: texture,
+                tex_coord: 0,
+                extensions: None,
+                extras: Default::default(),
+            }),
+            metallic_factor: json::material::StrengthFactor(0.0),
+            roughness_factor: json::material::StrengthFactor(1.0),
+            ..Default::default()
         },
-    )
+        extensions: Some(json::extensions::material::Material {
+            unlit: Some(json::extensions::material::Unlit {}),
+            ..Default::default()
+        }),
+        ..Default::default()
+    });
+    let room = GlbBuilder::triangles(positions, normals, Some(uvs), indices, Some(material));
+    glb.single_mesh("room", vec![room]);
+    glb.finish("VISPI room mesher").map_err(bad)
 }
 
 fn encode_png(texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, image::ImageError> {

@@ -252,6 +252,10 @@ impl Default for EditorSettings {
 
 /// What the user asked for. Every change of the scene goes through one of these.
 #[derive(Message, Debug, Clone, PartialEq)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "a few commands a frame at most: a box would only add an allocation to each edit"
+)]
 pub enum EditorCommand {
     Undo,
     Redo,

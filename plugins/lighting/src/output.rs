@@ -636,11 +636,6 @@ fn size_mismatch(path: &Path) -> LightingError {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test fails by panicking"
-)]
 mod tests {
     use super::*;
     use crate::model::{Ambient, SgLight};

@@ -93,11 +93,6 @@ pub fn light_specular(
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test fails by panicking"
-)]
 mod tests {
     use proptest::prelude::*;
 

@@ -329,17 +329,48 @@ fn write_png(
     write_atomically(path, |tmp| {
         let file = fs::File::create(tmp).map_err(|e| e.to_string())?;
         let mut out = BufWriter::new(file);
-        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-        let encoder = match compression {
-            Compression::Small => PngEncoder::new(&mut out),
-            Compression::Fast => {
-                PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Sub)
-            }
-        };
-        image::ImageEncoder::write_image(encoder, bytes, width, height, color)
+        encode_png_into(&mut out, width, height, bytes, color, compression)
             .map_err(|e| e.to_string())?;
         out.flush().map_err(|e| e.to_string())
     })
+}
+
+/// An 8-bit sRGB colour PNG in memory (a texture to embed in a glTF binary, say).
+pub fn encode_rgb8_png(
+    plane: &Plane<[u8; 3]>,
+    compression: Compression,
+) -> Result<Vec<u8>, image::ImageError> {
+    let bytes: Vec<u8> = plane.data().iter().flatten().copied().collect();
+    let (w, h) = plane.size();
+    let mut png = Vec::new();
+    encode_png_into(
+        &mut png,
+        w,
+        h,
+        &bytes,
+        image::ExtendedColorType::Rgb8,
+        compression,
+    )?;
+    Ok(png)
+}
+
+/// The one PNG encoder every writer goes through.
+fn encode_png_into(
+    out: &mut impl Write,
+    width: u32,
+    height: u32,
+    bytes: &[u8],
+    color: image::ExtendedColorType,
+    compression: Compression,
+) -> Result<(), image::ImageError> {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let encoder = match compression {
+        Compression::Small => PngEncoder::new(out),
+        Compression::Fast => {
+            PngEncoder::new_with_quality(out, CompressionType::Fast, FilterType::Sub)
+        }
+    };
+    image::ImageEncoder::write_image(encoder, bytes, width, height, color)
 }
 
 /// An 8-bit sRGB colour PNG.

@@ -60,7 +60,8 @@ pub fn glb_bytes(mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, R
     if width == 0 || height == 0 {
         return Err(bad(format!("the texture is {width}×{height}")));
     }
-    let png = encode_png(texture).map_err(|e| bad(format!("cannot encode the texture: {e}")))?;
+    let png = pano::image_io::encode_rgb8_png(texture, pano::image_io::Compression::Fast)
+        .map_err(|e| bad(format!("cannot encode the texture: {e}")))?;
 
     let mut glb = GlbBuilder::default();
     let positions = glb.vec3(&mesh.positions, true);
@@ -114,19 +115,6 @@ pub fn glb_bytes(mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, R
     let room = GlbBuilder::triangles(positions, normals, Some(uvs), indices, Some(material));
     glb.single_mesh("room", vec![room]);
     glb.finish("VISPI room mesher").map_err(bad)
-}
-
-fn encode_png(texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, image::ImageError> {
-    use image::ImageEncoder;
-    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-    let (width, height) = texture.size();
-    let raw: Vec<u8> = texture.data().iter().flatten().copied().collect();
-    let mut png = Vec::new();
-    // Fast deflate: a 1024 × 512 photo compresses in milliseconds instead of a tenth of a
-    // second, for a file about a tenth larger.
-    PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Adaptive)
-        .write_image(&raw, width, height, image::ExtendedColorType::Rgb8)?;
-    Ok(png)
 }
 
 #[cfg(test)]

@@ -381,11 +381,6 @@ fn gpu_occluder((world, centre, half): &(Affine3A, Vec3, Vec3)) -> Option<([Vec4
     ))
 }
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test fails by panicking"
-)]
 mod tests {
     use super::*;
 

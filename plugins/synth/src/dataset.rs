@@ -263,10 +263,6 @@ pub fn write_dataset(
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    reason = "tests: a panic is how a failed check reports"
-)]
 mod tests {
     use super::*;
     use pano::Blame as _;

@@ -1174,10 +1174,6 @@ impl Builder {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    reason = "tests: a panic is how a failed check reports"
-)]
 mod tests {
     use super::*;
 

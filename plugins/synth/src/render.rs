@@ -1019,10 +1019,6 @@ impl Rendering {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    reason = "tests: a panic is how a failed check reports"
-)]
 mod tests {
     use super::*;
 

@@ -699,10 +699,6 @@ enum Seen<'a> {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    reason = "tests: a panic is how a failed check reports"
-)]
 mod tests {
     use super::*;
 

@@ -184,10 +184,6 @@ impl Shape {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    reason = "tests: a panic is how a failed check reports"
-)]
 mod tests {
     use super::*;
 

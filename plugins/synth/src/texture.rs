@@ -198,10 +198,6 @@ fn fbm(p: Vec3A, seed: u32, octaves: u32) -> f32 {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    reason = "tests: a panic is how a failed check reports"
-)]
 mod tests {
     use super::*;
 

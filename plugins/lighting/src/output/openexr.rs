@@ -186,11 +186,6 @@ fn exr_header(w: u32, h: u32) -> Vec<u8> {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test fails by panicking"
-)]
 pub(crate) mod tests {
     use super::*;
 

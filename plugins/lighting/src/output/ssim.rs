@@ -159,11 +159,6 @@ fn ssim_window(pairs: impl Iterator<Item = (f64, f64)>) -> f64 {
 }
 
 #[cfg(test)]
-#[allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    reason = "a test fails by panicking"
-)]
 mod tests {
     use super::*;
 

@@ -85,14 +85,11 @@ fn note_compiling(cache: Res<PipelineCache>, compiling: Res<Compiling>) {
 #[derive(Resource, Debug, Default, Clone, PartialEq, Eq)]
 pub struct Busy(pub Option<String>);
 
-/// The background work the editor waits on: an entity with a task of each kind, pieces whose
-/// models are still being read, and an export.
+/// The background work the editor waits on: the adapters' jobs (reading, inferring, building,
+/// fitting; `pano_bevy::work`), pieces whose models are still being read, and an export.
 #[derive(SystemParam)]
 struct Work<'w, 's> {
-    reading: Query<'w, 's, (), With<pano_bevy::LoadTask>>,
-    inferring: Query<'w, 's, (), With<inference_bevy::RunTask>>,
-    fitting: Query<'w, 's, (), With<lighting_bevy::FitTask>>,
-    building: Query<'w, 's, (), With<room_bevy::BuildTask>>,
+    jobs: Query<'w, 's, &'static pano_bevy::work::Working>,
     loading: Query<'w, 's, (), Loading>,
     /// An export runs in a process of its own (`export`).
     export: Res<'w, crate::export::StereoExport>,
@@ -118,10 +115,7 @@ fn keep_awake(
         Some(running.clone())
     } else {
         [
-            (!work.inferring.is_empty()).then_some("inferring the photograph"),
-            (!work.reading.is_empty()).then_some("reading the signals"),
-            (!work.building.is_empty()).then_some("building the room"),
-            (!work.fitting.is_empty()).then_some("fitting the lights"),
+            work.jobs.iter().next().map(|job| job.0),
             (!work.loading.is_empty()).then_some("loading furniture"),
             painter.busy(),
             document.opening.then_some("opening the scene"),
@@ -196,6 +190,22 @@ mod tests {
             1,
             "a piece still loading keeps it drawing"
         );
+        assert_eq!(
+            app.world().resource::<Busy>().0.as_deref(),
+            Some("loading furniture")
+        );
+        // An adapter's job, whichever: named by what it says it does.
+        let job = app
+            .world_mut()
+            .spawn(pano_bevy::work::Working("building the room"))
+            .id();
+        app.update();
+        assert_eq!(
+            app.world().resource::<Busy>().0.as_deref(),
+            Some("building the room")
+        );
+        app.world_mut().despawn(job);
+        app.update();
         assert_eq!(
             app.world().resource::<Busy>().0.as_deref(),
             Some("loading furniture")

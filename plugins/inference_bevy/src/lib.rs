@@ -26,9 +26,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use bevy::prelude::*;
-use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use inference::model::default_model;
 use inference::{InferenceError, Model, ModelOptions, Stage};
+use pano_bevy::work::Work;
 use pano_bevy::{BundleSystems, SignalsReady};
 
 /// Adds the inference messages, the configuration and the systems.
@@ -83,9 +83,8 @@ pub struct Inferring {
     pub panorama: PathBuf,
 }
 
-/// On an entity while an inference runs (the editor keeps its window drawing while one does).
-#[derive(Component, Debug)]
-pub struct RunTask(Task<Result<Finished, InferenceError>>);
+/// A run's job ([`pano_bevy::work`]).
+type RunWork = Work<Result<Finished, InferenceError>>;
 
 struct Finished {
     ready: SignalsReady,
@@ -122,14 +121,15 @@ fn start_runs(
     config: Res<InferenceConfig>,
     loaded: Res<LoadedModel>,
 ) {
-    let pool = AsyncComputeTaskPool::get();
     for request in requests.read() {
         let request = request.clone();
         let config = config.clone();
         let loaded = loaded.clone();
         let panorama = request.panorama.clone();
-        let task = pool.spawn(async move { run(&request, &config, &loaded) });
-        commands.spawn((Inferring { panorama }, RunTask(task)));
+        let work = RunWork::start("inferring the photograph", move || {
+            run(&request, &config, &loaded)
+        });
+        commands.spawn((Inferring { panorama }, work));
     }
 }
 
@@ -208,13 +208,13 @@ fn run(
 
 fn collect_runs(
     mut commands: Commands,
-    mut tasks: Query<(Entity, &Inferring, &mut RunTask)>,
+    mut tasks: Query<(Entity, &Inferring, &mut RunWork)>,
     mut ready: MessageWriter<SignalsReady>,
     mut done: MessageWriter<InferenceDone>,
     mut failed: MessageWriter<InferenceFailed>,
 ) {
     for (entity, inferring, mut task) in &mut tasks {
-        let Some(outcome) = check_ready(&mut task.0) else {
+        let Some(outcome) = task.poll() else {
             continue;
         };
         commands.entity(entity).despawn();

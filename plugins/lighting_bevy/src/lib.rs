@@ -22,8 +22,8 @@
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use lighting::{FitData, FitOptions, FitResult, LightingError};
+use pano_bevy::work::Work;
 
 /// Adds the fit's messages, resource and systems.
 #[derive(Debug, Default)]
@@ -121,9 +121,8 @@ impl SgLight {
     }
 }
 
-/// On an entity while a light fit runs (the editor keeps its window drawing while one does).
-#[derive(Component, Debug)]
-pub struct FitTask(Task<Result<FitResult, LightingError>>);
+/// A fit's job ([`pano_bevy::work`]).
+type FitWork = Work<Result<FitResult, LightingError>>;
 
 impl Plugin for LightingPlugin {
     fn build(&self, app: &mut App) {
@@ -140,26 +139,24 @@ impl Plugin for LightingPlugin {
 }
 
 fn start_fits(mut commands: Commands, mut requests: MessageReader<FitLights>) {
-    let pool = AsyncComputeTaskPool::get();
     for request in requests.read() {
         let request = request.clone();
-        let task = pool.spawn(async move {
+        commands.spawn(FitWork::start("fitting the lights", move || {
             let data = FitData::from_bundle(&request.bundle, request.samples, request.seed)?;
             Ok(lighting::fit(&data, &request.options))
-        });
-        commands.spawn(FitTask(task));
+        }));
     }
 }
 
 fn collect_fits(
     mut commands: Commands,
-    mut tasks: Query<(Entity, &mut FitTask)>,
+    mut tasks: Query<(Entity, &mut FitWork)>,
     fitted: Query<Entity, With<FittedLight>>,
     mut ambient: ResMut<SgAmbient>,
     mut done: MessageWriter<LightsFitted>,
 ) {
     for (entity, mut task) in &mut tasks {
-        let Some(outcome) = check_ready(&mut task.0) else {
+        let Some(outcome) = task.poll() else {
             continue;
         };
         commands.entity(entity).despawn();

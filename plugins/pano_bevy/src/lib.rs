@@ -11,6 +11,8 @@
 //! this plugin for a bundle on disk, the inference plugin for a photograph it has just run the
 //! network on. The room, the light fit and the editor react to it and do not care which.
 //!
+//! [`work`] is how every adapter runs its job off the frame ([`work::Work`], [`work::Working`]).
+//!
 //! | | |
 //! |---|---|
 //! | schedule | `Update` |
@@ -22,8 +24,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use pano::{Bundle, BundleDir, PanoError, Signal};
+
+pub mod work;
+
+use work::Work;
 
 /// Adds the bundle messages and the loading systems.
 #[derive(Debug, Default)]
@@ -93,12 +98,9 @@ pub struct BundleFailed {
     pub error: Arc<PanoError>,
 }
 
-/// On an entity while a bundle is read (the editor keeps its window drawing while one is).
+/// The folder a bundle is read from, beside its [`Work`].
 #[derive(Component, Debug)]
-pub struct LoadTask {
-    dir: PathBuf,
-    task: Task<Result<Bundle, PanoError>>,
-}
+struct Reading(PathBuf);
 
 impl Plugin for BundlePlugin {
     fn build(&self, app: &mut App) {
@@ -115,34 +117,37 @@ impl Plugin for BundlePlugin {
 }
 
 fn start_loads(mut commands: Commands, mut requests: MessageReader<OpenBundle>) {
-    let pool = AsyncComputeTaskPool::get();
     for request in requests.read() {
         let request = request.clone();
         let dir = request.dir.clone();
-        let task = pool.spawn(async move {
-            let bundle_dir = BundleDir::open(&request.dir)?;
-            let mut bundle = Bundle::load(&bundle_dir, "open", &request.needed, &request.wanted)?;
-            if let Some(edit) = &request.edit {
-                (edit.0)(&request.dir, &mut bundle)?;
-            }
-            Ok(bundle)
-        });
-        commands.spawn(LoadTask { dir, task });
+        let work = Work::start(
+            "reading the signals",
+            move || -> Result<Bundle, PanoError> {
+                let bundle_dir = BundleDir::open(&request.dir)?;
+                let mut bundle =
+                    Bundle::load(&bundle_dir, "open", &request.needed, &request.wanted)?;
+                if let Some(edit) = &request.edit {
+                    (edit.0)(&request.dir, &mut bundle)?;
+                }
+                Ok(bundle)
+            },
+        );
+        commands.spawn((work, Reading(dir)));
     }
 }
 
 fn collect_loads(
     mut commands: Commands,
-    mut tasks: Query<(Entity, &mut LoadTask)>,
+    mut tasks: Query<(Entity, &Reading, &mut Work<Result<Bundle, PanoError>>)>,
     mut ready: MessageWriter<SignalsReady>,
     mut failed: MessageWriter<BundleFailed>,
 ) {
-    for (entity, mut load) in &mut tasks {
-        let Some(outcome) = check_ready(&mut load.task) else {
+    for (entity, reading, mut work) in &mut tasks {
+        let Some(outcome) = work.poll() else {
             continue;
         };
         commands.entity(entity).despawn();
-        let dir = load.dir.clone();
+        let dir = reading.0.clone();
         match outcome {
             Ok(bundle) => {
                 ready.write(SignalsReady {

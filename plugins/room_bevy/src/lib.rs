@@ -33,8 +33,8 @@ use bevy::asset::RenderAssetUsages;
 use bevy::image::{Image, ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::mesh::{Indices, Mesh, Mesh3d, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use pano::Plane;
+use pano_bevy::work::Work;
 use pano_bevy::{BundleSystems, SignalsReady};
 use room::collide::{CollideError, Collider, Resolution, RoomCollider, WallSnap};
 use room::{Layout, Room, RoomError, RoomMesh, RoomOptions, RoomReport, build_room, rebuild_room};
@@ -175,9 +175,8 @@ impl Built {
     }
 }
 
-/// On an entity while a room is built (the editor keeps its window drawing while one is).
-#[derive(Component, Debug)]
-pub struct BuildTask(Task<Result<Built, RoomError>>);
+/// A build's job ([`pano_bevy::work`]).
+type BuildWork = Work<Result<Built, RoomError>>;
 
 /// Marks a rebuild with a corrected layout: a newer one makes it moot.
 #[derive(Component)]
@@ -210,13 +209,12 @@ fn start_builds(
     mut signals: MessageReader<SignalsReady>,
     config: Res<RoomConfig>,
 ) {
-    let pool = AsyncComputeTaskPool::get();
     for ready in signals.read() {
         let bundle = ready.bundle.clone();
         let options = config.options.clone();
         let edited = config.layout.clone();
         let lines_file = ready.dir.join(room::build::GEOMETRIC_LAYOUT_FILE);
-        let task = pool.spawn(async move {
+        let work = BuildWork::start("building the room", move || {
             let built = build_room(&bundle, &options)?;
             let fitted = built.fit.clone();
             // A bundle of `vispi infer` holds the lines' layout too: weighed as `vispi room`
@@ -239,7 +237,7 @@ fn start_builds(
             done.verdict = verdict;
             Ok(done)
         });
-        commands.spawn(BuildTask(task));
+        commands.spawn(work);
     }
 }
 
@@ -298,16 +296,16 @@ fn start_rebuilds(
     let (bundle, fitted) = (source.bundle.clone(), source.fitted.clone());
     let (layout, options) = (last.layout.clone(), config.options.clone());
     let automatic = source.automatic.clone();
-    let task = AsyncComputeTaskPool::get().spawn(async move {
+    let work = BuildWork::start("building the room", move || {
         let room = rebuild_room(&bundle, &fitted, &layout, &options)?;
         Ok(Built::new(room, bundle, fitted, automatic))
     });
-    commands.spawn((BuildTask(task), Rebuilding));
+    commands.spawn((work, Rebuilding));
 }
 
 fn collect_builds(
     mut commands: Commands,
-    mut tasks: Query<(Entity, &mut BuildTask)>,
+    mut tasks: Query<(Entity, &mut BuildWork)>,
     rooms: Query<Entity, With<RoomEntity>>,
     (mut meshes, mut images): (ResMut<Assets<Mesh>>, ResMut<Assets<Image>>),
     mut collision: ResMut<RoomCollision>,
@@ -315,7 +313,7 @@ fn collect_builds(
     mut failed: MessageWriter<RoomFailed>,
 ) {
     for (task_entity, mut task) in &mut tasks {
-        let Some(outcome) = check_ready(&mut task.0) else {
+        let Some(outcome) = task.poll() else {
             continue;
         };
         commands.entity(task_entity).despawn();

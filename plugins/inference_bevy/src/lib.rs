@@ -236,10 +236,9 @@ fn collect_runs(
 #[cfg(test)]
 mod tests {
     use std::path::Path;
-    use std::time::Instant;
 
-    use bevy::ecs::message::MessageCursor;
     use pano::{Plane, Signal};
+    use pano_bevy::testing::wait_for;
 
     use super::*;
     use pano::Blame as _;
@@ -261,24 +260,6 @@ mod tests {
             },
         });
         app
-    }
-
-    /// Runs frames until an `M` arrives (at most 60 s), reading with a cursor of our own.
-    fn wait_for<M: Message + Clone>(app: &mut App) -> M {
-        let mut cursor = MessageCursor::<M>::default();
-        let start = Instant::now();
-        loop {
-            app.update();
-            let messages = app.world().resource::<Messages<M>>();
-            if let Some(m) = cursor.read(messages).next() {
-                return m.clone();
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(60),
-                "no message in 60 s"
-            );
-            std::thread::sleep(Duration::from_millis(2));
-        }
     }
 
     fn write_panorama(dir: &Path, w: u32, h: u32) -> PathBuf {

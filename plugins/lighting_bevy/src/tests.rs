@@ -1,5 +1,3 @@
-use std::time::{Duration, Instant};
-
 use bevy::prelude::*;
 use pano::fixtures::BoxRoom;
 
@@ -13,19 +11,7 @@ fn app() -> App {
 
 /// Runs frames until a `LightsFitted` message arrives, at most 60 s.
 fn wait_for_fit(app: &mut App) -> LightsFitted {
-    let start = Instant::now();
-    loop {
-        app.update();
-        let messages = app.world().resource::<Messages<LightsFitted>>();
-        if let Some(m) = messages.iter_current_update_messages().next() {
-            return m.clone();
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no LightsFitted within 60 s"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    pano_bevy::testing::Reader::from_now(app).wait(app)
 }
 
 fn request(bundle: pano::Bundle) -> FitLights {

@@ -26,6 +26,8 @@ use std::sync::Arc;
 use bevy::prelude::*;
 use pano::{Bundle, BundleDir, PanoError, Signal};
 
+#[cfg(any(test, feature = "test-support"))]
+pub mod testing;
 pub mod work;
 
 use work::Work;
@@ -98,6 +100,9 @@ pub struct BundleFailed {
     pub error: Arc<PanoError>,
 }
 
+/// A bundle's reading ([`work`]).
+type ReadWork = Work<Result<Bundle, PanoError>>;
+
 /// The folder a bundle is read from, beside its [`Work`].
 #[derive(Component, Debug)]
 struct Reading(PathBuf);
@@ -138,7 +143,7 @@ fn start_loads(mut commands: Commands, mut requests: MessageReader<OpenBundle>) 
 
 fn collect_loads(
     mut commands: Commands,
-    mut tasks: Query<(Entity, &Reading, &mut Work<Result<Bundle, PanoError>>)>,
+    mut tasks: Query<(Entity, &Reading, &mut ReadWork)>,
     mut ready: MessageWriter<SignalsReady>,
     mut failed: MessageWriter<BundleFailed>,
 ) {
@@ -167,37 +172,15 @@ fn collect_loads(
 
 #[cfg(test)]
 mod tests {
-    use std::time::{Duration, Instant};
-
     use pano::fixtures::BoxRoom;
 
+    use super::testing::wait_for;
     use super::*;
 
     fn app() -> App {
         let mut app = App::new();
         app.add_plugins((MinimalPlugins, BundlePlugin));
         app
-    }
-
-    /// Runs frames until `M` arrives, at most 30 s.
-    fn wait_for<M: Message + Clone>(app: &mut App) -> M {
-        let start = Instant::now();
-        loop {
-            app.update();
-            if let Some(m) = app
-                .world()
-                .resource::<Messages<M>>()
-                .iter_current_update_messages()
-                .next()
-            {
-                return m.clone();
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(30),
-                "no message within 30 s"
-            );
-            std::thread::sleep(Duration::from_millis(2));
-        }
     }
 
     #[test]

@@ -1,7 +1,4 @@
-use std::time::{Duration, Instant};
-
 use bevy::asset::AssetPlugin;
-use bevy::ecs::message::MessageCursor;
 use pano::fixtures::BoxRoom;
 use room::collide::Obb;
 
@@ -15,36 +12,7 @@ fn app() -> App {
     app
 }
 
-/// Runs frames until an `M` arrives, at most 60 s. One `Reader` per test and message type sees
-/// each message once (message buffers swap only after a fixed-timestep tick, so one message can
-/// stay "current" over several frames).
-struct Reader<M: Message>(MessageCursor<M>);
-
-impl<M: Message + Clone> Reader<M> {
-    fn new() -> Self {
-        Reader(MessageCursor::default())
-    }
-
-    fn wait(&mut self, app: &mut App) -> M {
-        wait_for(app, &mut self.0)
-    }
-}
-
-fn wait_for<M: Message + Clone>(app: &mut App, cursor: &mut MessageCursor<M>) -> M {
-    let start = Instant::now();
-    loop {
-        app.update();
-        let messages = app.world().resource::<Messages<M>>();
-        if let Some(m) = cursor.read(messages).next() {
-            return m.clone();
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no message within 60 s"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    }
-}
+use pano_bevy::testing::Reader;
 
 fn signals(bundle: pano::Bundle) -> SignalsReady {
     SignalsReady {

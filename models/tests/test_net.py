@@ -14,7 +14,7 @@ from vispi_net.model import NetConfig, VispiNet, pad_pano, ray_frame_to_world
 
 
 def directions(h, w):
-    """World directions of pixel centres (DESIGN.md), [3,H,W]."""
+    """World directions of pixel centres (pano::equirect), [3,H,W]."""
     v, u = np.meshgrid((np.arange(h) + 0.5) / h, (np.arange(w) + 0.5) / w, indexing="ij")
     lon, lat = 2 * math.pi * (u - 0.5), math.pi * (0.5 - v)
     return torch.tensor(np.stack([np.sin(lon) * np.cos(lat), np.sin(lat),

@@ -1,4 +1,4 @@
-"""Signal bundles (DESIGN.md) as training tensors.
+"""Signal bundles (pano::bundle's format) as training tensors.
 
 A data set is a folder of bundles with a `split.txt` (`vispi synth` writes one; `vispi import-s3d`
 output can be listed the same way: `<bundle folder> <train|val|test>` per line, `#` comments).

@@ -70,7 +70,7 @@ def ray_frame_to_world(v):
     a pixel looks: it could never name a wall's world-frame normal, which turns with longitude.
     The normal head predicts in each pixel's own frame instead (a wall facing the camera is -ray
     wherever it stands) and this fixed, parameter-free layer rotates to the world frame of
-    DESIGN.md: ray d = (sin φ cos θ, sin θ, -cos φ cos θ), east = (cos φ, 0, sin φ),
+    pano::equirect (VISPI's mapping): ray d = (sin φ cos θ, sin θ, -cos φ cos θ), east = (cos φ, 0, sin φ),
     north = (-sin φ sin θ, cos θ, cos φ sin θ), at pixel centres.
     """
     _, _, h, w = v.shape
@@ -136,7 +136,7 @@ class Down(nn.Module):
 
 
 def latitude_features(x):
-    """[1, 2, H, 1]: sin and cos of each row's latitude (pixel centres, DESIGN.md)."""
+    """[1, 2, H, 1]: sin and cos of each row's latitude (pixel centres, as pano::equirect maps them)."""
     h = x.shape[-2]
     v = (torch.arange(h, dtype=x.dtype, device=x.device) + 0.5) / h
     lat = math.pi * (0.5 - v)

@@ -1,4 +1,4 @@
-//! The ONNX model contract (DESIGN.md, `models/README.md`), checked on a model's description
+//! The ONNX model contract (`models/README.md`), checked on a model's description
 //! before it runs.
 //!
 //! - One input, `rgb`: float32 `[N, 3, H, W]`, sRGB in [0, 1].

@@ -1,6 +1,6 @@
 //! Specular reflection of an SG light off a GGX surface, with the NDF approximated by a warped SG.
 //!
-//! Following BakingLab's `SpecularTermSGWarp` (Pettineo; the facts are in DESIGN.md): the GGX
+//! Following BakingLab's `SpecularTermSGWarp` (Pettineo, MJP's BakingLab, `SGs.hlsl`): the GGX
 //! normal distribution of roughness `m` (α = m) is approximated by an SG around the normal with
 //! sharpness `2/m²` and amplitude `1/(πm²)`; it is warped into the space of reflected directions
 //! (axis `reflect(−v, n)`, sharpness divided by `4·max(n·v, 0.1)`, the Jacobian of the half-vector

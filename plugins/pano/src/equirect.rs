@@ -1,4 +1,4 @@
-//! The equirectangular mapping, the one convention every part of VISPI shares (DESIGN.md).
+//! The equirectangular mapping, the one convention every part of VISPI shares.
 //!
 //! A pixel `(x, y)` of a `W × H` image (`W = 2H`) has normalised coordinates
 //! `u = (x + ½)/W`, `v = (y + ½)/H`; its longitude is `φ = 2π(u − ½)` and its latitude

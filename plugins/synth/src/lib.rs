@@ -2,7 +2,7 @@
 //!
 //! No public indoor data set can be shipped with VISPI, so it makes its own: Structured3D-like
 //! furnished and emptied 360° panoramas of procedural rooms, each with every signal of the
-//! bundle (DESIGN.md) exact by construction. They train the network, test the light fitter and
+//! bundle (`pano::bundle`) exact by construction. They train the network, test the light fitter and
 //! the room reconstruction, and make the demo.
 //!
 //! A seed becomes a [`Room`] ([`generate()`]): a Manhattan floor plan (rectangle, L, T, U, Z or plus)

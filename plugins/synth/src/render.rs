@@ -2,7 +2,7 @@
 //! (with and without clutter), writing every signal of the bundle.
 //!
 //! **Signals from the pixel centre.** Depth, normal, label, albedo and the clutter flag come from
-//! the one ray through the pixel's centre (DESIGN.md's mapping), so they are exact rather than
+//! the one ray through the pixel's centre (`pano::equirect`'s mapping), so they are exact rather than
 //! averaged across edges: depth is the Euclidean distance along that ray.
 //!
 //! **Light transport.** Surfaces are Lambertian. Radiance leaving a point is
@@ -1001,7 +1001,7 @@ impl Rendering {
     }
 
     /// The signal bundle: `rgb` of the full room, every other signal of the empty room
-    /// (DESIGN.md), shading scaled by the exposure so that `albedo × shading` is the exposed
+    /// (`pano::bundle`), shading scaled by the exposure so that `albedo × shading` is the exposed
     /// linear image before tone mapping.
     pub fn bundle(&self) -> Bundle {
         let e = &self.empty;

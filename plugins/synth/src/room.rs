@@ -2,7 +2,7 @@
 //! openings (doors, windows) on its walls, objects (furniture and lamp fixtures) made of
 //! primitives, and the lights.
 //!
-//! Everything is in the world frame of DESIGN.md, camera at the origin: the floor is the plane
+//! Everything is in VISPI's world frame (`pano::equirect`), camera at the origin: the floor is the plane
 //! `y = floor_y < 0`, the ceiling `y = ceiling_y > 0`. The floor plan is a grid of cells, each
 //! inside the room or not; walls are the maximal straight runs of boundary between an inside and
 //! an outside cell, facing inward. Because the camera is inside and the walls close the room,
@@ -283,7 +283,7 @@ pub enum ObjectKind {
 }
 
 impl ObjectKind {
-    /// Furniture that the emptied room lacks. Lamps are fixtures and stay (DESIGN.md: the empty
+    /// Furniture that the emptied room lacks. Lamps are fixtures and stay (the bundle's convention, `pano::bundle`: the empty
     /// room's semantics include lamps).
     pub fn is_clutter(self) -> bool {
         !matches!(

@@ -12,7 +12,7 @@ fn eq() -> Equirect {
     Equirect::new(W, H).unwrap()
 }
 
-/// The exact ray of a pixel from DESIGN.md's formulas, written out independently.
+/// The exact ray of a pixel from the mapping's formulas (the module's docs), written out independently.
 fn design_dir(x: u32, y: u32) -> DVec3 {
     let u = (f64::from(x) + 0.5) / f64::from(W);
     let v = (f64::from(y) + 0.5) / f64::from(H);

@@ -32,7 +32,7 @@ use pano::bundle::depth_is_known;
 pub(super) const MAX_EDGE_STRETCH: f64 = 9.566_772_233_505_37;
 
 /// The lattice of one depth plane: sizes, depth and the per-row and per-column trigonometry of
-/// the equirectangular mapping (DESIGN.md), so a ray costs three multiplications.
+/// the equirectangular mapping (`pano::equirect`), so a ray costs three multiplications.
 #[derive(Debug)]
 pub(super) struct Lattice<'a> {
     pub width: u32,

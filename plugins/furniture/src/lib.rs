@@ -21,7 +21,9 @@
 //! other than triangle lists are skipped and counted in [`Model::skipped`].
 
 mod catalogue;
+mod material;
 mod model;
 
 pub use catalogue::{Builder, catalogue};
+pub use material::MaterialOverride;
 pub use model::{FurnitureError, Model, Part, Surface, Texture};

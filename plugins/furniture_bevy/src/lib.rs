@@ -30,8 +30,8 @@ use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
+use furniture::MaterialOverride;
 use furniture::{FurnitureError, Model, Surface};
-use scene::MaterialOverride;
 use sg_material::{SgLightBuffer, SgMaterial, SgOccluder, SgSurface};
 use wgpu_types::{Extent3d, TextureDimension, TextureFormat};
 

@@ -32,6 +32,7 @@
 
 use std::path::{Component, Path, PathBuf};
 
+pub use furniture::MaterialOverride;
 use lighting::LightsFile;
 use serde::{Deserialize, Serialize};
 
@@ -100,19 +101,6 @@ impl Piece {
                 .map_or_else(|| "piece".into(), |s| s.to_string_lossy().into_owned())
         })
     }
-}
-
-/// What replaces the asset's own material, field by field.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MaterialOverride {
-    /// Linear RGBA albedo.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub base_colour: Option<[f32; 4]>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub roughness: Option<f32>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub f0: Option<f32>,
 }
 
 /// A saved view.

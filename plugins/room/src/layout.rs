@@ -5,7 +5,7 @@
 //! with positive signed area `½ Σ (x_i z_{i+1} − x_{i+1} z_i)`. Wall `i` runs from corner `i` to
 //! corner `i + 1` (wrapping); its inward normal (pointing into the room) is `(−Δz, Δx)` normalised.
 
-use glam::Vec2;
+use glam::{DVec2, Vec2};
 use serde::{Deserialize, Serialize};
 
 /// Door or window.
@@ -360,7 +360,13 @@ impl WallComparison {
                     .filter(|&s| {
                         let p = a.lerp(b, (s as f32 + 0.5) / SAMPLES as f32);
                         true_walls.iter().enumerate().all(|(j, &(c, d))| {
-                            j == k || !segments_cross_strictly(Vec2::ZERO, p, c, d)
+                            j == k
+                                || !segments_cross_strictly(
+                                    DVec2::ZERO,
+                                    p.as_dvec2(),
+                                    c.as_dvec2(),
+                                    d.as_dvec2(),
+                                )
                         })
                     })
                     .count();
@@ -404,9 +410,11 @@ impl WallComparison {
     }
 }
 
-/// Whether segments `ab` and `cd` cross at a point inside both (touching does not count).
-fn segments_cross_strictly(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
-    let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp_dot(r - p);
+/// Whether segments `ab` and `cd` cross at a point inside both (touching does not count): the
+/// rule of a layout's validity and of the fit's simple-polygon check. (Collision asks whether
+/// segments meet at all, touching included: `collide::footprint`'s `segments_meet`.)
+pub(crate) fn segments_cross_strictly(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let side = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
     let (d1, d2) = (side(c, d, a), side(c, d, b));
     let (d3, d4) = (side(a, b, c), side(a, b, d));
     d1 * d2 < 0.0 && d3 * d4 < 0.0

@@ -144,7 +144,7 @@ impl Footprint {
         let mut best = f32::INFINITY;
         for i in 0..n {
             let (p, q) = (self.points[i], self.points[(i + 1) % n]);
-            if segments_cross(p, q, a, b) {
+            if segments_meet(p, q, a, b) {
                 return 0.0;
             }
             best = best
@@ -189,7 +189,7 @@ pub(crate) fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
 }
 
 /// Whether segments `p`–`q` and `a`–`b` properly cross or touch.
-fn segments_cross(p: Vec2, q: Vec2, a: Vec2, b: Vec2) -> bool {
+fn segments_meet(p: Vec2, q: Vec2, a: Vec2, b: Vec2) -> bool {
     let d1 = (q - p).perp_dot(a - p);
     let d2 = (q - p).perp_dot(b - p);
     let d3 = (b - a).perp_dot(p - a);

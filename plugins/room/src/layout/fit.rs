@@ -53,6 +53,7 @@ mod polygon;
 mod walls;
 
 use levels::fit_level;
+#[cfg(test)]
 pub(crate) use levels::tukey_location;
 use openings::{find_openings, opening_is_plausible};
 use polygon::{MIN_MANHATTAN_SHARE, general_polygon, is_simple, manhattan_polygon, path_polygon};

@@ -210,15 +210,14 @@ fn apply_commands(
             EditorCommand::Undo | EditorCommand::Redo => {
                 // The furniture list may change under the indices: one piece stays selected.
                 also.0.clear();
-                let (done, said) = match command {
-                    EditorCommand::Undo => {
-                        (document.doc.as_mut().and_then(Document::undo), "undid")
-                    }
-                    _ => (document.doc.as_mut().and_then(Document::redo), "redid"),
+                let doc = document.doc.as_mut();
+                let (done, did, verb) = match command {
+                    EditorCommand::Undo => (doc.and_then(Document::undo), "undid", "undo"),
+                    _ => (doc.and_then(Document::redo), "redid", "redo"),
                 };
                 match done {
-                    Some(label) => log.say(format!("{said} {label}")),
-                    None => log.say(format!("nothing to {}", &said[..said.len() - 2])),
+                    Some(label) => log.say(format!("{did} {label}")),
+                    None => log.say(format!("nothing to {verb}")),
                 }
                 document.touch();
             }

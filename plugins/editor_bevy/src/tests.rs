@@ -236,6 +236,10 @@ fn drag_collides_undo_restores_and_a_saved_scene_reopens_the_same() {
             < 1e-4
     );
     assert!(!doc(&app).is_dirty());
+    let said = |app: &App| app.world().resource::<EditorLog>().last().to_owned();
+    assert_eq!(said(&app), "undid Move armchair");
+    command(&mut app, EditorCommand::Undo);
+    assert_eq!(said(&app), "nothing to undo");
     keys(
         &mut app,
         &[KeyCode::ControlLeft, KeyCode::ShiftLeft, KeyCode::KeyZ],

@@ -34,11 +34,13 @@ pub enum Command {
         at: Vec3,
         yaw_rad: f32,
     },
+    /// Piece `index` set to `pose`, one edit named `label` (a drag, a field of the inspector).
     SetPose {
         index: usize,
         pose: Pose,
         label: String,
     },
+    /// Several pieces' poses as one edit named `label` (a drag of a selection).
     SetPoses {
         poses: Vec<(usize, Pose)>,
         label: String,
@@ -53,24 +55,30 @@ pub enum Command {
         index: usize,
         name: String,
     },
+    /// Piece `index`'s material override (`None`: the asset's own material).
     SetMaterial {
         index: usize,
         material: Option<MaterialOverride>,
         label: String,
         merge: bool,
     },
+    /// The room's layout corrected (`None`: back to the one fitted to its depth).
     SetLayout {
         layout: Option<room::Layout>,
         label: String,
         merge: bool,
     },
+    /// The room drawn as its layout's planes, its depth mesh, or either as the layout allows.
     SetGeometry(room::Geometry),
     /// The room emptied with this mask file (`None`: the network's mask alone); `replaces`: the
-    /// file replaces the network's mask instead of adding to it.
+    /// file replaces the network's mask instead of adding to it. The path is as typed (absolute
+    /// or from the working folder) and stored relative to the scene; the signals are read again
+    /// with it, and again when it is undone.
     SetMask {
         mask: Option<PathBuf>,
         replaces: bool,
     },
+    /// Light `index` set to `light`.
     SetLight {
         index: usize,
         light: LightRecord,

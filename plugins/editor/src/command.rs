@@ -17,7 +17,10 @@ use crate::pose::Pose;
 /// history (a slider dragged, a field typed into).
 pub const MERGE_WINDOW: Duration = Duration::from_millis(1500);
 
-/// One edit of the document.
+/// One edit of the document. Pieces and lights are named by their index in the scene file;
+/// an index that is not there changes nothing. `label` is the edit's name in the history;
+/// `merge`: a run of edits with the same label, each within [`MERGE_WINDOW`] of the one before,
+/// is one entry (a colour picked by dragging, a handle's drag).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
     /// These pieces removed (indices into the furniture list; out of range ones are skipped).
@@ -27,71 +30,97 @@ pub enum Command {
     /// A copy of each piece beside its original, along the piece's right by its width and 5 cm;
     /// the width is the model's along its x before scaling (`None`: not known yet, 0.5 m).
     Duplicate(Vec<(usize, Option<f32>)>),
-    /// A new piece of `asset` standing at `at` (its y is the floor's), turned `yaw_rad` about
-    /// the vertical.
+    /// A new piece, facing +Z turned about the vertical.
     Place {
+        /// Its model file (made relative to the scene's folder).
         asset: PathBuf,
+        /// Where its origin stands, metres; its y is the floor's.
         at: Vec3,
+        /// Its turn about +Y, radians.
         yaw_rad: f32,
     },
-    /// Piece `index` set to `pose`, one edit named `label` (a drag, a field of the inspector).
+    /// A piece's pose (a drag, a field of the inspector).
     SetPose {
+        /// The piece.
         index: usize,
+        /// Its new pose.
         pose: Pose,
+        /// The edit's name.
         label: String,
     },
-    /// Several pieces' poses as one edit named `label` (a drag of a selection).
+    /// Several pieces' poses as one edit (a drag of a selection).
     SetPoses {
+        /// Each piece with its new pose.
         poses: Vec<(usize, Pose)>,
+        /// The edit's name.
         label: String,
     },
-    /// The piece moved back against a wall, to `pose` (found by the caller against the room).
+    /// A piece moved back against a wall, named after it.
     SnapToWall {
+        /// The piece.
         index: usize,
+        /// Its pose against the wall (found by the caller against the room).
         pose: Pose,
     },
-    /// The piece's name; blank gives it back its asset's.
+    /// A piece's name.
     Rename {
+        /// The piece.
         index: usize,
+        /// Its name, trimmed; blank gives it back its asset's.
         name: String,
     },
-    /// Piece `index`'s material override (`None`: the asset's own material).
+    /// A piece's material override.
     SetMaterial {
+        /// The piece.
         index: usize,
+        /// The override; `None`: the asset's own material.
         material: Option<MaterialOverride>,
+        /// The edit's name.
         label: String,
+        /// Whether it may merge with the last edit of its name.
         merge: bool,
     },
-    /// The room's layout corrected (`None`: back to the one fitted to its depth).
+    /// The room's layout corrected.
     SetLayout {
+        /// The layout; `None`: back to the one fitted to the depth.
         layout: Option<room::Layout>,
+        /// The edit's name.
         label: String,
+        /// Whether it may merge with the last edit of its name.
         merge: bool,
     },
     /// The room drawn as its layout's planes, its depth mesh, or either as the layout allows.
     SetGeometry(room::Geometry),
-    /// The room emptied with this mask file (`None`: the network's mask alone); `replaces`: the
-    /// file replaces the network's mask instead of adding to it. The path is as typed (absolute
-    /// or from the working folder) and stored relative to the scene; the signals are read again
-    /// with it, and again when it is undone.
+    /// The mask the room is emptied with. The signals are read again with it, and again when it
+    /// is undone.
     SetMask {
+        /// The mask file, as typed (absolute or from the working folder; stored relative to the
+        /// scene); `None`: the network's mask alone.
         mask: Option<PathBuf>,
+        /// Whether the file replaces the network's mask instead of adding to it.
         replaces: bool,
     },
-    /// Light `index` set to `light`.
+    /// A light's record (moved, turned, recoloured, switched).
     SetLight {
+        /// The light.
         index: usize,
+        /// Its new record.
         light: LightRecord,
+        /// The edit's name.
         label: String,
+        /// Whether it may merge with the last edit of its name.
         merge: bool,
     },
-    /// A white isotropic lamp at `at`, as bright as the brightest light there.
+    /// A white isotropic lamp, as bright as the brightest light there.
     AddLight {
+        /// Where it hangs, metres.
         at: Vec3,
     },
     /// All lights replaced (a new fit).
     SetLights {
+        /// The new lights.
         lights: LightsFile,
+        /// The edit's name.
         label: String,
     },
 }
@@ -101,6 +130,7 @@ pub enum Command {
 pub enum Applied {
     /// The file is as it was (the edit changed nothing, or named what is not there).
     Unchanged,
+    /// The file changed.
     Changed,
     /// New pieces at these indices, in order: to select and to set down once their size is known.
     AddedPieces(Vec<usize>),
@@ -113,8 +143,10 @@ pub enum Applied {
 /// A command that cannot be applied; the document is unchanged.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum CommandError {
+    /// The mask file named is not there.
     #[error("{}: no such mask file", .0.display())]
     NoSuchMask(PathBuf),
+    /// A light edit before the scene has lights (it is still opening).
     #[error("the scene has no lights yet (still opening)")]
     NoLights,
 }

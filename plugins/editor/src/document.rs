@@ -14,6 +14,7 @@ pub const UNDO_LIMIT: usize = 500;
 /// One entry of the history: what the edit was called and the file before it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Edit {
+    /// What the edit is called in the history and the Edit menu.
     pub label: String,
     before: SceneFile,
 }
@@ -59,10 +60,12 @@ impl Document {
         }
     }
 
+    /// The scene: its path, its file and which of its assets are missing.
     pub fn scene(&self) -> &Scene {
         &self.scene
     }
 
+    /// The scene file as it stands, edits applied.
     pub fn file(&self) -> &SceneFile {
         &self.scene.file
     }

@@ -16,7 +16,9 @@ use crate::pose::Pose;
 /// first corner to its second).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Anchor {
+    /// The point on the floor at the wall, metres.
     pub origin: Vec3,
+    /// World from anchor: the anchor's +Z points out of the wall into the room.
     pub rotation: Quat,
 }
 

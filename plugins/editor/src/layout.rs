@@ -22,6 +22,7 @@ pub const MIN_WALL_M: f32 = 0.05;
 pub const DOOR_SIZE_M: [f32; 2] = [0.9, 2.05];
 /// A window as it is added: 1.2 m wide and high, its sill 0.9 m above the floor.
 pub const WINDOW_SIZE_M: [f32; 2] = [1.2, 1.2];
+/// The height of an added window's sill above the floor, metres.
 pub const WINDOW_SILL_M: f32 = 0.9;
 
 fn axis_of(d: Vec2) -> Option<bool> {

@@ -31,6 +31,8 @@
 //! Conventions are VISPI's: metres, right-handed, +Y up; the file's angles are degrees, applied
 //! yaw first (Y, then X, then Z).
 
+#![warn(missing_docs)]
+
 pub mod command;
 mod document;
 pub mod group;

@@ -99,8 +99,11 @@ pub struct Slide {
     pub along: Vec3,
     /// Out of the wall into the room, unit or zero.
     pub out: Vec3,
+    /// The step between the places tried, metres.
     pub step_m: f32,
+    /// How far along the wall to look, either way, metres.
     pub reach_along_m: f32,
+    /// How far out of the wall to look, metres.
     pub reach_out_m: f32,
 }
 

@@ -18,8 +18,11 @@ pub const LENGTH_EPSILON_M: f32 = 1e-6;
 /// Translation, rotation (world from local) and scale: the three fields of a Bevy `Transform`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
+    /// The origin's position, metres.
     pub translation: Vec3,
+    /// World from local.
     pub rotation: Quat,
+    /// Along the local axes.
     pub scale: Vec3,
 }
 

@@ -20,8 +20,10 @@ pub enum Quality {
 }
 
 impl Quality {
+    /// Every level, as the View menu lists them.
     pub const ALL: [Quality; 3] = [Quality::Full, Quality::Adaptive, Quality::Fast];
 
+    /// The level's name in the View menu.
     pub fn label(self) -> &'static str {
         match self {
             Quality::Full => "Full",
@@ -35,6 +37,7 @@ impl Quality {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Prefs {
+    /// The view's quality (View menu).
     pub quality: Quality,
     /// Seconds of changes between autosaves; 0: off.
     pub autosave_s: u32,

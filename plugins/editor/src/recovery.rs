@@ -34,6 +34,7 @@ pub const DEFAULT_EVERY_S: u32 = 60;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecoveryFile {
+    /// The format's version.
     pub version: u32,
     /// The scene file the work belongs to, absolute.
     pub scene: PathBuf,
@@ -42,6 +43,7 @@ pub struct RecoveryFile {
 }
 
 impl RecoveryFile {
+    /// The file's text.
     pub fn to_ron(&self) -> String {
         let config = ron::ser::PrettyConfig::default()
             .struct_names(false)
@@ -114,7 +116,9 @@ fn absolute(path: &Path) -> PathBuf {
 /// Work autosaved and not saved since.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Found {
+    /// The recovery file.
     pub path: PathBuf,
+    /// The work it holds.
     pub file: SceneFile,
     /// When the recovery file was written.
     pub written: SystemTime,
@@ -147,8 +151,20 @@ pub fn find(scene: &Path, saved: Option<&SceneFile>) -> Option<Found> {
 /// What the autosave thread did.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
-    Written { path: PathBuf, at: SystemTime },
-    Failed { path: PathBuf, reason: String },
+    /// The work is on disk.
+    Written {
+        /// The recovery file.
+        path: PathBuf,
+        /// When it was written.
+        at: SystemTime,
+    },
+    /// It could not be written.
+    Failed {
+        /// The recovery file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
 }
 
 enum Message {
@@ -179,6 +195,8 @@ impl Default for Autosaver {
 }
 
 impl Autosaver {
+    /// The autosave thread started (none when the system refuses a thread: then nothing is
+    /// autosaved, and the editor goes on).
     pub fn start() -> Autosaver {
         let (to_thread, messages) = mpsc::channel();
         let (report, outcomes) = mpsc::channel();

@@ -16,8 +16,12 @@ pub enum LightingError {
          normal that are not windows, lamps or clipped)"
     )]
     NoUsableSamples { reason: String },
-    #[error("{path}: {reason}")]
-    BadLightsFile { path: PathBuf, reason: String },
+    #[error("{path}: {source}")]
+    BadLightsFile {
+        path: PathBuf,
+        #[source]
+        source: Box<ron::error::SpannedError>,
+    },
     #[error("cannot write {path}: {reason}")]
     Write { path: PathBuf, reason: String },
 }

@@ -91,9 +91,9 @@ impl LightsFile {
     }
 
     pub fn from_ron(path: &Path, text: &str) -> Result<LightsFile, LightingError> {
-        ron::from_str(text).map_err(|e| LightingError::BadLightsFile {
+        ron::from_str(text).map_err(|source| LightingError::BadLightsFile {
             path: path.to_owned(),
-            reason: e.to_string(),
+            source: Box::new(source),
         })
     }
 }

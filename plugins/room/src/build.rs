@@ -572,8 +572,8 @@ pub fn read_layout(path: &Path) -> Result<Layout, RoomError> {
         path: path.to_path_buf(),
         error,
     })?;
-    ron::from_str(&text).map_err(|e| RoomError::BadLayoutFile {
+    ron::from_str(&text).map_err(|source| RoomError::BadLayoutFile {
         path: path.to_path_buf(),
-        reason: e.to_string(),
+        source: Box::new(source),
     })
 }

@@ -34,8 +34,12 @@ pub enum RoomError {
     MissingSignal { signal: pano::Signal },
     #[error("cannot encode {what}: {reason}")]
     Encode { what: &'static str, reason: String },
-    #[error("{path}: not a VISPI layout file: {reason}")]
-    BadLayoutFile { path: PathBuf, reason: String },
+    #[error("{path}: not a VISPI layout file: {source}")]
+    BadLayoutFile {
+        path: PathBuf,
+        #[source]
+        source: Box<ron::error::SpannedError>,
+    },
     #[error("--max-depth-error {value}: expected a positive number of metres")]
     BadDepthError { value: f32 },
     #[error("{path}: cannot write glTF: {reason}")]

@@ -106,15 +106,25 @@ pub fn glb_bytes(mesh: &RoomMesh, texture: &Plane<[u8; 3]>) -> Result<Vec<u8>, R
             roughness_factor: json::material::StrengthFactor(1.0),
             ..Default::default()
         },
-        extensions: Some(json::extensions::material::Material {
-            unlit: Some(json::extensions::material::Unlit {}),
-            ..Default::default()
-        }),
+        extensions: Some(unlit()),
         ..Default::default()
     });
     let room = GlbBuilder::triangles(positions, normals, Some(uvs), indices, Some(material));
     glb.single_mesh("room", vec![room]);
     glb.finish("VISPI room mesher").map_err(bad)
+}
+
+/// The `KHR_materials_unlit` extension alone. Which other extension fields the struct has
+/// depends on the `gltf` features the whole build enables (the furniture crate's add several).
+#[allow(
+    clippy::needless_update,
+    reason = "needless only when no other crate of the build enables more glTF extensions"
+)]
+fn unlit() -> json::extensions::material::Material {
+    json::extensions::material::Material {
+        unlit: Some(json::extensions::material::Unlit {}),
+        ..Default::default()
+    }
 }
 
 #[cfg(test)]

@@ -23,8 +23,12 @@ pub enum SynthError {
     },
     #[error("cannot encode {what}: {reason}")]
     Encode { what: &'static str, reason: String },
-    #[error("{path}: not a valid truth.ron: {reason}")]
-    BadTruth { path: PathBuf, reason: String },
+    #[error("{path}: not a valid truth.ron: {source}")]
+    BadTruth {
+        path: PathBuf,
+        #[source]
+        source: Box<ron::error::SpannedError>,
+    },
     #[error(transparent)]
     Pano(#[from] PanoError),
 }

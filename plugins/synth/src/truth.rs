@@ -238,9 +238,9 @@ impl Truth {
     /// Reads a `truth.ron`.
     pub fn load(path: &Path) -> Result<Truth, SynthError> {
         let text = std::fs::read_to_string(path).map_err(|e| SynthError::io(path, e))?;
-        ron::from_str(&text).map_err(|e| SynthError::BadTruth {
+        ron::from_str(&text).map_err(|source| SynthError::BadTruth {
             path: path.to_owned(),
-            reason: e.to_string(),
+            source: Box::new(source),
         })
     }
 }

@@ -115,44 +115,6 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
 mod tests {
     use super::*;
 
-    /// Every `impl … Blame for T` in the workspace has `T` in [`BLAMED`]: an error type left out
-    /// would exit with 1 for the user's own mistakes.
-    #[test]
-    fn every_error_type_that_blames_is_asked() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let this = std::fs::read_to_string(root.join("src/cli.rs")).unwrap_or_default();
-        let listed = &this[..this.find("type Blamer").unwrap_or(0)];
-        let mut found = Vec::new();
-        let mut folders = vec![root.join("src"), root.join("plugins")];
-        while let Some(folder) = folders.pop() {
-            for entry in std::fs::read_dir(&folder).into_iter().flatten().flatten() {
-                let path = entry.path();
-                if path.is_dir() {
-                    folders.push(path);
-                } else if path.extension().is_some_and(|e| e == "rs") {
-                    let text = std::fs::read_to_string(&path).unwrap_or_default();
-                    for line in text.lines() {
-                        let Some(rest) = line.split("Blame for ").nth(1) else {
-                            continue;
-                        };
-                        if line.starts_with("impl ") {
-                            let ty = rest.trim_end_matches(" {").to_owned();
-                            found.push((ty, path.clone()));
-                        }
-                    }
-                }
-            }
-        }
-        assert!(found.len() >= 11, "the search found {found:?}");
-        for (ty, path) in found {
-            assert!(
-                listed.contains(&format!("::{ty}>")),
-                "{ty} ({}) blames but is not in BLAMED",
-                path.display()
-            );
-        }
-    }
-
     #[test]
     fn the_input_blamed_anywhere_in_the_chain_exits_with_2() {
         let missing = pano::PanoError::io("room.png", std::io::ErrorKind::NotFound.into());

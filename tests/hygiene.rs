@@ -1,6 +1,6 @@
 //! The project's own rules, checked like any other test: formatting, clippy with warnings as
 //! errors, the API docs without warnings (broken or private links), the layering rule that engine-free crates never pull in Bevy, and no ring of modules
-//! importing each other inside any crate.
+//! importing each other inside any crate, and every error type's blame asked by the CLI.
 
 #![allow(
     clippy::unwrap_used,
@@ -224,22 +224,57 @@ type Module = Vec<String>;
 /// Each module and the other modules it uses.
 type Graph = std::collections::BTreeMap<Module, std::collections::BTreeSet<Module>>;
 
-/// Each module of the crate at `src` and the other modules it uses (test code left out).
-fn module_graph(src: &Path) -> Graph {
+/// Every `.rs` file below `dir`.
+fn rust_files(dir: &Path) -> Vec<PathBuf> {
     let mut files = Vec::new();
-    let mut dirs = vec![src.to_owned()];
+    let mut dirs = vec![dir.to_owned()];
     while let Some(dir) = dirs.pop() {
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
-            if path.is_dir() && path != src.join("bin") {
+            if path.is_dir() {
                 dirs.push(path);
             } else if path.extension().is_some_and(|e| e == "rs") {
                 files.push(path);
             }
         }
     }
-    let modules = files
+    files
+}
+
+/// Every `impl … Blame for T` in the workspace has `T` in the CLI's table (`src/cli.rs`,
+/// `BLAMED`): an error type left out would exit with 1 for the user's own mistakes.
+#[test]
+fn every_error_type_that_blames_is_asked() {
+    let cli = std::fs::read_to_string(workspace().join("src/cli.rs")).unwrap();
+    let listed = &cli[..cli.find("type Blamer").unwrap()];
+    let mut found = Vec::new();
+    for path in [workspace().join("src"), workspace().join("plugins")]
         .iter()
+        .flat_map(|dir| rust_files(dir))
+    {
+        let text = std::fs::read_to_string(&path).unwrap();
+        for line in text.lines().filter(|l| l.starts_with("impl ")) {
+            if let Some(rest) = line.split("Blame for ").nth(1) {
+                found.push((rest.trim_end_matches(" {").to_owned(), path.clone()));
+            }
+        }
+    }
+    assert!(found.len() >= 11, "the search found {found:?}");
+    for (ty, path) in found {
+        assert!(
+            listed.contains(&format!("::{ty}>")),
+            "{ty} ({}) blames but is not in BLAMED",
+            path.display()
+        );
+    }
+}
+
+/// Each module of the crate at `src` and the other modules it uses (test code left out).
+fn module_graph(src: &Path) -> Graph {
+    let bins = src.join("bin");
+    let modules = rust_files(src)
+        .iter()
+        .filter(|path| !path.starts_with(&bins))
         .map(|path| {
             let rel = path.strip_prefix(src).unwrap().with_extension("");
             let mut module: Module = rel

@@ -151,6 +151,15 @@ pub enum CommandError {
     NoLights,
 }
 
+/// `Removed` or `Unchanged`.
+fn removed(removed: bool) -> Applied {
+    if removed {
+        Applied::Removed
+    } else {
+        Applied::Unchanged
+    }
+}
+
 /// `Changed` or `Unchanged`.
 fn changed(changed: bool) -> Applied {
     if changed {
@@ -174,18 +183,13 @@ impl Document {
                 pieces.sort_unstable();
                 pieces.dedup();
                 let label = self.pieces_label("Delete", &pieces);
-                let removed = self.edit(label, |f| {
+                removed(self.edit(label, |f| {
                     for &i in pieces.iter().rev() {
                         if i < f.furniture.len() {
                             f.furniture.remove(i);
                         }
                     }
-                });
-                if removed {
-                    Applied::Removed
-                } else {
-                    Applied::Unchanged
-                }
+                }))
             }
             Command::Duplicate(pieces) => {
                 let copies: Vec<Piece> = pieces
@@ -287,28 +291,13 @@ impl Document {
                     f.mask_replaces = replaces;
                 }))
             }
-            Command::DeleteLight(_)
-            | Command::SetLight { .. }
-            | Command::AddLight { .. }
-            | Command::SetLights { .. } => self.apply_to_lights(command, now)?,
-        })
-    }
-
-    /// The commands on lights.
-    fn apply_to_lights(&mut self, command: Command, now: Instant) -> Result<Applied, CommandError> {
-        Ok(match command {
             Command::DeleteLight(index) => {
                 let label = format!("Delete light {}", index + 1);
-                let removed = self.edit_lights(&label, false, now, |l| {
+                removed(self.edit_lights(&label, false, now, |l| {
                     if index < l.lights.len() {
                         l.lights.remove(index);
                     }
-                })?;
-                if removed {
-                    Applied::Removed
-                } else {
-                    Applied::Unchanged
-                }
+                })?)
             }
             Command::SetLight {
                 index,
@@ -320,32 +309,34 @@ impl Document {
                     *slot = light;
                 }
             })?),
-            Command::AddLight { at } => {
-                let lights = self.lights().ok_or(CommandError::NoLights)?;
-                let brightest = lights
-                    .lights
-                    .iter()
-                    .map(|l| l.colour.iter().copied().fold(0.0, f64::max))
-                    .fold(0.0, f64::max);
-                let level = if brightest > 0.0 { brightest } else { 1.0 };
-                let record = LightRecord {
-                    colour: [level; 3],
-                    position_m: [f64::from(at.x), f64::from(at.y), f64::from(at.z)],
-                    axis: [0.0, -1.0, 0.0],
-                    sharpness: 0.0,
-                    decay: 2.0,
-                    enabled: true,
-                };
-                let index = lights.lights.len();
-                let label = format!("Add light {}", index + 1);
-                self.edit_lights(&label, false, now, |l| l.lights.push(record))?;
-                Applied::AddedLight(index)
-            }
+            Command::AddLight { at } => self.add_light(at, now)?,
             Command::SetLights { lights, label } => {
                 changed(self.edit(label, |f| f.lights = Some(lights)))
             }
-            _ => Applied::Unchanged,
         })
+    }
+
+    /// A white isotropic lamp at `at`, as bright as the brightest light there.
+    fn add_light(&mut self, at: Vec3, now: Instant) -> Result<Applied, CommandError> {
+        let lights = self.lights().ok_or(CommandError::NoLights)?;
+        let brightest = lights
+            .lights
+            .iter()
+            .map(|l| l.colour.iter().copied().fold(0.0, f64::max))
+            .fold(0.0, f64::max);
+        let level = if brightest > 0.0 { brightest } else { 1.0 };
+        let record = LightRecord {
+            colour: [level; 3],
+            position_m: [f64::from(at.x), f64::from(at.y), f64::from(at.z)],
+            axis: [0.0, -1.0, 0.0],
+            sharpness: 0.0,
+            decay: 2.0,
+            enabled: true,
+        };
+        let index = lights.lights.len();
+        let label = format!("Add light {}", index + 1);
+        self.edit_lights(&label, false, now, |l| l.lights.push(record))?;
+        Ok(Applied::AddedLight(index))
     }
 
     /// Like [`Document::edit`], but an edit named as the last one, with `merge` set, within
